@@ -1,0 +1,534 @@
+//! Construction from positions and face lists, with full validation.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use glam::{DVec3, Vec3};
+
+use crate::error::{MeshError, Source, TopologyError};
+use crate::ids::INVALID;
+use crate::mesh::Mesh;
+
+/// Positions and polygons as read from a file, before validation.
+///
+/// Faces are stored flat: face `i` has corners
+/// `corners[offsets[i]..offsets[i + 1]]` (0-based vertex indices).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PolygonSoup {
+    /// Vertex positions.
+    pub positions: Vec<DVec3>,
+    /// Corner indices of all faces, concatenated.
+    pub corners: Vec<u32>,
+    /// `faces + 1` offsets into `corners`, starting at 0.
+    pub offsets: Vec<u32>,
+    /// Optional 1-based source line of each vertex (empty when unknown).
+    pub vertex_lines: Vec<u32>,
+    /// Optional 1-based source line of each face (empty when unknown).
+    pub face_lines: Vec<u32>,
+    /// The file it came from, if any.
+    pub path: Option<PathBuf>,
+}
+
+impl PolygonSoup {
+    /// An empty soup.
+    pub fn new() -> Self {
+        PolygonSoup {
+            offsets: vec![0],
+            ..Default::default()
+        }
+    }
+    /// A soup from positions and faces given as slices of corners.
+    pub fn from_faces<F: AsRef<[u32]>>(positions: Vec<DVec3>, faces: &[F]) -> Self {
+        let mut s = PolygonSoup::new();
+        s.positions = positions;
+        for f in faces {
+            s.push_face(f.as_ref());
+        }
+        s
+    }
+    /// Append a face.
+    pub fn push_face(&mut self, corners: &[u32]) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        self.corners.extend_from_slice(corners);
+        self.offsets.push(self.corners.len() as u32);
+    }
+    /// Number of faces.
+    pub fn num_faces(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+    /// Corners of face `i`.
+    pub fn face(&self, i: usize) -> &[u32] {
+        &self.corners[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+    fn face_source(&self, i: usize) -> Source {
+        Source {
+            path: self.path.clone(),
+            line: self.face_lines.get(i).map(|&l| l as usize),
+        }
+    }
+    fn vertex_source(&self, i: usize) -> Source {
+        Source {
+            path: self.path.clone(),
+            line: self.vertex_lines.get(i).map(|&l| l as usize),
+        }
+    }
+    /// Reverse the corner order of face `i`.
+    pub fn flip_face(&mut self, i: usize) {
+        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        self.corners[a..b].reverse();
+    }
+}
+
+/// How [`Mesh::from_soup`] treats its input.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BuildOptions {
+    /// Refuse any face that is not a quad (default true).
+    pub require_quads: bool,
+    /// Flip faces so that each component is consistently oriented, instead of
+    /// refusing inconsistent orientation (default false).
+    pub orient: bool,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        BuildOptions {
+            require_quads: true,
+            orient: false,
+        }
+    }
+}
+
+/// What construction did besides building.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LoadReport {
+    /// Vertices referenced by no face, dropped.
+    pub unused_vertices_dropped: usize,
+    /// For each input vertex, its index in the mesh (`None` if dropped).
+    pub vertex_remap: Vec<Option<u32>>,
+    /// Faces reversed by orientation repair.
+    pub faces_flipped: usize,
+}
+
+fn topo(at: Source, kind: TopologyError) -> MeshError {
+    MeshError::Topology { at, kind }
+}
+
+impl Mesh {
+    /// Build a pure-quad mesh from positions and quads (0-based indices).
+    pub fn from_quads(positions: &[DVec3], quads: &[[u32; 4]]) -> Result<Mesh, MeshError> {
+        let soup = PolygonSoup::from_faces(positions.to_vec(), quads);
+        Mesh::from_soup(&soup, &BuildOptions::default()).map(|(m, _)| m)
+    }
+    /// Build a pure-quad mesh from single-precision positions.
+    pub fn from_quads_f32(positions: &[Vec3], quads: &[[u32; 4]]) -> Result<Mesh, MeshError> {
+        let p: Vec<DVec3> = positions.iter().map(|p| p.as_dvec3()).collect();
+        Mesh::from_quads(&p, quads)
+    }
+    /// Build a polygon mesh (any arity >= 3) from positions and faces.
+    pub fn from_polygons<F: AsRef<[u32]>>(
+        positions: &[DVec3],
+        faces: &[F],
+    ) -> Result<Mesh, MeshError> {
+        let soup = PolygonSoup::from_faces(positions.to_vec(), faces);
+        let opts = BuildOptions {
+            require_quads: false,
+            orient: false,
+        };
+        Mesh::from_soup(&soup, &opts).map(|(m, _)| m)
+    }
+
+    /// Validate a polygon soup and build the half-edge mesh.
+    ///
+    /// Checks, in this order, and reports the first problem with its file and
+    /// line: no faces, non-finite coordinates, face arity, index range,
+    /// repeated vertex in a face, duplicate face, edge on more than two faces,
+    /// inconsistent orientation (or repairs it when `opts.orient`),
+    /// non-manifold vertex. Unused vertices are dropped and counted.
+    pub fn from_soup(
+        soup: &PolygonSoup,
+        opts: &BuildOptions,
+    ) -> Result<(Mesh, LoadReport), MeshError> {
+        let nf = soup.num_faces();
+        let nv_in = soup.positions.len();
+        if nf == 0 {
+            return Err(topo(
+                soup.face_source(0).at_line(None),
+                TopologyError::NoFaces,
+            ));
+        }
+        for (i, p) in soup.positions.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(topo(
+                    soup.vertex_source(i),
+                    TopologyError::NonFiniteCoordinate { vertex: i },
+                ));
+            }
+        }
+        // Per-face checks.
+        for i in 0..nf {
+            let f = soup.face(i);
+            if opts.require_quads && f.len() != 4 {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::NonQuadFace {
+                        face: i,
+                        arity: f.len(),
+                    },
+                ));
+            }
+            if f.len() < 3 {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::FaceTooSmall {
+                        face: i,
+                        arity: f.len(),
+                    },
+                ));
+            }
+            for &c in f {
+                if c as usize >= nv_in {
+                    return Err(topo(
+                        soup.face_source(i),
+                        TopologyError::IndexOutOfRange {
+                            face: i,
+                            index: c as u64,
+                            vertex_count: nv_in,
+                        },
+                    ));
+                }
+            }
+            for (k, &c) in f.iter().enumerate() {
+                if f[..k].contains(&c) {
+                    return Err(topo(
+                        soup.face_source(i),
+                        TopologyError::RepeatedVertex {
+                            face: i,
+                            vertex: c as usize,
+                        },
+                    ));
+                }
+            }
+        }
+        // Duplicate faces (same corner set, any rotation or orientation).
+        {
+            let mut seen: HashMap<Box<[u32]>, usize> = HashMap::with_capacity(nf);
+            let mut key = Vec::new();
+            for i in 0..nf {
+                key.clear();
+                key.extend_from_slice(soup.face(i));
+                key.sort_unstable();
+                if let Some(&first) = seen.get(key.as_slice()) {
+                    return Err(topo(
+                        soup.face_source(i),
+                        TopologyError::DuplicateFace { face: i, first },
+                    ));
+                }
+                seen.insert(key.clone().into_boxed_slice(), i);
+            }
+        }
+        // Undirected edge table: key (min, max) -> (edge index, uses).
+        let mut edge_of: HashMap<(u32, u32), u32> = HashMap::with_capacity(soup.corners.len());
+        let mut edge_faces: Vec<[u32; 2]> = Vec::with_capacity(soup.corners.len() / 2 + 1);
+        for i in 0..nf {
+            let f = soup.face(i);
+            for k in 0..f.len() {
+                let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                let key = (a.min(b), a.max(b));
+                let e = *edge_of.entry(key).or_insert_with(|| {
+                    edge_faces.push([INVALID, INVALID]);
+                    (edge_faces.len() - 1) as u32
+                });
+                let slot = &mut edge_faces[e as usize];
+                if slot[0] == INVALID {
+                    slot[0] = i as u32;
+                } else if slot[1] == INVALID {
+                    slot[1] = i as u32;
+                } else {
+                    return Err(topo(
+                        soup.face_source(i),
+                        TopologyError::NonManifoldEdge {
+                            a: a as usize,
+                            b: b as usize,
+                            face: i,
+                        },
+                    ));
+                }
+            }
+        }
+        // Orientation: repair on request, else refuse.
+        let mut report = LoadReport::default();
+        let repaired;
+        let soup = if opts.orient {
+            let (s, flipped) = orient_soup(soup, &edge_of, &edge_faces)?;
+            report.faces_flipped = flipped;
+            repaired = s;
+            &repaired
+        } else {
+            soup
+        };
+        // Drop unused vertices.
+        let mut remap = vec![INVALID; nv_in];
+        for &c in &soup.corners {
+            remap[c as usize] = 0;
+        }
+        let mut positions = Vec::with_capacity(nv_in);
+        for (i, r) in remap.iter_mut().enumerate() {
+            if *r == 0 {
+                *r = positions.len() as u32;
+                positions.push(soup.positions[i]);
+            }
+        }
+        report.unused_vertices_dropped = nv_in - positions.len();
+        report.vertex_remap = remap.iter().map(|&r| (r != INVALID).then_some(r)).collect();
+        let nv = positions.len();
+        let ne = edge_faces.len();
+        let mut he_vertex = vec![INVALID; 2 * ne];
+        let mut he_face = vec![INVALID; 2 * ne];
+        let mut he_next = vec![INVALID; 2 * ne];
+        let mut he_prev = vec![INVALID; 2 * ne];
+        let mut f_he = vec![INVALID; nf];
+        // Which face first claimed each directed half-edge (for error messages).
+        let mut corner_he: Vec<u32> = Vec::with_capacity(soup.corners.len());
+        for i in 0..nf {
+            let f = soup.face(i);
+            let first_he = corner_he.len();
+            for k in 0..f.len() {
+                let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                let e = edge_of[&(a.min(b), a.max(b))];
+                let (ra, rb) = (remap[a as usize], remap[b as usize]);
+                // Half-edge 2e runs in the direction first seen.
+                let h = if he_vertex[2 * e as usize] == INVALID {
+                    he_vertex[2 * e as usize] = rb;
+                    he_vertex[2 * e as usize + 1] = ra;
+                    2 * e
+                } else if he_vertex[2 * e as usize] == rb {
+                    2 * e
+                } else {
+                    2 * e + 1
+                };
+                if he_face[h as usize] != INVALID {
+                    return Err(topo(
+                        soup.face_source(i),
+                        TopologyError::InconsistentOrientation {
+                            a: a as usize,
+                            b: b as usize,
+                            first: he_face[h as usize] as usize,
+                            face: i,
+                        },
+                    ));
+                }
+                he_face[h as usize] = i as u32;
+                corner_he.push(h);
+            }
+            let hs = &corner_he[first_he..];
+            for k in 0..hs.len() {
+                let (h, n) = (hs[k], hs[(k + 1) % hs.len()]);
+                he_next[h as usize] = n;
+                he_prev[n as usize] = h;
+            }
+            f_he[i] = hs[0];
+        }
+        // Boundary half-edges: link each to the unique outgoing boundary
+        // half-edge at its head; more than one means several fans.
+        let mut v_bnd_out = vec![INVALID; nv];
+        for h in 0..2 * ne {
+            if he_face[h] == INVALID {
+                let tail = he_vertex[h ^ 1] as usize;
+                if v_bnd_out[tail] != INVALID {
+                    let vin = original_vertex(&remap, tail);
+                    return Err(topo(
+                        soup.vertex_source(vin),
+                        TopologyError::NonManifoldVertex {
+                            vertex: vin,
+                            fans: count_fans(&he_vertex, &he_face, &he_prev, tail),
+                        },
+                    ));
+                }
+                v_bnd_out[tail] = h as u32;
+            }
+        }
+        for h in 0..2 * ne {
+            if he_face[h] == INVALID {
+                let n = v_bnd_out[he_vertex[h] as usize];
+                he_next[h] = n;
+                he_prev[n as usize] = h as u32;
+            }
+        }
+        // Vertex half-edges: boundary one when there is one.
+        let mut v_he = vec![INVALID; nv];
+        let mut degree = vec![0u32; nv];
+        for h in 0..2 * ne {
+            let tail = he_vertex[h ^ 1] as usize;
+            degree[tail] += 1;
+            if v_he[tail] == INVALID {
+                v_he[tail] = h as u32;
+            }
+        }
+        for v in 0..nv {
+            if v_bnd_out[v] != INVALID {
+                v_he[v] = v_bnd_out[v];
+            }
+        }
+        // Single fan: circulating from v_he must reach every outgoing half-edge.
+        for v in 0..nv {
+            let start = v_he[v];
+            let mut h = start;
+            let mut n = 0u32;
+            loop {
+                n += 1;
+                h = he_prev[h as usize] ^ 1;
+                if h == start || n > degree[v] {
+                    break;
+                }
+            }
+            if n != degree[v] {
+                let vin = original_vertex(&remap, v);
+                return Err(topo(
+                    soup.vertex_source(vin),
+                    TopologyError::NonManifoldVertex {
+                        vertex: vin,
+                        fans: count_fans(&he_vertex, &he_face, &he_prev, v).max(2),
+                    },
+                ));
+            }
+        }
+        let mesh = Mesh {
+            positions,
+            v_he,
+            he_next,
+            he_prev,
+            he_vertex,
+            he_face,
+            f_he,
+            v_deleted: vec![false; nv],
+            e_deleted: vec![false; ne],
+            f_deleted: vec![false; nf],
+            live_vertices: nv,
+            live_edges: ne,
+            live_faces: nf,
+        };
+        debug_assert!(mesh.check_connectivity().is_ok());
+        Ok((mesh, report))
+    }
+}
+
+fn original_vertex(remap: &[u32], v: usize) -> usize {
+    remap.iter().position(|&r| r as usize == v).unwrap_or(v)
+}
+
+/// Count the fans around vertex `v` (for error messages): the number of
+/// cycles of the `twin(prev(h))` map on its outgoing half-edges, where open
+/// fans end at boundary half-edges.
+fn count_fans(he_vertex: &[u32], he_face: &[u32], he_prev: &[u32], v: usize) -> usize {
+    let outgoing: Vec<u32> = (0..he_vertex.len() as u32)
+        .filter(|&h| he_vertex[(h ^ 1) as usize] as usize == v)
+        .collect();
+    let mut seen = vec![false; outgoing.len()];
+    let mut fans = 0;
+    for s in 0..outgoing.len() {
+        if seen[s] {
+            continue;
+        }
+        fans += 1;
+        // walk both ways through faces
+        let mut h = outgoing[s];
+        for _ in 0..outgoing.len() {
+            if let Some(k) = outgoing.iter().position(|&o| o == h) {
+                if seen[k] {
+                    break;
+                }
+                seen[k] = true;
+            }
+            if he_face[h as usize] == INVALID || he_prev[h as usize] == INVALID {
+                break;
+            }
+            h = he_prev[h as usize] ^ 1;
+        }
+        let mut h = outgoing[s];
+        for _ in 0..outgoing.len() {
+            let t = h ^ 1;
+            if he_face[t as usize] == INVALID {
+                break;
+            }
+            // clockwise: next(twin(h)); next of a face half-edge = the one whose prev is t
+            let Some(n) = he_prev.iter().position(|&p| p == t) else {
+                break;
+            };
+            h = n as u32;
+            if let Some(k) = outgoing.iter().position(|&o| o == h) {
+                if seen[k] {
+                    break;
+                }
+                seen[k] = true;
+            }
+        }
+    }
+    fans
+}
+
+/// Flip faces so every component agrees in orientation (breadth-first over
+/// shared edges). Fails on a non-orientable component.
+fn orient_soup(
+    soup: &PolygonSoup,
+    edge_of: &HashMap<(u32, u32), u32>,
+    edge_faces: &[[u32; 2]],
+) -> Result<(PolygonSoup, usize), MeshError> {
+    let nf = soup.num_faces();
+    // state: 0 unvisited, 1 keep, 2 flip
+    let mut state = vec![0u8; nf];
+    let mut out = soup.clone();
+    let mut flipped = 0;
+    let mut queue = std::collections::VecDeque::new();
+    // does face f traverse a -> b (as given, before flips)?
+    let runs = |f: usize, a: u32, b: u32| {
+        let c = soup.face(f);
+        (0..c.len()).any(|k| c[k] == a && c[(k + 1) % c.len()] == b)
+    };
+    for seed in 0..nf {
+        if state[seed] != 0 {
+            continue;
+        }
+        state[seed] = 1;
+        queue.push_back(seed);
+        while let Some(f) = queue.pop_front() {
+            let c = soup.face(f);
+            for k in 0..c.len() {
+                let (a, b) = (c[k], c[(k + 1) % c.len()]);
+                let e = edge_of[&(a.min(b), a.max(b))] as usize;
+                let g = if edge_faces[e][0] as usize == f {
+                    edge_faces[e][1]
+                } else {
+                    edge_faces[e][0]
+                };
+                if g == INVALID {
+                    continue;
+                }
+                let g = g as usize;
+                // f's effective direction on this edge
+                let f_runs_ab = state[f] == 1;
+                // g agrees when it runs the edge the other way (effectively)
+                let g_runs_ab_raw = runs(g, a, b);
+                let want_flip_g = g_runs_ab_raw == f_runs_ab;
+                let want = if want_flip_g { 2 } else { 1 };
+                if state[g] == 0 {
+                    state[g] = want;
+                    queue.push_back(g);
+                } else if state[g] != want {
+                    return Err(topo(
+                        soup.face_source(g),
+                        TopologyError::NonOrientable { face: g },
+                    ));
+                }
+            }
+        }
+    }
+    for (f, &s) in state.iter().enumerate() {
+        if s == 2 {
+            out.flip_face(f);
+            flipped += 1;
+        }
+    }
+    Ok((out, flipped))
+}
