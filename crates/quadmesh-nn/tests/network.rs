@@ -1,0 +1,196 @@
+//! Classifier and segmenter: batching invariance, shapes, config errors, overfitting.
+
+mod common;
+
+use burn::nn::loss::CrossEntropyLossConfig;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use common::{PairMerge, Rng, random_stencil, tensor2, test_device, values};
+use quadmesh_nn::{MeshClassifierConfig, MeshSegmenterConfig, NnError, StencilBatch};
+
+fn small_classifier(classes: usize) -> MeshClassifierConfig {
+    MeshClassifierConfig::new(classes)
+        .with_channels(vec![16, 16])
+        .with_pool_targets(vec![20, 12])
+        .with_fc_hidden(16)
+        .with_norm_groups(4)
+}
+
+struct Meshes {
+    sizes: Vec<usize>,
+    stencils: Vec<Vec<i32>>,
+    features: Vec<Vec<f64>>,
+}
+
+fn meshes(rng: &mut Rng, sizes: &[usize]) -> Meshes {
+    Meshes {
+        sizes: sizes.to_vec(),
+        stencils: sizes.iter().map(|&e| random_stencil(rng, e)).collect(),
+        features: sizes.iter().map(|&e| rng.normals(e * 7)).collect(),
+    }
+}
+
+fn assert_close(a: &[f64], b: &[f64], tol: f64) {
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= tol * (1.0 + y.abs()),
+            "entry {i}: {x} vs {y}"
+        );
+    }
+}
+
+#[test]
+fn classifier_batch_equals_each_mesh_alone() {
+    let device = test_device();
+    let mut rng = Rng::new(30);
+    let m = meshes(&mut rng, &[40, 26, 33]);
+    let model = small_classifier(3).init(&device).expect("config");
+    let batch = StencilBatch::from_vecs(&m.stencils, &device).expect("valid");
+    let total: usize = m.sizes.iter().sum();
+    let mut provider = PairMerge::new(m.stencils.clone(), false);
+    let logits = model
+        .forward(
+            tensor2(m.features.concat(), total, 7, &device),
+            &batch,
+            &mut provider,
+        )
+        .expect("forward");
+    assert_eq!(logits.dims(), [3, 3]);
+    let logits = values(logits);
+    for i in 0..3 {
+        let alone = StencilBatch::new(&[&m.stencils[i]], &device).expect("valid");
+        let mut provider = PairMerge::new(vec![m.stencils[i].clone()], false);
+        let x = tensor2(m.features[i].clone(), m.sizes[i], 7, &device);
+        let y = values(model.forward(x, &alone, &mut provider).expect("forward"));
+        assert_close(&logits[i * 3..i * 3 + 3], &y, 1e-4);
+    }
+}
+
+#[test]
+fn segmenter_shapes_and_batch_invariance() {
+    let device = test_device();
+    let mut rng = Rng::new(31);
+    let m = meshes(&mut rng, &[30, 21]);
+    let model = MeshSegmenterConfig::new(4)
+        .with_channels(vec![8, 16, 16])
+        .with_pool_targets(vec![18, 10])
+        .with_norm_groups(4)
+        .init(&device)
+        .expect("config");
+    let batch = StencilBatch::from_vecs(&m.stencils, &device).expect("valid");
+    let mut provider = PairMerge::new(m.stencils.clone(), false);
+    let y = model
+        .forward(
+            tensor2(m.features.concat(), 51, 7, &device),
+            &batch,
+            &mut provider,
+        )
+        .expect("forward");
+    assert_eq!(y.dims(), [51, 4]);
+    let y = values(y);
+    let alone = StencilBatch::new(&[&m.stencils[1]], &device).expect("valid");
+    let mut provider = PairMerge::new(vec![m.stencils[1].clone()], false);
+    let y1 = model
+        .forward(
+            tensor2(m.features[1].clone(), 21, 7, &device),
+            &alone,
+            &mut provider,
+        )
+        .expect("forward");
+    assert_close(&y[30 * 4..], &values(y1), 1e-4);
+}
+
+#[test]
+fn configs_and_inputs_are_validated() {
+    let device = test_device();
+    assert!(matches!(
+        MeshClassifierConfig::new(2)
+            .with_pool_targets(vec![10])
+            .init(&device),
+        Err(NnError::Config(_))
+    ));
+    assert!(matches!(
+        small_classifier(2).with_norm_groups(5).init(&device),
+        Err(NnError::Groups {
+            channels: 16,
+            groups: 5
+        })
+    ));
+    assert!(matches!(
+        MeshSegmenterConfig::new(2)
+            .with_pool_targets(vec![])
+            .init(&device),
+        Err(NnError::Config(_))
+    ));
+    let model = small_classifier(2).init(&device).expect("config");
+    let mut rng = Rng::new(32);
+    let s = random_stencil(&mut rng, 10);
+    let batch = StencilBatch::new(&[&s], &device).expect("valid");
+    let mut provider = PairMerge::new(vec![s.clone()], false);
+    let wrong_rows = Tensor::<2>::zeros([9, 7], &device);
+    assert!(matches!(
+        model.forward(wrong_rows, &batch, &mut provider),
+        Err(NnError::RowCount {
+            expected: 10,
+            found: 9,
+            ..
+        })
+    ));
+    let wrong_channels = Tensor::<2>::zeros([10, 5], &device);
+    assert!(matches!(
+        model.forward(wrong_channels, &batch, &mut provider),
+        Err(NnError::ChannelCount {
+            expected: 7,
+            found: 5,
+            ..
+        })
+    ));
+}
+
+/// Eight synthetic meshes of two classes that differ in the mean of feature 0 (by 0.6
+/// against unit noise); a small classifier must fit them exactly, with mean cross-entropy
+/// below 0.05, within a bounded number of Adam steps.
+#[test]
+fn tiny_classifier_overfits_eight_samples() {
+    let device = test_device().autodiff();
+    device.seed(7);
+    let mut rng = Rng::new(33);
+    let sizes = [30, 34, 28, 36, 32, 30, 35, 29];
+    let mut m = meshes(&mut rng, &sizes);
+    let labels: Vec<i64> = (0..8).map(|i| (i % 2) as i64).collect();
+    for (f, &y) in m.features.iter_mut().zip(&labels) {
+        for row in f.chunks_mut(7) {
+            row[0] += if y == 1 { 0.3 } else { -0.3 };
+        }
+    }
+    let total: usize = sizes.iter().sum();
+    let x_all = m.features.concat();
+    let batch = StencilBatch::from_vecs(&m.stencils, &device).expect("valid");
+    let targets = Tensor::<1, Int>::from_data(TensorData::new(labels.clone(), [8]), &device);
+    let mut model = small_classifier(2).init(&device).expect("config");
+    let mut optim = AdamConfig::new().init();
+    let mut solved_at = None;
+    for step in 0..150 {
+        let mut provider = PairMerge::new(m.stencils.clone(), true);
+        let x = tensor2(x_all.clone(), total, 7, &device);
+        let logits = model.forward(x, &batch, &mut provider).expect("forward");
+        let predicted: Vec<i64> = logits.clone().argmax(1).into_data().iter::<i64>().collect();
+        let loss = CrossEntropyLossConfig::new()
+            .init(&device)
+            .forward(logits, targets.clone());
+        let loss_value = values(loss.clone())[0];
+        // Solved: every sample right, and confidently so (mean cross-entropy < 0.05).
+        if predicted == labels && loss_value < 0.05 {
+            solved_at = Some(step);
+            break;
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        model = optim.step(1e-2, model, grads);
+    }
+    eprintln!("solved at step {solved_at:?}");
+    assert!(
+        solved_at.is_some(),
+        "did not reach 100% train accuracy in 150 steps"
+    );
+}
