@@ -1,0 +1,1 @@
+//! quadmesh-zoo: the embedded creature dataset generator.
