@@ -141,17 +141,44 @@ impl Mesh {
 
     /// Validate a polygon soup and build the half-edge mesh.
     ///
-    /// Checks, in this order, and reports the first problem with its file and
-    /// line: no faces, non-finite coordinates, face arity, index range,
-    /// repeated vertex in a face, duplicate face, edge on more than two faces,
-    /// inconsistent orientation (or repairs it when `opts.orient`),
-    /// non-manifold vertex. Unused vertices are dropped and counted.
+    /// Checks in passes and reports the first problem with its file and line:
+    /// malformed soup offsets, no faces, non-finite coordinates (any vertex,
+    /// used or not), then per face in input order its arity, index range and
+    /// repeated vertices, then duplicate faces, edges on more than two faces,
+    /// inconsistent orientation (or repairs it when `opts.orient`, failing
+    /// with [`TopologyError::NonOrientable`]) and finally non-manifold
+    /// vertices. Unused vertices are dropped and counted in the
+    /// [`LoadReport`]. Never panics, whatever the soup holds.
     pub fn from_soup(
         soup: &PolygonSoup,
         opts: &BuildOptions,
     ) -> Result<(Mesh, LoadReport), MeshError> {
         let nf = soup.num_faces();
         let nv_in = soup.positions.len();
+        // The soup's fields are public: check the offsets before slicing.
+        if let Some(&first) = soup.offsets.first()
+            && first != 0
+        {
+            return Err(topo(
+                soup.face_source(0),
+                TopologyError::BadFaceOffsets { face: 0 },
+            ));
+        }
+        for i in 0..nf {
+            let (a, b) = (soup.offsets[i], soup.offsets[i + 1]);
+            if a > b || b as usize > soup.corners.len() {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::BadFaceOffsets { face: i },
+                ));
+            }
+        }
+        if nv_in >= INVALID as usize {
+            return Err(topo(
+                soup.face_source(0).at_line(None),
+                TopologyError::TooManyVertices { count: nv_in },
+            ));
+        }
         if nf == 0 {
             return Err(topo(
                 soup.face_source(0).at_line(None),
@@ -199,16 +226,14 @@ impl Mesh {
                     ));
                 }
             }
-            for (k, &c) in f.iter().enumerate() {
-                if f[..k].contains(&c) {
-                    return Err(topo(
-                        soup.face_source(i),
-                        TopologyError::RepeatedVertex {
-                            face: i,
-                            vertex: c as usize,
-                        },
-                    ));
-                }
+            if let Some(c) = repeated_corner(f) {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::RepeatedVertex {
+                        face: i,
+                        vertex: c as usize,
+                    },
+                ));
             }
         }
         // Duplicate faces (same corner set, any rotation or orientation).
@@ -228,35 +253,7 @@ impl Mesh {
                 seen.insert(key.clone().into_boxed_slice(), i);
             }
         }
-        // Undirected edge table: key (min, max) -> (edge index, uses).
-        let mut edge_of: HashMap<(u32, u32), u32> = HashMap::with_capacity(soup.corners.len());
-        let mut edge_faces: Vec<[u32; 2]> = Vec::with_capacity(soup.corners.len() / 2 + 1);
-        for i in 0..nf {
-            let f = soup.face(i);
-            for k in 0..f.len() {
-                let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                let key = (a.min(b), a.max(b));
-                let e = *edge_of.entry(key).or_insert_with(|| {
-                    edge_faces.push([INVALID, INVALID]);
-                    (edge_faces.len() - 1) as u32
-                });
-                let slot = &mut edge_faces[e as usize];
-                if slot[0] == INVALID {
-                    slot[0] = i as u32;
-                } else if slot[1] == INVALID {
-                    slot[1] = i as u32;
-                } else {
-                    return Err(topo(
-                        soup.face_source(i),
-                        TopologyError::NonManifoldEdge {
-                            a: a as usize,
-                            b: b as usize,
-                            face: i,
-                        },
-                    ));
-                }
-            }
-        }
+        let (mut edge_of, mut edge_faces) = edge_table(soup)?;
         // Orientation: repair on request, else refuse.
         let mut report = LoadReport::default();
         let repaired;
@@ -264,6 +261,11 @@ impl Mesh {
             let (s, flipped) = orient_soup(soup, &edge_of, &edge_faces)?;
             report.faces_flipped = flipped;
             repaired = s;
+            if flipped > 0 {
+                // Number edges as the repaired file would: the result is the
+                // mesh built from the repaired soup, id for id.
+                (edge_of, edge_faces) = edge_table(&repaired)?;
+            }
             &repaired
         } else {
             soup
@@ -288,7 +290,7 @@ impl Mesh {
         let mut he_face = vec![INVALID; 2 * ne];
         let mut he_next = vec![INVALID; 2 * ne];
         let mut he_prev = vec![INVALID; 2 * ne];
-        let mut f_he = vec![INVALID; nf];
+        let mut f_he = Vec::with_capacity(nf);
         // Which face first claimed each directed half-edge (for error messages).
         let mut corner_he: Vec<u32> = Vec::with_capacity(soup.corners.len());
         for i in 0..nf {
@@ -328,7 +330,7 @@ impl Mesh {
                 he_next[h as usize] = n;
                 he_prev[n as usize] = h;
             }
-            f_he[i] = hs[0];
+            f_he.push(hs[0]);
         }
         // Boundary half-edges: link each to the unique outgoing boundary
         // half-edge at its head; more than one means several fans.
@@ -414,55 +416,100 @@ impl Mesh {
     }
 }
 
+/// Edge ids of an undirected edge table.
+type EdgeTable = (HashMap<(u32, u32), u32>, Vec<[u32; 2]>);
+
+/// The undirected edge table: key `(min, max)` to edge index (numbered in
+/// order of first use), and the (at most two) faces of each edge. Refuses an
+/// edge on a third face.
+fn edge_table(soup: &PolygonSoup) -> Result<EdgeTable, MeshError> {
+    let nf = soup.num_faces();
+    let mut edge_of: HashMap<(u32, u32), u32> = HashMap::with_capacity(soup.corners.len());
+    let mut edge_faces: Vec<[u32; 2]> = Vec::with_capacity(soup.corners.len() / 2 + 1);
+    for i in 0..nf {
+        let f = soup.face(i);
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            let key = (a.min(b), a.max(b));
+            let e = *edge_of.entry(key).or_insert_with(|| {
+                edge_faces.push([INVALID, INVALID]);
+                (edge_faces.len() - 1) as u32
+            });
+            let slot = &mut edge_faces[e as usize];
+            if slot[0] == INVALID {
+                slot[0] = i as u32;
+            } else if slot[1] == INVALID {
+                slot[1] = i as u32;
+            } else {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::NonManifoldEdge {
+                        a: a as usize,
+                        b: b as usize,
+                        face: i,
+                    },
+                ));
+            }
+        }
+    }
+    Ok((edge_of, edge_faces))
+}
+
+/// The first corner (in face order) that occurs earlier in the face too.
+/// Quadratic for small faces, sorting for large ones (a hostile file may hold
+/// one face with millions of corners).
+fn repeated_corner(f: &[u32]) -> Option<u32> {
+    if f.len() <= 16 {
+        return f
+            .iter()
+            .enumerate()
+            .find(|&(k, c)| f[..k].contains(c))
+            .map(|(_, &c)| c);
+    }
+    let mut sorted: Vec<(u32, usize)> = f.iter().copied().zip(0..).collect();
+    sorted.sort_unstable();
+    // For each repeated value, its second occurrence; report the earliest.
+    sorted
+        .windows(2)
+        .filter(|w| w[0].0 == w[1].0)
+        .map(|w| w[1])
+        .min_by_key(|&(_, k)| k)
+        .map(|(c, _)| c)
+}
+
 fn original_vertex(remap: &[u32], v: usize) -> usize {
     remap.iter().position(|&r| r as usize == v).unwrap_or(v)
 }
 
-/// Count the fans around vertex `v` (for error messages): the number of
-/// cycles of the `twin(prev(h))` map on its outgoing half-edges, where open
-/// fans end at boundary half-edges.
+/// Count the fans around vertex `v` (for error messages): the connected
+/// components of its outgoing half-edges, where a face corner at `v` joins
+/// the outgoing half-edge `h` of that face to `twin(prev(h))`. Linear in the
+/// number of half-edges (a hostile file may hold a vertex of huge valence).
 fn count_fans(he_vertex: &[u32], he_face: &[u32], he_prev: &[u32], v: usize) -> usize {
     let outgoing: Vec<u32> = (0..he_vertex.len() as u32)
         .filter(|&h| he_vertex[(h ^ 1) as usize] as usize == v)
         .collect();
-    let mut seen = vec![false; outgoing.len()];
-    let mut fans = 0;
-    for s in 0..outgoing.len() {
-        if seen[s] {
+    let local: HashMap<u32, usize> = outgoing.iter().enumerate().map(|(k, &h)| (h, k)).collect();
+    let mut parent: Vec<usize> = (0..outgoing.len()).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let mut fans = outgoing.len();
+    for (k, &h) in outgoing.iter().enumerate() {
+        if he_face[h as usize] == INVALID || he_prev[h as usize] == INVALID {
             continue;
         }
-        fans += 1;
-        // walk both ways through faces
-        let mut h = outgoing[s];
-        for _ in 0..outgoing.len() {
-            if let Some(k) = outgoing.iter().position(|&o| o == h) {
-                if seen[k] {
-                    break;
-                }
-                seen[k] = true;
-            }
-            if he_face[h as usize] == INVALID || he_prev[h as usize] == INVALID {
-                break;
-            }
-            h = he_prev[h as usize] ^ 1;
-        }
-        let mut h = outgoing[s];
-        for _ in 0..outgoing.len() {
-            let t = h ^ 1;
-            if he_face[t as usize] == INVALID {
-                break;
-            }
-            // clockwise: next(twin(h)); next of a face half-edge = the one whose prev is t
-            let Some(n) = he_prev.iter().position(|&p| p == t) else {
-                break;
-            };
-            h = n as u32;
-            if let Some(k) = outgoing.iter().position(|&o| o == h) {
-                if seen[k] {
-                    break;
-                }
-                seen[k] = true;
-            }
+        let Some(&j) = local.get(&(he_prev[h as usize] ^ 1)) else {
+            continue;
+        };
+        let (rk, rj) = (find(&mut parent, k), find(&mut parent, j));
+        if rk != rj {
+            parent[rk] = rj;
+            fans -= 1;
         }
     }
     fans

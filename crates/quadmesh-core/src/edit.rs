@@ -107,11 +107,12 @@ impl Mesh {
         if self.is_compact() {
             return Remap { vertex, edge, face };
         }
+        // A pointer to a missing or deleted half-edge (only in a mesh that
+        // breaks the invariants) becomes the sentinel instead of overflowing.
         let he_map = |h: u32| -> u32 {
-            if h == INVALID {
-                INVALID
-            } else {
-                edge[(h >> 1) as usize] * 2 + (h & 1)
+            match edge.get((h >> 1) as usize) {
+                Some(&e) if h != INVALID && e != INVALID => e * 2 + (h & 1),
+                _ => INVALID,
             }
         };
         let nv = self.live_vertices;
@@ -136,13 +137,14 @@ impl Mesh {
             for h in [2 * e, 2 * e + 1] {
                 he_next.push(he_map(self.he_next[h]));
                 he_prev.push(he_map(self.he_prev[h]));
-                he_vertex.push(vertex[self.he_vertex[h] as usize]);
+                he_vertex.push(
+                    vertex
+                        .get(self.he_vertex[h] as usize)
+                        .copied()
+                        .unwrap_or(INVALID),
+                );
                 let f = self.he_face[h];
-                he_face.push(if f == INVALID {
-                    INVALID
-                } else {
-                    face[f as usize]
-                });
+                he_face.push(face.get(f as usize).copied().unwrap_or(INVALID));
             }
         }
         let mut f_he = Vec::with_capacity(nf);
@@ -232,6 +234,10 @@ macro_rules! element_map {
                 $name(vec![value; mesh.$cap()])
             }
             /// Follow a compaction: keep live entries in their new order.
+            ///
+            /// # Panics
+            /// If the map has fewer slots than the mesh had before compacting
+            /// (call [`resize`](Self::resize) after adding elements).
             pub fn remap(&mut self, remap: &Remap) {
                 let map = &remap.$remap;
                 let mut out = Vec::with_capacity(map.len());

@@ -289,6 +289,19 @@ pub enum TopologyError {
         /// A face of that component.
         face: usize,
     },
+    /// The offsets of a hand-made [`PolygonSoup`](crate::PolygonSoup) do not
+    /// start at 0, decrease, or run past its corner list.
+    #[error("face {face}: the soup's face offsets are malformed")]
+    BadFaceOffsets {
+        /// The first face whose offsets are wrong.
+        face: usize,
+    },
+    /// More vertices than 32-bit ids can name.
+    #[error("{count} vertices are more than a mesh can index")]
+    TooManyVertices {
+        /// Number of vertices given.
+        count: usize,
+    },
     /// A vertex coordinate is NaN or infinite.
     #[error("vertex {vertex} has a non-finite coordinate")]
     NonFiniteCoordinate {

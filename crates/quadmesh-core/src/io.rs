@@ -3,9 +3,22 @@
 //! The OBJ reader is line-aware so every error names its line; it accepts
 //! `v`, `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn` corners, negative (relative)
 //! indices, comments, and ignores other statements (`vt`, `vn`, `o`, `g`,
-//! `s`, `usemtl`, ...). It keeps one vertex index space across groups (unlike
-//! tobj, which duplicates shared vertices per group; tobj serves as a test
-//! oracle instead).
+//! `s`, `usemtl`, ...).
+//!
+//! ## Why not tobj
+//! tobj (a dependency of the tests only) is used as an oracle, not as the
+//! reader, for two reasons: it reports no line numbers, so an error could not
+//! name the offending line; and it splits the file into one model per `o`/`g`
+//! group, each with its own vertex list, so vertices shared between groups
+//! are duplicated and the mesh falls apart into pieces along group borders.
+//! Our reader keeps one vertex index space for the whole file. The test
+//! `tests/tobj_oracle.rs` checks that both agree on face arities and corner
+//! positions for files without groups.
+//!
+//! OFF: the header may be `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF` (and the
+//! like), with the counts on the same line or the next; extra values after
+//! the three coordinates (colours, normals) and after a face's corners
+//! (colours) are ignored. `4OFF`, `nOFF` and `OFF BINARY` are refused.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -18,6 +31,8 @@ use crate::mesh::Mesh;
 
 /// Largest element count a file header may announce (guards allocation).
 const MAX_COUNT: u64 = 200_000_000;
+/// Largest corner count an OFF face line may announce.
+const MAX_FACE_CORNERS: u64 = 1 << 16;
 
 /// A mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -242,10 +257,22 @@ pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
     };
     let mut counts_tokens: Vec<&str> = Vec::new();
     let mut counts_line = hl;
-    if let Some(rest) = first.strip_prefix("OFF") {
-        counts_tokens.extend(rest.split_ascii_whitespace());
-    } else {
+    let keyword = first.split_ascii_whitespace().next().unwrap_or("");
+    let Some(prefix) = keyword.strip_suffix("OFF") else {
         return Err(header_err(Some(hl), "first line must start with `OFF`"));
+    };
+    if !matches!(
+        prefix,
+        "" | "C" | "N" | "CN" | "NC" | "ST" | "STC" | "STN" | "STCN" | "STNC"
+    ) {
+        return Err(header_err(
+            Some(hl),
+            "only 3-D text OFF (OFF, COFF, NOFF, STOFF, ...) is supported",
+        ));
+    }
+    counts_tokens.extend(first[keyword.len()..].split_ascii_whitespace());
+    if counts_tokens.first() == Some(&"BINARY") {
+        return Err(header_err(Some(hl), "binary OFF is not supported"));
     }
     if counts_tokens.is_empty() {
         let Some((l, c)) = lines.next() else {
@@ -315,8 +342,17 @@ pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
         let mut tok = text.split_ascii_whitespace();
         let n_tok = tok.next().unwrap_or("");
         let n: u64 = n_tok.parse().map_err(|_| bad_number(at, l, n_tok))?;
+        if n > MAX_FACE_CORNERS {
+            return Err(MeshError::Parse {
+                at: at.at_line(Some(l)),
+                kind: ParseError::CountTooLarge {
+                    what: "face corner",
+                    count: n,
+                },
+            });
+        }
         corners.clear();
-        for t in tok.by_ref().take(n.min(1 << 16) as usize) {
+        for t in tok.by_ref().take(n as usize) {
             let i: u64 = t.parse().map_err(|_| bad_number(at, l, t))?;
             corners.push(i.min(u32::MAX as u64 - 1) as u32);
         }
@@ -342,7 +378,8 @@ fn write_err(path: &Path) -> impl Fn(std::io::Error) -> MeshError + '_ {
     }
 }
 
-/// Write OBJ text (1-based indices, `%.17g`-exact coordinates) to a writer.
+/// Write OBJ text (1-based indices; coordinates in Rust's shortest
+/// round-trip form, so reading gives back the same bits) to a writer.
 pub fn write_obj<W: Write>(mesh: &Mesh, out: &mut W) -> std::io::Result<()> {
     let (order, faces) = export_order(mesh);
     writeln!(

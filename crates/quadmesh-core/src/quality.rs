@@ -1,7 +1,9 @@
 //! Geometric quality of a mesh: degeneracies that are topologically valid
 //! but that later stages (features, simplification) must know about.
 
-use crate::ids::{EdgeId, FaceId};
+use std::collections::HashMap;
+
+use crate::ids::{EdgeId, FaceId, VertexId};
 use crate::mesh::Mesh;
 
 /// Geometry figures of a mesh. Degenerate geometry is accepted by
@@ -12,9 +14,15 @@ pub struct QualityReport {
     pub zero_area_faces: Vec<FaceId>,
     /// Edges whose endpoints coincide (length below `1e-12` times the diagonal).
     pub zero_length_edges: Vec<EdgeId>,
+    /// Vertices that coincide with a vertex of lower id (closer than `1e-12`
+    /// times the diagonal), whether or not an edge joins them: each is paired
+    /// with the lowest such vertex.
+    pub coincident_vertices: Vec<[VertexId; 2]>,
     /// Smallest corner angle over all faces, in radians.
     pub min_corner_angle: f64,
-    /// Largest corner angle over all faces, in radians.
+    /// Largest corner angle over all faces, in radians (interior angle about
+    /// the face normal, so a reflex corner of a non-convex face counts as
+    /// more than pi).
     pub max_corner_angle: f64,
     /// Share of faces that are not convex (some corner turns the other way
     /// about the face normal).
@@ -29,8 +37,10 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
         .bounding_box()
         .map(|(lo, hi)| (hi - lo).length())
         .unwrap_or(0.0);
-    let eps_len = 1e-12 * diag.max(f64::MIN_POSITIVE);
-    let eps_area = eps_len * eps_len.max(1e-12 * diag);
+    // Relative thresholds; when every vertex coincides (diagonal 0) only
+    // exact zeros count.
+    let eps_len = 1e-12 * diag;
+    let eps_area = 1e-12 * diag * diag;
     let mut rep = QualityReport {
         diagonal: diag,
         min_corner_angle: f64::INFINITY,
@@ -43,10 +53,13 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
         corners.clear();
         corners.extend(mesh.face_vertices(f).map(|v| mesh.position(v)));
         let n = corners.len();
-        // Newell normal: robust for non-planar polygons.
+        // Newell normal (robust for non-planar polygons; twice the area
+        // vector), taken relative to the first corner so that far-away
+        // meshes keep their precision.
+        let origin = corners[0];
         let mut normal = glam::DVec3::ZERO;
         for i in 0..n {
-            let (a, b) = (corners[i], corners[(i + 1) % n]);
+            let (a, b) = (corners[i] - origin, corners[(i + 1) % n] - origin);
             normal += a.cross(b);
         }
         if normal.length() * 0.5 <= eps_area {
@@ -58,12 +71,17 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
             let a = corners[(i + n - 1) % n] - p;
             let b = corners[(i + 1) % n] - p;
             let (la, lb) = (a.length(), b.length());
+            let reflex = b.cross(a).dot(normal) < 0.0;
             if la > 0.0 && lb > 0.0 {
-                let ang = (a.dot(b) / (la * lb)).clamp(-1.0, 1.0).acos();
+                // Interior angle: a reflex corner measures more than pi.
+                let mut ang = (a.dot(b) / (la * lb)).clamp(-1.0, 1.0).acos();
+                if reflex {
+                    ang = std::f64::consts::TAU - ang;
+                }
                 rep.min_corner_angle = rep.min_corner_angle.min(ang);
                 rep.max_corner_angle = rep.max_corner_angle.max(ang);
             }
-            if b.cross(a).dot(normal) < 0.0 {
+            if reflex {
                 convex = false;
             }
         }
@@ -77,6 +95,7 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
             rep.zero_length_edges.push(e);
         }
     }
+    rep.coincident_vertices = coincident_vertices(mesh, eps_len);
     if !rep.min_corner_angle.is_finite() {
         rep.min_corner_angle = 0.0;
     }
@@ -86,4 +105,47 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
         non_convex as f64 / mesh.num_faces() as f64
     };
     rep
+}
+
+/// Pairs `[first, v]` of vertices closer than `eps` (`first` the lowest such
+/// id), found through a hash grid of cell size `eps`: linear time, since few
+/// points more than `eps` apart fit in one cell.
+fn coincident_vertices(mesh: &Mesh, eps: f64) -> Vec<[VertexId; 2]> {
+    let Some((lo, _)) = mesh.bounding_box() else {
+        return Vec::new();
+    };
+    let cell_size = if eps > 0.0 { eps } else { 1.0 };
+    // `as i64` saturates, so even non-finite positions cannot panic here.
+    let cell = |v: VertexId| ((mesh.position(v) - lo) / cell_size).floor().as_i64vec3();
+    let mut grid: HashMap<glam::I64Vec3, Vec<VertexId>> = HashMap::new();
+    let mut out = Vec::new();
+    for v in mesh.vertices() {
+        let c = cell(v);
+        let p = mesh.position(v);
+        let mut first: Option<VertexId> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = c.saturating_add(glam::I64Vec3::new(dx, dy, dz));
+                    let Some(list) = grid.get(&key) else {
+                        continue;
+                    };
+                    // Lists hold ids in increasing order: the first match
+                    // is the cell's lowest.
+                    if let Some(&u) = list
+                        .iter()
+                        .find(|&&u| (mesh.position(u) - p).length() <= eps)
+                        && first.is_none_or(|w| u < w)
+                    {
+                        first = Some(u);
+                    }
+                }
+            }
+        }
+        if let Some(u) = first {
+            out.push([u, v]);
+        }
+        grid.entry(c).or_default().push(v);
+    }
+    out
 }
