@@ -155,8 +155,10 @@ fn parse_f64(at: &Source, line: usize, token: &str) -> Result<f64, MeshError> {
         .map_err(|_| bad_number(at, line, token))
 }
 
-/// Parse OBJ text. `at` names the file for errors.
+/// Parse OBJ text. `at` names the file for errors. A leading byte-order
+/// mark is skipped.
 pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut soup = PolygonSoup::new();
     let mut corners: Vec<u32> = Vec::with_capacity(8);
     for (i, raw_line) in text.lines().enumerate() {
@@ -238,7 +240,9 @@ pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
 }
 
 /// Parse OFF text (header `OFF`, counts line, vertices, faces `n i0 .. in-1`).
+/// A leading byte-order mark is skipped.
 pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     // Tokens with their line numbers, comments removed.
     let mut lines = text.lines().enumerate().filter_map(|(i, l)| {
         let l = match l.find('#') {
