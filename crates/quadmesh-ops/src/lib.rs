@@ -1,1 +1,37 @@
-//! quadmesh-ops
+//! # quadmesh-ops: exact, checked quad mesh operators
+//!
+//! The local operators of "Practical Quad Mesh Simplification" (Tarini et
+//! al. 2010) on [`quadmesh_core::Mesh`], and what is built on them:
+//!
+//! - [`ops`]: [`edge_rotate`], [`vertex_rotate`], [`diagonal_collapse`],
+//!   [`edge_collapse`], [`doublet_remove`]. Each checks every precondition
+//!   before it edits (a refusal returns an [`OpError`] and leaves the mesh
+//!   exactly as it was), keeps every invariant of
+//!   [`Mesh::check_invariants`](quadmesh_core::Mesh::check_invariants), and
+//!   writes what it did into an [`OpRecord`] (removed and re-used elements,
+//!   edge provenance). Singlets are not representable; operators refuse to
+//!   create one (see [`ops`]).
+//! - [`clean`](clean()): doublet removal to a fixed point.
+//! - [`pool`]: [`pool_mesh`], the MeshPool entry point (paper Algorithm 1
+//!   with static priorities and a union-find of edge groups).
+//! - [`simplify`](mod@simplify): priority-driven simplification with a stamped binary
+//!   heap, for data preparation.
+
+pub mod clean;
+pub mod ops;
+pub mod pool;
+pub mod quadrangulate;
+pub mod record;
+pub mod simplify;
+
+pub use clean::{CleanCounts, CleanScratch, clean, clean_around};
+pub use ops::{
+    OpError, Pivot, Placement, RotateDir, diagonal_collapse, doublet_remove, edge_collapse,
+    edge_rotate, vertex_rotate,
+};
+pub use pool::{PoolError, PoolOutcome, PoolScratch, pool_mesh};
+pub use record::{OpKind, OpRecord};
+pub use simplify::{
+    ExternalPriority, GeometricPriority, Priority, SimplifyError, SimplifyOptions, SimplifyOutcome,
+    SimplifyStatus, simplify,
+};

@@ -1,0 +1,241 @@
+//! MeshPool's mesh half: collapse the cheapest edges until a target edge
+//! count, tracking which input edges each output edge stands for.
+//!
+//! # Algorithm (paper Algorithm 1)
+//! 1. A min-heap of all edges keyed by `priority[e]` (the squared L2 norm of
+//!    the edge's feature row) is built once in O(E) and never re-keyed: like
+//!    the reference, priorities are not recomputed after merges. Ties break
+//!    by edge index, so results are deterministic.
+//! 2. Doublets are cleaned first (worklist over all vertices).
+//! 3. Pop the cheapest edge; skip it if removed or on the boundary; collapse
+//!    it with [`edge_collapse`](crate::edge_collapse) around its
+//!    lower-valence endpoint (the other endpoint if that one refuses; skip the
+//!    edge if both refuse), merged vertex at the midpoint; then clean the
+//!    doublets the collapse created (worklist seeded with the touched
+//!    vertices only). Algorithm 1's "clean before the collapse" is then a
+//!    no-op: the mesh is clean after every step.
+//! 4. Stop when `edges <= target`, or at `target + 1` (every collapse and
+//!    every doublet removal removes exactly 2 edges, so from `target + 1`
+//!    any further step would undershoot), or when the heap is empty
+//!    (`target_reached = false`). Cleaning is gated the same way, so the
+//!    output never has fewer than `target` edges (a doublet may remain when
+//!    removing it would undershoot). Boundary-heavy and tiny meshes simply
+//!    return what they reached; nothing panics.
+//!
+//! # Groups
+//! A union-find over input edge slots records every merge of the operator
+//! records: diagonal collapse of `(v1, x, v2, y)` merges `(v2, x)` into
+//! `(v1, x)` and `(v2, y)` into `(v1, y)`; doublet removal merges `(v, a)`
+//! into `(a, b)` and `(v, c)` into `(c, d)`; a rotation keeps each edge in
+//! its slot (a rotated edge stands for the edge whose slot it re-uses). On
+//! return the mesh is compacted and `group_of[i]` is the index, in the
+//! compacted mesh, of the edge that input edge `i` was merged into: a
+//! partition of the input edges onto `0..edges_out` (every output edge
+//! stands at least for itself).
+//!
+//! # Cost
+//! No allocation per collapse once the scratch is warm: the heap, the
+//! union-find and the worklist live in [`PoolScratch`], the neighbourhood
+//! buffers in its [`OpRecord`]. Each collapse is O(valence²) for the link
+//! checks. Per call, [`Mesh::compact`] and `group_of` allocate.
+//!
+//! # Parallel pooling (design note, not implemented)
+//! Two collapses interact only through the elements their checks read and
+//! their edits write: the rotation star of the pivot `u` (its quads and
+//! their corners), the one-ring of `v` (link condition) and the faces around
+//! `v`, plus the doublet cleaning that follows at the touched corners. So a
+//! collapse of `(u, v)` is confined to the 2-ring of `u` and `v`. A parallel
+//! pooling pass would take the next `B` heap entries in order, greedily
+//! select those whose 2-ring vertex sets are disjoint from every earlier
+//! selected one (a mark array, as in parallel Luby-style independent sets),
+//! run their checks and edits in parallel (disjoint neighbourhoods write
+//! disjoint slots, so this is data-race free with a per-thread record), and
+//! leave the skipped ones for the next round. Priority order is then only
+//! respected within each batch, a documented relaxation; the target test
+//! must count removals per batch so as not to undershoot (take at most
+//! `(edges - target) / 2` collapses per batch, before cleaning). For 2k-edge
+//! meshes the serial pass is already well under a millisecond, so
+//! parallelism across the meshes of a batch (one rayon task per mesh) is the
+//! better first step.
+
+use quadmesh_core::{Mesh, VertexId};
+
+use crate::clean::run_worklist;
+use crate::ops::{check_edge_collapse, do_edge_collapse};
+use crate::record::OpRecord;
+
+/// Reusable buffers for [`pool_mesh`] (heap, union-find, worklist, record).
+#[derive(Clone, Debug, Default)]
+pub struct PoolScratch {
+    heap: Vec<u64>,
+    parent: Vec<u32>,
+    work: Vec<VertexId>,
+    rec: OpRecord,
+}
+
+impl PoolScratch {
+    /// Empty buffers (they grow to the largest mesh pooled).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// The result of [`pool_mesh`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PoolOutcome {
+    /// For each input edge `i`, the output edge (index in the compacted
+    /// mesh) its features are averaged into.
+    pub group_of: Vec<u32>,
+    /// Number of edges of the pooled (compacted) mesh.
+    pub edges_out: usize,
+    /// `edges_out <= target + 1` (see the module docs for why `target + 1`).
+    pub target_reached: bool,
+}
+
+/// Why [`pool_mesh`] refused (the mesh is unchanged).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PoolError {
+    /// The mesh has deleted slots; call [`Mesh::compact`] first.
+    #[error("mesh is not compact ({edge_slots} edge slots for {edges} live edges)")]
+    NotCompact {
+        /// Live edges.
+        edges: usize,
+        /// Edge slots.
+        edge_slots: usize,
+    },
+    /// `priority` does not have one entry per edge.
+    #[error("priority has {found} entries for {expected} edges")]
+    PriorityLength {
+        /// Number of edges.
+        expected: usize,
+        /// Length of the priority slice.
+        found: usize,
+    },
+}
+
+/// Order-preserving map of an `f32` to `u32` (IEEE total order: NaN last).
+#[inline]
+fn ordered_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b & 0x8000_0000 != 0 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
+}
+
+#[inline]
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let p = parent[i as usize];
+        parent[i as usize] = parent[p as usize];
+        i = p;
+    }
+    i
+}
+
+/// Pool `mesh` down to `target_edges` edges, cheapest `priority` first
+/// (see the module docs for the algorithm, the stopping rule and the merge
+/// rules). On return the mesh is compacted.
+///
+/// # Errors
+/// [`PoolError::NotCompact`], [`PoolError::PriorityLength`]; the mesh is
+/// untouched then.
+pub fn pool_mesh(
+    mesh: &mut Mesh,
+    priority: &[f32],
+    target_edges: usize,
+    scratch: &mut PoolScratch,
+) -> Result<PoolOutcome, PoolError> {
+    if !mesh.is_compact() {
+        return Err(PoolError::NotCompact {
+            edges: mesh.num_edges(),
+            edge_slots: mesh.edge_capacity(),
+        });
+    }
+    let n = mesh.num_edges();
+    if priority.len() != n {
+        return Err(PoolError::PriorityLength {
+            expected: n,
+            found: priority.len(),
+        });
+    }
+    let PoolScratch {
+        heap,
+        parent,
+        work,
+        rec,
+    } = scratch;
+    parent.clear();
+    parent.extend(0..n as u32);
+    let allow = move |m: &Mesh| m.num_edges() >= target_edges + 2;
+
+    if n > target_edges {
+        // initial cleaning
+        work.clear();
+        work.extend(mesh.vertices());
+        run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+
+        // max-heap of inverted keys = min-heap of (priority, index)
+        let mut v = std::mem::take(heap);
+        v.clear();
+        v.extend(
+            priority
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| !((u64::from(ordered_bits(p)) << 32) | i as u64)),
+        );
+        let mut h = std::collections::BinaryHeap::from(v);
+        while allow(mesh) {
+            let Some(key) = h.pop() else { break };
+            let idx = (!key & 0xFFFF_FFFF) as usize;
+            let Some(e) = mesh.edge(idx) else { continue };
+            if mesh.is_boundary_edge(e) {
+                continue;
+            }
+            let [s, t] = mesh.edge_vertices(e);
+            let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
+                (s, t)
+            } else {
+                (t, s)
+            };
+            let u = if check_edge_collapse(mesh, e, first, &mut rec.ring_a).is_ok() {
+                first
+            } else if check_edge_collapse(mesh, e, second, &mut rec.ring_a).is_ok() {
+                second
+            } else {
+                continue;
+            };
+            let v = if u == s { t } else { s };
+            let pos = (mesh.position(u) + mesh.position(v)) * 0.5;
+            rec.begin();
+            do_edge_collapse(mesh, u, v, pos, rec);
+            merge(parent, rec);
+            work.clear();
+            work.extend_from_slice(&rec.touched);
+            run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+        }
+        *heap = h.into_vec();
+    }
+
+    let edges_out = mesh.num_edges();
+    let remap = mesh.compact();
+    let new_index = remap.edge_indices();
+    let mut group_of = Vec::with_capacity(n);
+    for i in 0..n as u32 {
+        let root = find(parent, i);
+        group_of.push(new_index[root as usize]);
+    }
+    Ok(PoolOutcome {
+        group_of,
+        edges_out,
+        target_reached: edges_out <= target_edges + 1,
+    })
+}
+
+#[inline]
+fn merge(parent: &mut [u32], rec: &OpRecord) {
+    for &(removed, survivor) in rec.merges() {
+        parent[removed.index()] = survivor.index() as u32;
+    }
+}

@@ -1,0 +1,545 @@
+//! Priority-driven quad mesh simplification (paper Algorithm 1 with updated
+//! priorities), for data preparation.
+//!
+//! Candidates are edge collapses (one per interior edge) and diagonal
+//! collapses (one per quad: its cheaper diagonal), costed by a [`Priority`].
+//! They live in a binary min-heap; each element has a stamp, bumped whenever
+//! its cost is recomputed, and heap entries whose stamp is old are skipped
+//! when popped (vcglib's scheme). After each operation the doublets it
+//! created are cleaned, and the costs of every face around the merged vertex
+//! (and of those faces' edges) are recomputed and pushed again.
+//!
+//! A candidate that fails its checks is dropped until its neighbourhood is
+//! touched again; when the heap runs dry before the target, all candidates
+//! are pushed once more (a *round*), and the run ends when a round makes no
+//! progress. Memory is linear in the mesh size: the heap is pruned of stale
+//! entries whenever it grows past four entries per element.
+//!
+//! Boundary edges are never collapsed. Collapses that move a boundary vertex
+//! are placed at the boundary vertex (the boundary shape is kept); others at
+//! the midpoint.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use quadmesh_core::{DVec3, EdgeId, FaceId, Mesh, Remap, VertexId, Violation};
+
+use crate::clean::run_worklist;
+use crate::ops::{Placement, check_edge_collapse, do_edge_collapse};
+use crate::record::OpRecord;
+
+/// Costs of the candidate operations (lower goes first; `None`: never).
+pub trait Priority {
+    /// Cost of collapsing interior edge `e`.
+    fn edge_cost(&mut self, mesh: &Mesh, e: EdgeId) -> Option<f64>;
+    /// Cost of collapsing quad `f` along the diagonal `(a, b)`.
+    fn diagonal_cost(&mut self, mesh: &Mesh, f: FaceId, a: VertexId, b: VertexId) -> Option<f64> {
+        let _ = (mesh, f, a, b);
+        None
+    }
+}
+
+/// Tarini-style geometric priority: short edges and thin quads first.
+///
+/// Edge collapse costs the edge length; the diagonal collapse of a quad
+/// costs `|d| * (|d| / |d'|) * diagonal_factor` for diagonal `d` and the
+/// other diagonal `d'`, so a quad that is thin across `d` (a flat rhombus)
+/// goes before a square of the same size. Both are lengths, so the two kinds
+/// compete on one scale.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct GeometricPriority {
+    /// Weight of diagonal collapses against edge collapses.
+    pub diagonal_factor: f64,
+}
+
+impl Default for GeometricPriority {
+    fn default() -> Self {
+        Self {
+            diagonal_factor: 1.0,
+        }
+    }
+}
+
+impl Priority for GeometricPriority {
+    fn edge_cost(&mut self, mesh: &Mesh, e: EdgeId) -> Option<f64> {
+        let [a, b] = mesh.edge_vertices(e);
+        Some(mesh.position(a).distance(mesh.position(b)))
+    }
+    fn diagonal_cost(&mut self, mesh: &Mesh, f: FaceId, a: VertexId, b: VertexId) -> Option<f64> {
+        let c = mesh.quad_vertices(f)?;
+        let i = c.iter().position(|&x| x == a)?;
+        let (p, q) = (c[(i + 1) % 4], c[(i + 3) % 4]);
+        let d = mesh.position(a).distance(mesh.position(b));
+        let other = mesh.position(p).distance(mesh.position(q));
+        if other <= 0.0 {
+            return Some(f64::INFINITY);
+        }
+        Some(d * (d / other) * self.diagonal_factor)
+    }
+}
+
+/// An externally supplied per-edge cost (pooling-style: e.g. feature norms),
+/// indexed by edge slot; edges past the end are never collapsed. No
+/// diagonal collapses.
+#[derive(Copy, Clone, Debug)]
+pub struct ExternalPriority<'a> {
+    /// Cost of each edge slot.
+    pub edge_costs: &'a [f32],
+}
+
+impl Priority for ExternalPriority<'_> {
+    fn edge_cost(&mut self, _mesh: &Mesh, e: EdgeId) -> Option<f64> {
+        self.edge_costs.get(e.index()).map(|&c| f64::from(c))
+    }
+}
+
+/// Options of [`simplify`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct SimplifyOptions {
+    /// Consider edge collapses.
+    pub edge_collapses: bool,
+    /// Consider diagonal collapses.
+    pub diagonal_collapses: bool,
+    /// Compact the mesh at the end (the outcome then carries the [`Remap`]).
+    pub compact: bool,
+    /// After every step, check the mesh invariants and recompute every
+    /// current heap key (slow: for tests).
+    pub verify: bool,
+}
+
+impl Default for SimplifyOptions {
+    fn default() -> Self {
+        Self {
+            edge_collapses: true,
+            diagonal_collapses: true,
+            compact: true,
+            verify: false,
+        }
+    }
+}
+
+/// Where a [`simplify`] run stopped.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum SimplifyStatus {
+    /// `edges <= target` (exactly the target unless the input was already smaller).
+    AtTarget,
+    /// `edges == target + 1`: every operation removes 2 edges, so this is
+    /// the closest count above the target.
+    OneAbove,
+    /// No valid operation is left above the target.
+    TargetNotReached {
+        /// The edge count reached.
+        edges: usize,
+    },
+}
+
+/// What [`simplify`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimplifyOutcome {
+    /// Edge count at the end.
+    pub edges: usize,
+    /// Where it stopped.
+    pub status: SimplifyStatus,
+    /// Edge collapses performed.
+    pub edge_collapses: usize,
+    /// Diagonal collapses performed.
+    pub diagonal_collapses: usize,
+    /// Doublets removed by cleaning.
+    pub doublets_removed: usize,
+    /// Old-to-new maps when [`SimplifyOptions::compact`] was set.
+    pub remap: Option<Remap>,
+}
+
+/// Why [`simplify`] failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimplifyError {
+    /// The input mesh breaks an invariant (it is untouched).
+    #[error("input mesh is invalid: {0}")]
+    InvalidInput(Violation),
+    /// [`SimplifyOptions::verify`]: an invariant broke after a step.
+    #[error("invariant broken after step {step}: {violation}")]
+    Verify {
+        /// Step number (operations performed so far).
+        step: usize,
+        /// The violation.
+        violation: Violation,
+    },
+    /// [`SimplifyOptions::verify`]: a current heap key differs from a fresh recomputation.
+    #[error("stale heap key after step {step} for edge {edge:?} / face {face:?}")]
+    StaleKey {
+        /// Step number.
+        step: usize,
+        /// The edge, for an edge key.
+        edge: Option<EdgeId>,
+        /// The face, for a face key.
+        face: Option<FaceId>,
+    },
+}
+
+#[derive(Copy, Clone, Debug)]
+struct Entry {
+    cost: f64,
+    id: u32,
+    /// 0: edge; 1, 2: face diagonal through corner 0 / corner 1
+    tag: u8,
+    stamp: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // reversed: BinaryHeap is a max-heap, we pop the cheapest
+        other
+            .cost
+            .total_cmp(&self.cost)
+            .then_with(|| other.tag.cmp(&self.tag))
+            .then_with(|| other.id.cmp(&self.id))
+    }
+}
+
+struct State<'p, P: Priority> {
+    prio: &'p mut P,
+    opts: SimplifyOptions,
+    heap: BinaryHeap<Entry>,
+    edge_stamp: Vec<u32>,
+    face_stamp: Vec<u32>,
+    /// key of the current entry (NaN: none)
+    edge_key: Vec<f64>,
+    face_key: Vec<(f64, u8)>,
+    edge_seen: Vec<u32>,
+    face_seen: Vec<u32>,
+    epoch: u32,
+}
+
+impl<P: Priority> State<'_, P> {
+    fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
+        let i = e.index();
+        self.edge_stamp[i] = self.edge_stamp[i].wrapping_add(1);
+        let cost = if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
+            self.prio.edge_cost(mesh, e)
+        } else {
+            None
+        };
+        self.edge_key[i] = cost.unwrap_or(f64::NAN);
+        if let Some(cost) = cost {
+            self.heap.push(Entry {
+                cost,
+                id: i as u32,
+                tag: 0,
+                stamp: self.edge_stamp[i],
+            });
+        }
+    }
+
+    fn face_cost(&mut self, mesh: &Mesh, f: FaceId) -> Option<(f64, u8)> {
+        if !self.opts.diagonal_collapses {
+            return None;
+        }
+        let c = mesh.quad_vertices(f)?;
+        let c0 = self.prio.diagonal_cost(mesh, f, c[0], c[2]);
+        let c1 = self.prio.diagonal_cost(mesh, f, c[1], c[3]);
+        match (c0, c1) {
+            (Some(a), Some(b)) => Some(if b.total_cmp(&a) == Ordering::Less {
+                (b, 2)
+            } else {
+                (a, 1)
+            }),
+            (Some(a), None) => Some((a, 1)),
+            (None, Some(b)) => Some((b, 2)),
+            (None, None) => None,
+        }
+    }
+
+    fn push_face(&mut self, mesh: &Mesh, f: FaceId) {
+        let i = f.index();
+        self.face_stamp[i] = self.face_stamp[i].wrapping_add(1);
+        let cost = self.face_cost(mesh, f);
+        self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
+        if let Some((cost, tag)) = cost {
+            self.heap.push(Entry {
+                cost,
+                id: i as u32,
+                tag,
+                stamp: self.face_stamp[i],
+            });
+        }
+    }
+
+    fn push_all(&mut self, mesh: &Mesh) {
+        self.heap.clear();
+        let edges: Vec<EdgeId> = mesh.edges().collect();
+        for e in edges {
+            self.push_edge(mesh, e);
+        }
+        let faces: Vec<FaceId> = mesh.faces().collect();
+        for f in faces {
+            self.push_face(mesh, f);
+        }
+    }
+
+    /// Recompute the faces around `v` and their edges (once per epoch each).
+    fn touch_vertex(&mut self, mesh: &Mesh, v: VertexId) {
+        if mesh.is_vertex_deleted(v) {
+            return;
+        }
+        let Some(start) = mesh.vertex_halfedge(v) else {
+            return;
+        };
+        let mut h = start;
+        let mut guard = mesh.halfedge_capacity();
+        loop {
+            let e = h.edge();
+            if self.edge_seen[e.index()] != self.epoch {
+                self.edge_seen[e.index()] = self.epoch;
+                self.push_edge(mesh, e);
+            }
+            if let Some(f) = mesh.face_of(h)
+                && self.face_seen[f.index()] != self.epoch
+            {
+                self.face_seen[f.index()] = self.epoch;
+                self.push_face(mesh, f);
+                let mut g = mesh.next(h);
+                for _ in 0..3 {
+                    let e = g.edge();
+                    if self.edge_seen[e.index()] != self.epoch {
+                        self.edge_seen[e.index()] = self.epoch;
+                        self.push_edge(mesh, e);
+                    }
+                    g = mesh.next(g);
+                }
+            }
+            h = mesh.ccw_rotated(h);
+            guard -= 1;
+            if h == start || guard == 0 {
+                break;
+            }
+        }
+    }
+
+    fn prune(&mut self, mesh: &Mesh) {
+        let (es, fs) = (&self.edge_stamp, &self.face_stamp);
+        self.heap.retain(|x| {
+            if x.tag == 0 {
+                mesh.edge(x.id as usize).is_some() && es[x.id as usize] == x.stamp
+            } else {
+                mesh.face(x.id as usize).is_some() && fs[x.id as usize] == x.stamp
+            }
+        });
+    }
+
+    fn verify_keys(&mut self, mesh: &Mesh, step: usize) -> Result<(), SimplifyError> {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let edges: Vec<EdgeId> = mesh.edges().collect();
+        for e in edges {
+            let fresh = if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
+                self.prio.edge_cost(mesh, e)
+            } else {
+                None
+            }
+            .unwrap_or(f64::NAN);
+            if !same(fresh, self.edge_key[e.index()]) {
+                return Err(SimplifyError::StaleKey {
+                    step,
+                    edge: Some(e),
+                    face: None,
+                });
+            }
+        }
+        let faces: Vec<FaceId> = mesh.faces().collect();
+        for f in faces {
+            let fresh = self.face_cost(mesh, f).unwrap_or((f64::NAN, 0));
+            let key = self.face_key[f.index()];
+            if !same(fresh.0, key.0) || fresh.1 != key.1 {
+                return Err(SimplifyError::StaleKey {
+                    step,
+                    edge: None,
+                    face: Some(f),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Placement keeping the boundary: a boundary vertex does not move.
+fn boundary_placement(mesh: &Mesh, keep: VertexId, other: VertexId) -> DVec3 {
+    let bk = mesh.is_boundary_vertex(keep);
+    let bo = mesh.is_boundary_vertex(other);
+    match (bk, bo) {
+        (true, false) => Placement::Keep,
+        (false, true) => Placement::Other,
+        _ => Placement::Midpoint,
+    }
+    .resolve(mesh, keep, other)
+}
+
+/// Simplify `mesh` to `target_edges` edges by cheapest-first edge and
+/// diagonal collapses with cleaning (see the module docs).
+///
+/// Stops at the target, or one above it ([`SimplifyStatus::OneAbove`]), or
+/// where no valid operation is left ([`SimplifyStatus::TargetNotReached`]);
+/// the mesh is valid in every case and never has fewer than `target_edges`
+/// edges unless it started with fewer.
+///
+/// # Errors
+/// [`SimplifyError::InvalidInput`] before anything is changed; with
+/// [`SimplifyOptions::verify`], [`SimplifyError::Verify`] and
+/// [`SimplifyError::StaleKey`].
+pub fn simplify(
+    mesh: &mut Mesh,
+    priority: &mut impl Priority,
+    target_edges: usize,
+    opts: &SimplifyOptions,
+) -> Result<SimplifyOutcome, SimplifyError> {
+    mesh.check_invariants()
+        .map_err(SimplifyError::InvalidInput)?;
+    let mut st = State {
+        prio: priority,
+        opts: *opts,
+        heap: BinaryHeap::new(),
+        edge_stamp: vec![0; mesh.edge_capacity()],
+        face_stamp: vec![0; mesh.face_capacity()],
+        edge_key: vec![f64::NAN; mesh.edge_capacity()],
+        face_key: vec![(f64::NAN, 0); mesh.face_capacity()],
+        edge_seen: vec![0; mesh.edge_capacity()],
+        face_seen: vec![0; mesh.face_capacity()],
+        epoch: 0,
+    };
+    let allow = move |m: &Mesh| m.num_edges() >= target_edges + 2;
+    let mut rec = OpRecord::new();
+    let mut clean_rec = OpRecord::new();
+    let mut work: Vec<VertexId> = Vec::new();
+    let mut touched: Vec<VertexId> = Vec::new();
+    let (mut n_edge, mut n_diag, mut n_doublet) = (0usize, 0usize, 0usize);
+
+    work.extend(mesh.vertices());
+    n_doublet += run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, _| {});
+    st.push_all(mesh);
+    let mut progress_since_round = 0usize;
+    let mut rounds = 0usize;
+    let mut step = 0usize;
+    if opts.verify {
+        st.verify_keys(mesh, step)?;
+    }
+    while allow(mesh) {
+        let Some(top) = st.heap.pop() else {
+            if progress_since_round == 0 || rounds >= 64 {
+                break;
+            }
+            rounds += 1;
+            progress_since_round = 0;
+            st.push_all(mesh);
+            continue;
+        };
+        // stale?
+        let ok = if top.tag == 0 {
+            let Some(e) = mesh.edge(top.id as usize) else {
+                continue;
+            };
+            if st.edge_stamp[e.index()] != top.stamp {
+                continue;
+            }
+            try_edge(mesh, e, &mut rec)
+        } else {
+            let Some(f) = mesh.face(top.id as usize) else {
+                continue;
+            };
+            if st.face_stamp[f.index()] != top.stamp {
+                continue;
+            }
+            try_diagonal(mesh, f, top.tag, &mut rec)
+        };
+        if !ok {
+            continue;
+        }
+        if top.tag == 0 {
+            n_edge += 1;
+        } else {
+            n_diag += 1;
+        }
+        step += 1;
+        progress_since_round += 1;
+        touched.clear();
+        touched.extend(rec.kept_vertex());
+        work.clear();
+        work.extend_from_slice(rec.touched_vertices());
+        n_doublet += run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, r| {
+            touched.extend_from_slice(r.touched_vertices());
+        });
+        st.epoch = st.epoch.wrapping_add(1);
+        for &v in &touched {
+            st.touch_vertex(mesh, v);
+        }
+        if st.heap.len() > 4 * (mesh.num_edges() + mesh.num_faces()) + 64 {
+            st.prune(mesh);
+        }
+        if opts.verify {
+            mesh.check_invariants()
+                .map_err(|violation| SimplifyError::Verify { step, violation })?;
+            st.verify_keys(mesh, step)?;
+        }
+    }
+    let edges = mesh.num_edges();
+    let status = if edges <= target_edges {
+        SimplifyStatus::AtTarget
+    } else if edges == target_edges + 1 {
+        SimplifyStatus::OneAbove
+    } else {
+        SimplifyStatus::TargetNotReached { edges }
+    };
+    let remap = opts.compact.then(|| mesh.compact());
+    Ok(SimplifyOutcome {
+        edges,
+        status,
+        edge_collapses: n_edge,
+        diagonal_collapses: n_diag,
+        doublets_removed: n_doublet,
+        remap,
+    })
+}
+
+fn try_edge(mesh: &mut Mesh, e: EdgeId, rec: &mut OpRecord) -> bool {
+    if mesh.is_boundary_edge(e) {
+        return false;
+    }
+    let [s, t] = mesh.edge_vertices(e);
+    let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
+        (s, t)
+    } else {
+        (t, s)
+    };
+    let u = if check_edge_collapse(mesh, e, first, &mut rec.ring_a).is_ok() {
+        first
+    } else if check_edge_collapse(mesh, e, second, &mut rec.ring_a).is_ok() {
+        second
+    } else {
+        return false;
+    };
+    let v = if u == s { t } else { s };
+    let pos = boundary_placement(mesh, u, v);
+    rec.begin();
+    do_edge_collapse(mesh, u, v, pos, rec);
+    true
+}
+
+fn try_diagonal(mesh: &mut Mesh, f: FaceId, tag: u8, rec: &mut OpRecord) -> bool {
+    let Some(c) = mesh.quad_vertices(f) else {
+        return false;
+    };
+    let (a, b) = if tag == 1 { (c[0], c[2]) } else { (c[1], c[3]) };
+    // keep the boundary corner (its position too)
+    let keep = if mesh.is_boundary_vertex(b) { b } else { a };
+    let other = if keep == a { b } else { a };
+    let pos = boundary_placement(mesh, keep, other);
+    crate::ops::diagonal_collapse(mesh, f, keep, Placement::At(pos), rec).is_ok()
+}
