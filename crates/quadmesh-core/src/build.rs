@@ -59,6 +59,10 @@ impl PolygonSoup {
         self.offsets.len().saturating_sub(1)
     }
     /// Corners of face `i`.
+    ///
+    /// # Panics
+    /// If `i >= num_faces()` or the offsets are malformed (a hand-made soup;
+    /// [`Mesh::from_soup`] checks them first and refuses instead).
     pub fn face(&self, i: usize) -> &[u32] {
         &self.corners[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
@@ -75,6 +79,9 @@ impl PolygonSoup {
         }
     }
     /// Reverse the corner order of face `i`.
+    ///
+    /// # Panics
+    /// As [`PolygonSoup::face`].
     pub fn flip_face(&mut self, i: usize) {
         let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
         self.corners[a..b].reverse();

@@ -67,6 +67,37 @@ proptest! {
     }
 
     #[test]
+    fn orient_repairs_random_flips(
+        spec in arb_quad_mesh(),
+        flips in proptest::collection::vec(any::<bool>(), 1..64),
+    ) {
+        let m = spec.mesh();
+        // Orientation repair keeps the first face of each component as it
+        // is: leave those alone, flip any others.
+        let (comp, n) = m.components();
+        let mut seed_seen = vec![false; n];
+        let mut soup = PolygonSoup::from_faces(spec.positions.clone(), &spec.quads);
+        let mut flipped = 0;
+        for (i, q) in spec.quads.iter().enumerate() {
+            let c = comp[m.vertex(q[0] as usize).expect("live").index()] as usize;
+            let seed = !seed_seen[c];
+            seed_seen[c] = true;
+            if !seed && flips[i % flips.len()] {
+                soup.flip_face(i);
+                flipped += 1;
+            }
+        }
+        let opts = quadmesh_core::BuildOptions { require_quads: true, orient: true };
+        let (r, report) = Mesh::from_soup(&soup, &opts).expect("orientable");
+        prop_assert_eq!(r.check_invariants(), Ok(()));
+        prop_assert_eq!(report.faces_flipped, flipped);
+        prop_assert_eq!(&r, &m);
+        // Without repair, any flip is refused.
+        let plain = Mesh::from_soup(&soup, &Default::default());
+        prop_assert_eq!(plain.is_ok(), flipped == 0);
+    }
+
+    #[test]
     fn arbitrary_faces_never_panic(
         nv in 0usize..12,
         faces in proptest::collection::vec(proptest::collection::vec(0u32..14, 0..6), 0..12),
