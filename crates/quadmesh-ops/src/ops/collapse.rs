@@ -203,12 +203,17 @@ pub(crate) fn do_diagonal_collapse(
 /// ([`Placement::Keep`] is `u`'s position, [`Placement::Other`] is `v`'s).
 ///
 /// ```text
-///   d0------v------d1                d0------v------d1         d0--------d1
-///   |       |       |                |     /   \     |          \       /
-///   |       e       |   rotate u     |   /       \   |  collapse  \     /
-///   n-------u-------m   ------->     n  u   (e is a  m  ------->   n---u'---m
-///   |       |       |                |   \  diag.) / |             ...
+///   d0----v----d1         d0----v----d1         d0--------d1
+///   |     |     |         |   / : \   |         | \      / |
+///   |     e     |  rotate | /   e   \ | collapse|   \  /   |
+///   n-----u-----m  ---->  n     u     m  ---->  n    u'    m
+///   |     |     |  around | \       / |  u, v   |   /  \   |
+///   d3----w----d2    u    d3----w----d2         d3--w-----d2
 /// ```
+/// After the rotation `u` is joined to the old diagonal corners and `e`
+/// is the diagonal `(u, v)` of quad `(u, d0, v, d1)`; the collapse merges
+/// `v` into `u`.
+///
 /// Counts: -1 vertex, -2 edges, -1 face, as for a diagonal collapse. Edge
 /// identity follows the two steps: the rotation keeps every edge at `u` in
 /// its slot (`e` itself becomes `(u, d_i)`), then the collapse merges the
