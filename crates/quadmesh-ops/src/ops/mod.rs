@@ -14,7 +14,7 @@
 //! create one refuses with [`OpError::WouldCreateSinglet`] instead:
 //! a diagonal collapse through a corner that is the centre of a doublet, a
 //! doublet removal inside a two-quad "pillow", a rotation that would fold a
-//! quad onto itself. Removing the doublet first ([`crate::clean`]) makes the
+//! quad onto itself. Removing the doublet first ([`crate::clean()`]) makes the
 //! collapse possible again.
 
 mod collapse;
