@@ -1,0 +1,456 @@
+//! Quadrangulation: split, pairing, conversion and folder layouts.
+
+use std::path::{Path, PathBuf};
+
+use proptest::prelude::*;
+use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
+use quadmesh_core::{DVec3, Mesh};
+use quadmesh_ops::quadrangulate::{
+    ConvertErrorKind, ConvertOptions, Method, Split, convert, convert_file, convert_tree,
+    pair_triangles, quad_quality, quadrangulate, split_to_quads, tree_jobs,
+};
+
+// ----- fixtures ------------------------------------------------------------
+
+/// Split each quad of `spec` into two triangles, on the diagonal chosen by
+/// `diag[i % diag.len()]` (false: 0-2, true: 1-3).
+fn triangulate(spec: &MeshSpec, diag: &[bool]) -> Mesh {
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    for (i, q) in spec.quads.iter().enumerate() {
+        let d = !diag.is_empty() && diag[i % diag.len()];
+        if d {
+            faces.push(vec![q[0], q[1], q[3]]);
+            faces.push(vec![q[1], q[2], q[3]]);
+        } else {
+            faces.push(vec![q[0], q[1], q[2]]);
+            faces.push(vec![q[0], q[2], q[3]]);
+        }
+    }
+    polygons(&spec.positions, &faces)
+}
+
+fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
+    match Mesh::from_polygons(positions, faces) {
+        Ok(m) => m,
+        Err(e) => panic!("fixture must be valid: {e}"),
+    }
+}
+
+fn p(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, y, z)
+}
+
+/// A regular tetrahedron (4 triangles, closed).
+fn tetrahedron() -> Mesh {
+    let v = [
+        p(1.0, 1.0, 1.0),
+        p(1.0, -1.0, -1.0),
+        p(-1.0, 1.0, -1.0),
+        p(-1.0, -1.0, 1.0),
+    ];
+    polygons(
+        &v,
+        &[vec![0, 1, 2], vec![0, 3, 1], vec![0, 2, 3], vec![1, 3, 2]],
+    )
+}
+
+/// An octahedron (8 triangles, closed, every vertex of valence 4).
+fn octahedron() -> Mesh {
+    let v = [
+        p(1.0, 0.0, 0.0),
+        p(-1.0, 0.0, 0.0),
+        p(0.0, 1.0, 0.0),
+        p(0.0, -1.0, 0.0),
+        p(0.0, 0.0, 1.0),
+        p(0.0, 0.0, -1.0),
+    ];
+    let f = [
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    polygons(&v, &f.map(|t| t.to_vec()))
+}
+
+/// A planar mixed mesh: a regular pentagon with a quad on one side and a
+/// triangle on another.
+///
+/// ```text
+///            3
+///          /   \
+///        4       2 --- 6
+///         \     /     /
+///          0 - 1 --- 5
+///           \ /
+///            7
+/// ```
+fn mixed_tri_quad_pentagon() -> Mesh {
+    let mut v = Vec::new();
+    for k in 0..5 {
+        let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::TAU * (k as f64 - 0.5) / 5.0;
+        v.push(p(a.cos(), a.sin(), 0.0));
+    }
+    let (v1, v2) = (v[1], v[2]);
+    let out = (v2 - v1).cross(DVec3::Z).normalize();
+    v.push(v1 + out); // 5
+    v.push(v2 + out); // 6
+    let (v0, v1) = (v[0], v[1]);
+    v.push((v0 + v1) * 0.5 + p(0.0, -0.6, 0.0)); // 7
+    polygons(&v, &[vec![0, 1, 2, 3, 4], vec![1, 5, 6, 2], vec![0, 7, 1]])
+}
+
+/// Check the topology a quadrangulation must keep, and the expected
+/// `[V, E, F]` of the result (when given).
+fn check(name: &str, input: &Mesh, method: Method, expected: Option<[usize; 3]>) -> Mesh {
+    let (out, report) = match quadrangulate(input, method) {
+        Ok(r) => r,
+        Err(e) => panic!("{name}: quadrangulate({method}) failed: {e}"),
+    };
+    if let Err(v) = out.check_invariants() {
+        panic!("{name}: invalid output ({method}): {v}");
+    }
+    assert!(out.is_pure_quad(), "{name}: not pure quad");
+    assert_eq!(
+        out.euler_characteristic(),
+        input.euler_characteristic(),
+        "{name}: Euler characteristic ({method})"
+    );
+    assert_eq!(out.genus(), input.genus(), "{name}: genus ({method})");
+    assert_eq!(
+        out.num_components(),
+        input.num_components(),
+        "{name}: components ({method})"
+    );
+    assert_eq!(
+        out.num_boundary_loops(),
+        input.num_boundary_loops(),
+        "{name}: boundary loops ({method})"
+    );
+    assert_eq!(report.method, method);
+    if let Some(exp) = expected {
+        assert_eq!(
+            [out.num_vertices(), out.num_edges(), out.num_faces()],
+            exp,
+            "{name}: V/E/F ({method}), report {report:?}"
+        );
+    }
+    out
+}
+
+/// Expected V/E/F of the topological split.
+fn split_counts(m: &Mesh) -> [usize; 3] {
+    let s: usize = m.faces().map(|f| m.face_arity(f)).sum();
+    [
+        m.num_vertices() + m.num_edges() + m.num_faces(),
+        2 * m.num_edges() + s,
+        s,
+    ]
+}
+
+// ----- split --------------------------------------------------------------
+
+#[test]
+fn split_cases() {
+    let one = polygons(
+        &[p(0., 0., 0.), p(1., 0., 0.), p(0., 1., 0.)],
+        &[vec![0, 1, 2]],
+    );
+    check("one triangle", &one, Method::Split, Some([7, 9, 3]));
+    check(
+        "tetrahedron",
+        &tetrahedron(),
+        Method::Split,
+        Some([14, 24, 12]),
+    );
+    let mixed = mixed_tri_quad_pentagon();
+    // V = 8 + 10 + 3, E = 2 * 10 + (5 + 4 + 3), F = 12.
+    check(
+        "tri+quad+pentagon",
+        &mixed,
+        Method::Split,
+        Some([21, 32, 12]),
+    );
+    let tri_grid = triangulate(&grid(3, 2), &[false, true]);
+    let exp = split_counts(&tri_grid);
+    check("triangulated grid", &tri_grid, Method::Split, Some(exp));
+    let quad_torus = torus(4, 5).mesh();
+    let exp = split_counts(&quad_torus);
+    check("quad torus", &quad_torus, Method::Split, Some(exp));
+}
+
+#[test]
+fn split_places_midpoints_and_centroids() {
+    let one = polygons(
+        &[p(0., 0., 0.), p(3., 0., 0.), p(0., 3., 0.)],
+        &[vec![0, 1, 2]],
+    );
+    let out = split_to_quads(&one).expect("valid");
+    let pos = out.positions();
+    assert_eq!(pos[..3], [p(0., 0., 0.), p(3., 0., 0.), p(0., 3., 0.)]);
+    let mut mids: Vec<[i64; 3]> = pos[3..6]
+        .iter()
+        .map(|q| [(q.x * 2.0) as i64, (q.y * 2.0) as i64, 0])
+        .collect();
+    mids.sort();
+    assert_eq!(mids, [[0, 3, 0], [3, 0, 0], [3, 3, 0]]);
+    assert_eq!(pos[6], p(1., 1., 0.));
+}
+
+// ----- pairing ---------------------------------------------------------------
+
+#[test]
+fn pairing_a_triangulated_grid_recovers_every_square() {
+    for (nx, ny, diag) in [
+        (1, 1, vec![false]),
+        (4, 3, vec![false, true, true]),
+        (6, 6, vec![true]),
+    ] {
+        let spec = grid(nx, ny);
+        let tri = triangulate(&spec, &diag);
+        let (paired, rep) = pair_triangles(&tri).expect("valid");
+        assert_eq!(rep.triangles, 2 * nx * ny);
+        assert_eq!(rep.pairs, nx * ny, "{nx}x{ny}");
+        assert_eq!(rep.unpaired_triangles, 0);
+        assert!(paired.is_pure_quad());
+        // The squares are the best pairs: quality 1, and the grid's edges.
+        assert!((rep.mean_pair_quality - 1.0).abs() < 1e-12, "{rep:?}");
+        let exp = [spec.positions.len(), spec.mesh().num_edges(), nx * ny];
+        let out = check("grid pairing", &tri, Method::Pair, Some(exp));
+        assert_eq!(out, paired, "pure-quad pairing is returned as is");
+    }
+}
+
+#[test]
+fn pairing_closed_triangle_meshes_is_perfect() {
+    // Every pair of a tetrahedron has all four corners: one pair is taken,
+    // the other would duplicate it, so 1 quad + 2 triangles are split.
+    let (_, rep) = pair_triangles(&tetrahedron()).expect("valid");
+    assert_eq!((rep.pairs, rep.unpaired_triangles), (1, 2));
+    check(
+        "tetrahedron",
+        &tetrahedron(),
+        Method::Pair,
+        Some([12, 20, 10]),
+    );
+    check("octahedron", &octahedron(), Method::Pair, Some([6, 8, 4]));
+    let sphere = triangulate(&cube_sphere(4, true), &[true, false, false]);
+    let (_, rep) = pair_triangles(&sphere).expect("valid");
+    assert_eq!(rep.unpaired_triangles, 0, "{rep:?}");
+    assert!(!rep.budget_exhausted);
+}
+
+#[test]
+fn pairing_an_odd_triangle_count_splits_the_remainder() {
+    // A triangulated 2x2 grid (8 triangles) and one more triangle on its
+    // bottom side: 9 triangles, at most 4 pairs.
+    let spec = grid(2, 2);
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    for q in &spec.quads {
+        faces.push(vec![q[0], q[1], q[2]]);
+        faces.push(vec![q[0], q[2], q[3]]);
+    }
+    let mut pos = spec.positions.clone();
+    pos.push(p(0.5, -0.8, 0.0));
+    faces.push(vec![0, pos.len() as u32 - 1, 1]);
+    let tri = polygons(&pos, &faces);
+    let (mixed, rep) = pair_triangles(&tri).expect("valid");
+    assert_eq!((rep.pairs, rep.unpaired_triangles), (4, 1), "{rep:?}");
+    assert!(!mixed.is_pure_quad());
+    let exp = split_counts(&mixed);
+    assert_eq!(exp[2], 4 * 4 + 3);
+    check("odd triangles", &tri, Method::Pair, Some(exp));
+    let (_, qrep) = quadrangulate(&tri, Method::Pair).expect("valid");
+    assert!(qrep.split_applied);
+}
+
+#[test]
+fn pairing_a_mixed_mesh_keeps_quads_and_splits_ngons() {
+    let mixed = mixed_tri_quad_pentagon();
+    let (paired, rep) = pair_triangles(&mixed).expect("valid");
+    assert_eq!((rep.triangles, rep.pairs, rep.other_faces), (1, 0, 1));
+    assert_eq!(paired.num_faces(), 3);
+    check(
+        "mixed pairing",
+        &mixed,
+        Method::Pair,
+        Some(split_counts(&mixed)),
+    );
+}
+
+#[test]
+fn quad_quality_cases() {
+    let sq = [p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.), p(0., 1., 0.)];
+    let cases: &[(&str, [DVec3; 4], f64)] = &[
+        ("unit square", sq, 1.0),
+        // 45-degree corners: 1 - (2/pi)(pi/4) = 0.5.
+        (
+            "rhombus",
+            [p(0., 0., 0.), p(1., 0., 0.), p(2., 1., 0.), p(1., 1., 0.)],
+            0.5,
+        ),
+        (
+            "arrow (non-convex)",
+            [p(0., 0., 0.), p(2., 1., 0.), p(0., 2., 0.), p(0.5, 1., 0.)],
+            0.0,
+        ),
+        ("repeated corner", [sq[0], sq[0], sq[2], sq[3]], 0.0),
+        // Folded 90 degrees over the 0-2 diagonal halves the planarity factor.
+        (
+            "folded",
+            [p(0., 0., 0.), p(1., -1., 0.), p(2., 0., 0.), p(1., 0., 1.)],
+            f64::NAN,
+        ),
+    ];
+    for (name, quad, expected) in cases {
+        let q = quad_quality(*quad);
+        assert!((0.0..=1.0).contains(&q), "{name}: {q}");
+        if expected.is_nan() {
+            assert!(q < 0.5, "{name}: {q}");
+        } else {
+            assert!((q - expected).abs() < 1e-9, "{name}: {q} != {expected}");
+        }
+    }
+}
+
+// ----- conversion and folders --------------------------------------------------
+
+#[test]
+fn convert_reports_counts_and_quality() {
+    let tri = triangulate(&torus(6, 5), &[false, true]);
+    let opts = ConvertOptions {
+        method: Method::Pair,
+        target_edges: None,
+    };
+    let (out, rep) = convert(&tri, &opts).expect("valid");
+    assert_eq!(
+        rep.input_counts,
+        [tri.num_vertices(), tri.num_edges(), tri.num_faces()]
+    );
+    assert_eq!(
+        rep.counts,
+        [out.num_vertices(), out.num_edges(), out.num_faces()]
+    );
+    assert_eq!((rep.input_genus, rep.genus), (1, 1));
+    assert!(rep.min_corner_angle_deg > 0.0 && rep.min_corner_angle_deg <= 90.0);
+    assert!((0.0..=1.0).contains(&rep.non_convex_share));
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadmesh-quad-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn write_off(path: &Path, mesh: &Mesh) {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).expect("dir");
+    }
+    quadmesh_core::write_mesh(mesh, path).expect("write");
+}
+
+#[test]
+fn tree_layouts_and_split_rule() {
+    let root = temp_dir("layout");
+    let tri = tetrahedron();
+    // psb-tri layout: ids 1..=11, numeric order decides the split.
+    for id in 1..=11 {
+        write_off(&root.join("in/Cup").join(format!("{id}.off")), &tri);
+    }
+    // train/test layout is kept.
+    write_off(&root.join("in/Ant/train/a.obj"), &tri);
+    write_off(&root.join("in/Ant/test/b.obj"), &tri);
+    let out = root.join("out");
+    let jobs = tree_jobs(&root.join("in"), &out).expect("layout");
+    let summary: Vec<(String, Split, String)> = jobs
+        .iter()
+        .map(|j| (j.class.clone(), j.split, j.id.clone()))
+        .collect();
+    let mut expected = vec![
+        ("Ant".to_string(), Split::Train, "a".to_string()),
+        ("Ant".to_string(), Split::Test, "b".to_string()),
+    ];
+    for id in 1..=11 {
+        let split = if id % 5 == 0 {
+            Split::Test
+        } else {
+            Split::Train
+        };
+        expected.push(("Cup".to_string(), split, id.to_string()));
+    }
+    assert_eq!(summary, expected);
+    assert_eq!(jobs[0].output, out.join("Ant/train/a.obj"));
+    assert_eq!(jobs[6].output, out.join("Cup/test/5.obj"));
+
+    let opts = ConvertOptions::default();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let rep = convert_tree(&root.join("in"), &out, &opts, &|_, _| {
+        done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
+    .expect("tree");
+    assert_eq!(rep.failures(), 0);
+    assert_eq!(done.into_inner(), jobs.len());
+    for j in &jobs {
+        let m = quadmesh_core::read_mesh(&j.output).expect("written mesh is pure quad");
+        m.check_invariants().expect("valid");
+        assert_eq!(m.euler_characteristic(), 2);
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn conversion_errors_name_the_file() {
+    let root = temp_dir("errors");
+    let missing = root.join("missing.off");
+    let err = convert_file(&missing, None, &ConvertOptions::default()).expect_err("missing");
+    assert_eq!(err.path, missing);
+    assert!(matches!(err.kind, ConvertErrorKind::Read(_)));
+    assert!(err.to_string().contains("missing.off"), "{err}");
+    // Three triangles on one edge: not manifold.
+    let bad = root.join("bad.obj");
+    std::fs::write(
+        &bad,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
+    )
+    .expect("write");
+    let err = convert_file(&bad, None, &ConvertOptions::default()).expect_err("non-manifold");
+    assert!(
+        matches!(&err.kind, ConvertErrorKind::Read(e) if e.topology().is_some()),
+        "{err}"
+    );
+    let err = tree_jobs(&root, &root.join("out")).expect_err("no meshes");
+    assert!(matches!(err.kind, ConvertErrorKind::NoMeshes));
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+// ----- properties ------------------------------------------------------------
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Random triangulated quad meshes (open, closed, several components,
+    /// genus 0 and 1): both methods give valid pure-quad meshes with the
+    /// same topology; the split has the promised counts; pairing a closed
+    /// mesh pairs every triangle.
+    #[test]
+    fn quadrangulation_preserves_topology(
+        spec in arb_quad_mesh(),
+        diag in proptest::collection::vec(any::<bool>(), 1..16),
+    ) {
+        let tri = triangulate(&spec, &diag);
+        prop_assert_eq!(tri.euler_characteristic(), spec.euler);
+        check("split", &tri, Method::Split, Some(split_counts(&tri)));
+        check("pair", &tri, Method::Pair, None);
+        let (_, rep) = pair_triangles(&tri).expect("valid");
+        prop_assert!(!rep.budget_exhausted);
+        if spec.boundary_loops == 0 {
+            prop_assert_eq!(rep.unpaired_triangles, 0, "{:?}", rep);
+        }
+        prop_assert_eq!(rep.pairs * 2 + rep.unpaired_triangles, rep.triangles);
+    }
+}
