@@ -340,6 +340,37 @@ fn convert_reports_counts_and_quality() {
     assert!((0.0..=1.0).contains(&rep.non_convex_share));
 }
 
+#[test]
+fn convert_simplifies_to_the_target() {
+    use quadmesh_ops::simplify::SimplifyStatus;
+    // 288 triangles -> 144 quads, 288 edges; both methods down to 120 edges.
+    let tri = triangulate(&torus(12, 12), &[false, true, true]);
+    for method in [Method::Pair, Method::Split] {
+        let opts = ConvertOptions {
+            method,
+            target_edges: Some(120),
+        };
+        let (out, rep) = convert(&tri, &opts).expect("valid");
+        out.check_invariants().expect("valid");
+        assert!(out.is_compact());
+        let status = rep.simplify.as_ref().map(|s| s.status);
+        assert!(
+            matches!(
+                status,
+                Some(SimplifyStatus::AtTarget | SimplifyStatus::OneAbove)
+            ),
+            "{method}: {status:?}"
+        );
+        assert!(
+            (120..=121).contains(&out.num_edges()),
+            "{method}: {}",
+            out.num_edges()
+        );
+        assert_eq!((rep.genus, out.euler_characteristic()), (1, 0), "{method}");
+        assert!(rep.quad_counts[1] > rep.counts[1]);
+    }
+}
+
 fn temp_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("quadmesh-quad-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
