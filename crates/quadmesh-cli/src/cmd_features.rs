@@ -1,0 +1,63 @@
+//! `quadmesh features FILE...`: look at a mesh the way the network will.
+//!
+//! For each file, prints its element counts, the number of boundary edges and
+//! the per-channel minimum, mean and maximum of the 7 edge features (before
+//! normalisation). A file that cannot be read is reported on stderr and the
+//! others are still shown; the exit status is then a failure.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use quadmesh_core::read_mesh;
+use quadmesh_features::{FEATURE_NAMES, compute};
+
+/// Run the `features` command on `paths`.
+pub fn run(paths: &[PathBuf]) -> ExitCode {
+    if paths.is_empty() {
+        eprintln!("usage: quadmesh features FILE...");
+        return ExitCode::FAILURE;
+    }
+    let mut failed = false;
+    for (i, path) in paths.iter().enumerate() {
+        let mesh = match read_mesh(path) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed = true;
+                continue;
+            }
+        };
+        let data = compute(&mesh);
+        if i > 0 {
+            println!();
+        }
+        println!(
+            "{}: {} vertices, {} edges, {} faces, {} boundary edges",
+            path.display(),
+            mesh.num_vertices(),
+            data.num_edges,
+            mesh.num_faces(),
+            data.boundary_edges
+        );
+        match data.channel_summary() {
+            None => println!("  (no edges)"),
+            Some(summary) => {
+                println!(
+                    "  {:<10} {:>12} {:>12} {:>12}",
+                    "channel", "min", "mean", "max"
+                );
+                for (name, s) in FEATURE_NAMES.iter().zip(summary) {
+                    println!(
+                        "  {:<10} {:>12.6} {:>12.6} {:>12.6}",
+                        name, s.min, s.mean, s.max
+                    );
+                }
+            }
+        }
+    }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}
