@@ -4,7 +4,7 @@ use burn::module::Param;
 use burn::nn::Initializer;
 use burn::prelude::*;
 
-use crate::stencil::{STENCIL_WIDTH, StencilBatch};
+use crate::stencil::StencilBatch;
 
 /// Configuration of a [`MeshConv`].
 #[derive(Config, Debug)]
@@ -47,9 +47,9 @@ impl MeshConvConfig {
 /// `[e, a+d, b+f, c+g, |a-d|, |b-f|, |c-g|]` (`7 C_in` values) and applies one linear map
 /// `[7 C_in, C_out]` plus a bias. Missing neighbours read as zero rows.
 ///
-/// The computation never materialises the `[N, 7 C_in]` stack: it gathers the six neighbour
-/// rows with one `select` into `[N, 6 C_in]`, splits it into `p = (a, b, c)` and
-/// `q = (d, f, g)`, and sums three products `x W_e + (p + q) W_s + |p - q| W_d`, where
+/// The computation never materialises the `[N, 7 C_in]` stack: it gathers the neighbour
+/// rows with two `select`s into `p = (a, b, c)` and `q = (d, f, g)` (`[N, 3 C_in]` each)
+/// and sums three products `x W_e + (p + q) W_s + |p - q| W_d`, where
 /// `W_e, W_s, W_d` are the row blocks of the weight.
 #[derive(Module, Debug)]
 pub struct MeshConv {
@@ -124,15 +124,18 @@ impl MeshConv {
     }
 }
 
-/// Gathers `p = (a, b, c)` and `q = (d, f, g)` neighbour rows, each `[N, 3 C]`.
+/// Gathers `p = (a, b, c)` and `q = (d, f, g)` neighbour rows, each `[N, 3 C]`, with two
+/// `select`s (their backward is two scatter-adds; no slicing of a `[N, 6 C]` block).
 fn gather_pq(x: Tensor<2>, stencil: &StencilBatch) -> (Tensor<2>, Tensor<2>) {
     let [n, c] = x.dims();
     let device = x.device();
     let padded = Tensor::cat(vec![x, Tensor::zeros([1, c], &device)], 0);
-    let nb = padded
-        .select(0, stencil.gather().clone())
-        .reshape([n, STENCIL_WIDTH * c]);
-    let p = nb.clone().slice([0..n, 0..3 * c]);
-    let q = nb.slice([0..n, 3 * c..6 * c]);
+    let p = padded
+        .clone()
+        .select(0, stencil.gather_p().clone())
+        .reshape([n, 3 * c]);
+    let q = padded
+        .select(0, stencil.gather_q().clone())
+        .reshape([n, 3 * c]);
     (p, q)
 }

@@ -13,12 +13,18 @@ pub const STENCIL_WIDTH: usize = 6;
 /// Built once per batch (and once per pooling level) from per-mesh `E x 6` stencils, and
 /// shared by every [`MeshConv`](crate::MeshConv) that works on that topology.
 ///
-/// Entry `6 * r + k` of the gather index is the global row of neighbour `k` of global row
-/// `r`: mesh `m`'s local index plus its row offset, or `N` (one past the last row) for a
-/// missing neighbour; the convolution appends a zero row at `N`.
+/// Two gather indices of `3 N` entries are kept: entry `3 r + k` of [`gather_p`] is the
+/// global row of neighbour `k` of global row `r` (`k` in `a, b, c`), and of [`gather_q`]
+/// of neighbour `3 + k` (`d, f, g`): mesh `m`'s local index plus its row offset, or `N`
+/// (one past the last row) for a missing neighbour; the convolution appends a zero row at
+/// `N`.
+///
+/// [`gather_p`]: StencilBatch::gather_p
+/// [`gather_q`]: StencilBatch::gather_q
 #[derive(Debug, Clone)]
 pub struct StencilBatch {
-    gather: Tensor<1, Int>,
+    gather_p: Tensor<1, Int>,
+    gather_q: Tensor<1, Int>,
     segments: RowSegments,
 }
 
@@ -39,7 +45,8 @@ impl StencilBatch {
         }
         let n_rows: usize = counts.iter().sum();
         let zero_row = n_rows as i64;
-        let mut gather = Vec::with_capacity(n_rows * STENCIL_WIDTH);
+        let mut gather_p = Vec::with_capacity(n_rows * 3);
+        let mut gather_q = Vec::with_capacity(n_rows * 3);
         let mut offset = 0usize;
         for (mesh, (s, &edges)) in stencils.iter().zip(&counts).enumerate() {
             for (i, &value) in s.iter().enumerate() {
@@ -56,13 +63,18 @@ impl StencilBatch {
                         });
                     }
                 };
-                gather.push(global);
+                if i % STENCIL_WIDTH < 3 {
+                    gather_p.push(global);
+                } else {
+                    gather_q.push(global);
+                }
             }
             offset += edges;
         }
-        let len = gather.len();
+        let len = gather_p.len();
         Ok(Self {
-            gather: Tensor::from_data(TensorData::new(gather, [len]), device),
+            gather_p: Tensor::from_data(TensorData::new(gather_p, [len]), device),
+            gather_q: Tensor::from_data(TensorData::new(gather_q, [len]), device),
             segments: RowSegments::from_counts(&counts, device),
         })
     }
@@ -76,10 +88,16 @@ impl StencilBatch {
         Self::new(&slices, device)
     }
 
-    /// The gather index, `[6 N]`, with `N` for missing neighbours.
+    /// Gather index of the `(a, b, c)` neighbours, `[3 N]`, with `N` for missing ones.
     #[must_use]
-    pub fn gather(&self) -> &Tensor<1, Int> {
-        &self.gather
+    pub fn gather_p(&self) -> &Tensor<1, Int> {
+        &self.gather_p
+    }
+
+    /// Gather index of the `(d, f, g)` neighbours, `[3 N]`, with `N` for missing ones.
+    #[must_use]
+    pub fn gather_q(&self) -> &Tensor<1, Int> {
+        &self.gather_q
     }
 
     /// Which rows belong to which mesh.

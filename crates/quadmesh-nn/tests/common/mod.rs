@@ -167,3 +167,25 @@ impl PoolTopology for PairMerge {
         })
     }
 }
+
+/// Stencil of an `nu x nv` quad torus (closed, every edge has six neighbours): horizontal
+/// edge `H(i, j) = j nu + i` from `v(i, j)` to `v(i + 1, j)`, vertical `V(i, j) = nu nv +
+/// j nu + i` from `v(i, j)` to `v(i, j + 1)`; face `F(i, j)` is counter-clockwise
+/// `H(i, j), V(i + 1, j), -H(i, j + 1), -V(i, j)`.
+pub fn torus_stencil(nu: usize, nv: usize) -> Vec<i32> {
+    let h = |i: usize, j: usize| ((j % nv) * nu + i % nu) as i32;
+    let v = |i: usize, j: usize| (nu * nv + (j % nv) * nu + i % nu) as i32;
+    let mut s = vec![0; 2 * nu * nv * STENCIL_WIDTH];
+    for j in 0..nv {
+        for i in 0..nu {
+            let (ip, jp, im, jm) = (i + 1, j + 1, i + nu - 1, j + nv - 1);
+            let e = h(i, j) as usize;
+            s[e * 6..e * 6 + 6]
+                .copy_from_slice(&[v(ip, j), h(i, jp), v(i, j), v(i, jm), h(i, jm), v(ip, jm)]);
+            let e = v(i, j) as usize;
+            s[e * 6..e * 6 + 6]
+                .copy_from_slice(&[h(im, jp), v(im, j), h(im, j), h(i, j), v(ip, j), h(i, jp)]);
+        }
+    }
+    s
+}
