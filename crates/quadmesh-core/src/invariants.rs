@@ -103,6 +103,14 @@ pub enum Violation {
         /// The other.
         b: usize,
     },
+    /// Both half-edges of one edge lie in the same face (a fold).
+    #[error("edge e{edge} has face f{face} on both sides")]
+    FoldedEdge {
+        /// The edge.
+        edge: usize,
+        /// The face.
+        face: usize,
+    },
     /// A live vertex used by no edge.
     #[error("vertex v{vertex} is live but isolated")]
     IsolatedVertex {
@@ -222,6 +230,12 @@ impl Mesh {
             }
             if f == INVALID && self.he_face[h ^ 1] == INVALID {
                 return Err(Violation::FloatingEdge { edge: h >> 1 });
+            }
+            if f != INVALID && self.he_face[h ^ 1] == f {
+                return Err(Violation::FoldedEdge {
+                    edge: h >> 1,
+                    face: f as usize,
+                });
             }
             if v_live(tail) {
                 degree[tail as usize] += 1;

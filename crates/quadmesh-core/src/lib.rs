@@ -21,7 +21,7 @@
 //!    face; `prev(next(h)) == h` and `next(prev(h)) == h`.
 //! 3. `tail(next(h)) == head(h)`; no half-edge starts and ends at one vertex.
 //! 4. `face(next(h)) == face(h)`: every face (and boundary loop) is one cycle.
-//! 5. No edge has boundary on both sides.
+//! 5. No edge has boundary on both sides, nor one face on both sides (a fold).
 //! 6. Every live face stores a half-edge of its own and has at least 3 corners
 //!    (exactly 4 for `check_invariants`).
 //! 7. Every live vertex stores an outgoing half-edge; a boundary vertex
