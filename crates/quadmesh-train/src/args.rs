@@ -1,0 +1,122 @@
+//! Command-line arguments of `train` (hand-rolled; no argument-parser dependency).
+
+use std::path::PathBuf;
+
+use crate::config::{Task, TrainConfig};
+use crate::error::TrainError;
+
+/// Arguments of a training run; everything optional falls back to the config file, then to
+/// [`TrainConfig::quick`] when no `--config` is given.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrainArgs {
+    /// `--config PATH`: a TOML config (missing keys take the paper's defaults).
+    pub config: Option<PathBuf>,
+    /// `--data DIR`: dataset root (`data.root`).
+    pub data: Option<PathBuf>,
+    /// `--task classification|segmentation`.
+    pub task: Option<Task>,
+    /// `--epochs N`.
+    pub epochs: Option<usize>,
+    /// `--out DIR`: the run folder (`run.out`).
+    pub out: Option<PathBuf>,
+    /// `--resume`: continue the run in the run folder from its last checkpoint.
+    pub resume: bool,
+    /// `--set key=value` or a bare `key=value`, applied in order after everything else
+    /// (e.g. `optim.lr=1e-4`, `model.channels=[16,32]`).
+    pub overrides: Vec<(String, String)>,
+}
+
+/// Usage text of the train arguments.
+pub const TRAIN_USAGE: &str = "\
+train [--config FILE] [--data DIR] [--task classification|segmentation] [--epochs N]
+      [--out DIR] [--resume] [--set KEY=VALUE]... [KEY=VALUE]...
+  Without --config the quick preset (configs/quick.toml) is used; configs/paper.toml holds
+  the paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels.";
+
+/// Parses train arguments (without the program or subcommand name).
+///
+/// # Errors
+/// [`TrainError::Args`] for an unknown flag, a missing or malformed value, and
+/// [`TrainError::Args`] for a bad task name.
+pub fn parse_train_args(args: &[String]) -> Result<TrainArgs, TrainError> {
+    let mut out = TrainArgs::default();
+    let mut it = args.iter();
+    let err = |arg: &str, reason| TrainError::Args {
+        arg: arg.to_owned(),
+        reason,
+    };
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
+            _ => (arg.as_str(), None),
+        };
+        let mut value = |name: &str| -> Result<String, TrainError> {
+            match &inline {
+                Some(v) => Ok(v.clone()),
+                None => it.next().cloned().ok_or_else(|| err(name, "needs a value")),
+            }
+        };
+        match flag {
+            "--config" => out.config = Some(PathBuf::from(value(flag)?)),
+            "--data" => out.data = Some(PathBuf::from(value(flag)?)),
+            "--out" => out.out = Some(PathBuf::from(value(flag)?)),
+            "--task" => out.task = Some(value(flag)?.parse()?),
+            "--epochs" => {
+                let v = value(flag)?;
+                out.epochs = Some(
+                    v.parse()
+                        .map_err(|_| err(&v, "--epochs needs a whole number"))?,
+                );
+            }
+            "--resume" => out.resume = true,
+            "--set" => {
+                let v = value(flag)?;
+                let (k, val) = v
+                    .split_once('=')
+                    .ok_or_else(|| err(&v, "--set needs KEY=VALUE"))?;
+                out.overrides
+                    .push((k.trim().to_owned(), val.trim().to_owned()));
+            }
+            _ if !arg.starts_with('-') && arg.contains('=') => {
+                if let Some((k, v)) = arg.split_once('=') {
+                    out.overrides
+                        .push((k.trim().to_owned(), v.trim().to_owned()));
+                }
+            }
+            _ => return Err(err(arg, "unknown argument (see `train --help`)")),
+        }
+    }
+    Ok(out)
+}
+
+impl TrainArgs {
+    /// The configuration these arguments describe: the config file (or the quick preset),
+    /// then `--data`, `--task`, `--epochs`, `--out`, then the overrides in order.
+    ///
+    /// # Errors
+    /// The errors of [`TrainConfig::load`], [`TrainConfig::set`] and
+    /// [`TrainConfig::validate`].
+    pub fn resolve(&self) -> Result<TrainConfig, TrainError> {
+        let mut c = match &self.config {
+            Some(p) => TrainConfig::load(p)?,
+            None => TrainConfig::quick(),
+        };
+        if let Some(d) = &self.data {
+            c.data.root.clone_from(d);
+        }
+        if let Some(t) = self.task {
+            c.task = t;
+        }
+        if let Some(e) = self.epochs {
+            c.epochs = e;
+        }
+        if let Some(o) = &self.out {
+            c.run.out.clone_from(o);
+        }
+        for (k, v) in &self.overrides {
+            c.set(k, v)?;
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}

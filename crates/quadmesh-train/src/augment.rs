@@ -1,0 +1,193 @@
+//! Augmentations of paper section 3.3, as the reference code really does them.
+//!
+//! - **Anisotropic scaling**: every axis multiplied by a factor `~ N(1, sigma)`.
+//! - **Vertex slide**: about `slide_fraction` of the vertices, each on a flat-enough
+//!   neighbourhood (every incident edge's dihedral angle above `slide_min_dihedral`, pi being
+//!   flat) and not on the boundary, move `U[slide_min, slide_max]` of the way toward a random
+//!   neighbour along their shared edge.
+//! - **Edge rotation**: about `rotate_fraction` of the edges rotated with
+//!   `quadmesh_ops` (an operator that refuses leaves the mesh unchanged and the edge is
+//!   skipped).
+//!
+//! Scaling and sliding move vertices only, so the connectivity is untouched; rotation keeps
+//! the counts of vertices, edges and faces and every face a quad. Every variant therefore
+//! stays a valid pure-quad mesh, which the property tests check with
+//! [`Mesh::check_invariants`].
+
+use glam::DVec3;
+use quadmesh_core::{EdgeId, Mesh};
+use rand::seq::SliceRandom;
+use rand::{Rng, RngCore};
+
+use crate::config::AugmentConfig;
+
+/// What one call of [`augment`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AugmentReport {
+    /// The per-axis scale factors applied (1 when scaling is off).
+    pub scale: [f64; 3],
+    /// Vertices slid.
+    pub slid: usize,
+    /// Edges rotated.
+    pub rotated: usize,
+}
+
+/// A standard normal sample (Box-Muller).
+pub(crate) fn normal(rng: &mut dyn RngCore) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// Applies the enabled augmentations of `config` to `mesh` in place (rotation, then slide,
+/// then scaling), drawing from `rng`.
+pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -> AugmentReport {
+    let mut report = AugmentReport {
+        scale: [1.0; 3],
+        ..AugmentReport::default()
+    };
+    if config.rotate && config.rotate_fraction > 0.0 {
+        report.rotated = rotate_edges(mesh, config.rotate_fraction, rng);
+    }
+    if config.slide && config.slide_fraction > 0.0 {
+        report.slid = slide_vertices(
+            mesh,
+            config.slide_fraction,
+            config.slide_min,
+            config.slide_max,
+            config.slide_min_dihedral,
+            rng,
+        );
+    }
+    if config.scale {
+        let s = [0; 3].map(|_| 1.0 + config.scale_sigma * normal(rng));
+        scale_axes(mesh, s);
+        report.scale = s;
+    }
+    report
+}
+
+/// Multiplies every coordinate axis `k` by `s[k]`.
+pub fn scale_axes(mesh: &mut Mesh, s: [f64; 3]) {
+    let s = DVec3::from_array(s);
+    for p in mesh.positions_mut() {
+        *p *= s;
+    }
+}
+
+/// Unit normal of the face on the left of half-edge `h` (Newell's method), or zero.
+fn face_normal(mesh: &Mesh, h: quadmesh_core::HalfedgeId) -> Option<DVec3> {
+    let f = mesh.face_of(h)?;
+    let mut n = DVec3::ZERO;
+    let pts: Vec<DVec3> = mesh.face_vertices(f).map(|v| mesh.position(v)).collect();
+    for i in 0..pts.len() {
+        let a = pts[i];
+        let b = pts[(i + 1) % pts.len()];
+        n += a.cross(b);
+    }
+    Some(n.normalize_or_zero())
+}
+
+/// Dihedral angle of an edge: `pi` minus the angle between its faces' normals (pi = flat);
+/// a boundary edge counts as flat.
+#[must_use]
+pub fn dihedral(mesh: &Mesh, e: EdgeId) -> f64 {
+    let h = e.halfedge(0);
+    match (face_normal(mesh, h), face_normal(mesh, h.twin())) {
+        (Some(a), Some(b)) if a != DVec3::ZERO && b != DVec3::ZERO => {
+            std::f64::consts::PI - a.dot(b).clamp(-1.0, 1.0).acos()
+        }
+        _ => std::f64::consts::PI,
+    }
+}
+
+/// Slides about `fraction` of the vertices (see the module docs); returns how many slid.
+pub fn slide_vertices(
+    mesh: &mut Mesh,
+    fraction: f64,
+    min: f64,
+    max: f64,
+    min_dihedral: f64,
+    rng: &mut dyn RngCore,
+) -> usize {
+    let dihedrals: Vec<f64> = (0..mesh.edge_capacity())
+        .map(|i| match mesh.edge(i) {
+            Some(e) if !mesh.is_edge_deleted(e) => dihedral(mesh, e),
+            _ => 0.0,
+        })
+        .collect();
+    let mut order: Vec<_> = mesh.vertices().collect();
+    order.shuffle(rng);
+    let target = (fraction * order.len() as f64).round() as usize;
+    let mut moved = vec![false; mesh.vertex_capacity()];
+    let mut slid = 0;
+    for v in order {
+        if slid >= target {
+            break;
+        }
+        if mesh.is_boundary_vertex(v) || moved[v.index()] {
+            continue;
+        }
+        let out: Vec<_> = mesh.outgoing(v).collect();
+        if out.is_empty()
+            || out
+                .iter()
+                .any(|h| dihedrals[h.edge().index()] <= min_dihedral)
+        {
+            continue;
+        }
+        let h = out[rng.random_range(0..out.len())];
+        let u = mesh.head(h);
+        // Two slides along one edge toward each other could make it vanish: slide each
+        // edge's endpoints at most once.
+        if moved[u.index()] {
+            continue;
+        }
+        let t = if max > min {
+            rng.random_range(min..max)
+        } else {
+            min
+        };
+        let (pv, pu) = (mesh.position(v), mesh.position(u));
+        if mesh.set_position(v, pv + t * (pu - pv)).is_ok() {
+            moved[v.index()] = true;
+            slid += 1;
+        }
+    }
+    slid
+}
+
+/// Rotates about `fraction` of the edges with `quadmesh_ops::edge_rotate` in a random
+/// direction; returns how many rotated.
+///
+/// Edges are tried in random order; boundary edges, edges with an endpoint of valence 3 or
+/// less (a rotation would leave a doublet behind) and rotations the operator refuses are
+/// skipped, so fewer edges may rotate on small or irregular meshes.
+pub fn rotate_edges(mesh: &mut Mesh, fraction: f64, rng: &mut dyn RngCore) -> usize {
+    let mut order: Vec<EdgeId> = mesh.edges().collect();
+    order.shuffle(rng);
+    let target = (fraction * order.len() as f64).round() as usize;
+    let mut rec = quadmesh_ops::OpRecord::default();
+    let mut rotated = 0;
+    for e in order {
+        if rotated >= target {
+            break;
+        }
+        if mesh.is_boundary_edge(e) {
+            continue;
+        }
+        let [a, b] = mesh.edge_vertices(e);
+        if mesh.valence(a) <= 3 || mesh.valence(b) <= 3 {
+            continue;
+        }
+        let dir = if rng.random::<bool>() {
+            quadmesh_ops::RotateDir::Clockwise
+        } else {
+            quadmesh_ops::RotateDir::CounterClockwise
+        };
+        if quadmesh_ops::edge_rotate(mesh, e, dir, &mut rec).is_ok() {
+            rotated += 1;
+        }
+    }
+    rotated
+}

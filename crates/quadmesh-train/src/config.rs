@@ -1,0 +1,405 @@
+//! The training configuration: one TOML file, the paper's values as defaults.
+//!
+//! Every field has a default, so a config file only lists what it changes, and any key can
+//! be overridden from the command line as `section.key=value` (see [`TrainConfig::set`]).
+//! Unknown keys are errors. [`TrainConfig::default`] holds the paper's values (section 5 and
+//! table 2, `configs/paper.toml`); [`TrainConfig::quick`] is a small preset that trains the
+//! embedded zoo in minutes on two cores (`configs/quick.toml`), used when no `--config` is
+//! given.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::TrainError;
+
+/// What the network predicts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Task {
+    /// One class per mesh ([`quadmesh_nn::MeshClassifier`]).
+    #[default]
+    Classification,
+    /// One class per edge ([`quadmesh_nn::MeshSegmenter`]).
+    Segmentation,
+}
+
+impl std::str::FromStr for Task {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, TrainError> {
+        match s {
+            "classification" | "classify" | "cls" => Ok(Task::Classification),
+            "segmentation" | "segment" | "seg" => Ok(Task::Segmentation),
+            _ => Err(TrainError::Args {
+                arg: s.to_owned(),
+                reason: "task must be `classification` or `segmentation`",
+            }),
+        }
+    }
+}
+
+/// The whole training configuration (TOML).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seed of data order, augmentation and model initialisation.
+    pub seed: u64,
+    /// Classification or segmentation.
+    pub task: Task,
+    /// Number of epochs to train (the paper: `niter + niter_decay` = 1050).
+    pub epochs: usize,
+    /// Dataset and cache.
+    pub data: DataConfig,
+    /// Augmentation of training meshes (paper section 3.3).
+    pub augment: AugmentConfig,
+    /// Network shape.
+    pub model: ModelConfig,
+    /// Optimizer and schedule.
+    pub optim: OptimConfig,
+    /// Run folder and outputs.
+    pub run: RunConfig,
+}
+
+/// Where the data lives.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DataConfig {
+    /// Dataset root: `<root>/<class>/{train,test}/*.obj|*.off|*.obj.gz|*.off.gz`.
+    pub root: PathBuf,
+    /// Folder of the preprocessing cache (content-hashed files; safe to delete).
+    pub cache_dir: PathBuf,
+    /// Use at most this many meshes per class and split (0 = all); for quick experiments.
+    pub max_per_class: usize,
+}
+
+/// Augmentations of paper section 3.3; each can be switched off.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AugmentConfig {
+    /// Pre-computed variants per training mesh; one is drawn per epoch (paper: 30).
+    /// Variant 0 is always the unaugmented mesh when `num_aug` is 1.
+    pub num_aug: usize,
+    /// Anisotropic scaling: every axis multiplied by a factor ~ N(1, `scale_sigma`).
+    pub scale: bool,
+    /// Standard deviation of the per-axis scale factor (the code: 0.1).
+    pub scale_sigma: f64,
+    /// Vertex slide along an edge.
+    pub slide: bool,
+    /// Fraction of vertices that slide.
+    pub slide_fraction: f64,
+    /// Smallest slide, as a fraction of the edge.
+    pub slide_min: f64,
+    /// Largest slide, as a fraction of the edge.
+    pub slide_max: f64,
+    /// Only vertices whose incident edges all have a dihedral angle (pi = flat) above this
+    /// slide, so that sliding stays on the surface (MeshCNN: 2.65).
+    pub slide_min_dihedral: f64,
+    /// Edge rotation (quadmesh-ops `edge_rotate`).
+    pub rotate: bool,
+    /// Fraction of edges rotated.
+    pub rotate_fraction: f64,
+}
+
+/// Network shape (paper table 2 for classification).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Output channels of each level.
+    pub channels: Vec<usize>,
+    /// Target edges after each level's pooling (classification: one per level;
+    /// segmentation: the first `levels - 1` entries are used, so one config serves both).
+    pub pool_targets: Vec<usize>,
+    /// Hidden width of the classifier's fully connected head.
+    pub fc_hidden: usize,
+    /// Groups of the group norms.
+    pub norm_groups: usize,
+    /// Standard deviation of the normal weight initialisation.
+    pub init_std: f64,
+}
+
+/// Adam and the lambda learning-rate schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OptimConfig {
+    /// Base learning rate (paper: 1e-3).
+    pub lr: f64,
+    /// Adam beta 1.
+    pub beta1: f32,
+    /// Adam beta 2.
+    pub beta2: f32,
+    /// Adam epsilon (PyTorch's default 1e-8).
+    pub epsilon: f32,
+    /// Meshes per batch (paper: 8).
+    pub batch_size: usize,
+    /// Epochs at the base learning rate (paper: 350).
+    pub niter: usize,
+    /// Epochs of linear decay to zero after `niter` (paper: 700).
+    pub niter_decay: usize,
+}
+
+/// Run folder and what it holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// The run folder.
+    pub out: PathBuf,
+    /// Write a checkpoint every this many epochs (and always after the last).
+    pub checkpoint_every: usize,
+    /// Checkpoints kept (older ones are deleted).
+    pub keep_checkpoints: usize,
+    /// Evaluate on the test split every this many epochs (and always after the last).
+    pub eval_every: usize,
+    /// Test meshes whose last pooling layer is written as OBJ (paper figure 23).
+    pub export_pooled: usize,
+    /// Show progress bars (they hide themselves when stderr is not a terminal).
+    pub progress: bool,
+    /// Print one line per epoch.
+    pub verbose: bool,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            task: Task::Classification,
+            epochs: 1050,
+            data: DataConfig::default(),
+            augment: AugmentConfig::default(),
+            model: ModelConfig::default(),
+            optim: OptimConfig::default(),
+            run: RunConfig::default(),
+        }
+    }
+}
+
+impl Default for DataConfig {
+    fn default() -> Self {
+        Self {
+            root: PathBuf::from("data/zoo"),
+            cache_dir: PathBuf::from("target/quadmesh-cache"),
+            max_per_class: 0,
+        }
+    }
+}
+
+impl Default for AugmentConfig {
+    fn default() -> Self {
+        Self {
+            num_aug: 30,
+            scale: true,
+            scale_sigma: 0.1,
+            slide: true,
+            slide_fraction: 0.1,
+            slide_min: 0.2,
+            slide_max: 0.5,
+            slide_min_dihedral: 2.65,
+            rotate: true,
+            rotate_fraction: 0.1,
+        }
+    }
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            channels: vec![64, 128, 256, 256],
+            pool_targets: vec![1100, 900, 600, 400],
+            fc_hidden: 100,
+            norm_groups: 16,
+            init_std: 0.02,
+        }
+    }
+}
+
+impl Default for OptimConfig {
+    fn default() -> Self {
+        Self {
+            lr: 1e-3,
+            beta1: 0.9,
+            beta2: 0.999,
+            epsilon: 1e-8,
+            batch_size: 8,
+            niter: 350,
+            niter_decay: 700,
+        }
+    }
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("runs/train"),
+            checkpoint_every: 1,
+            keep_checkpoints: 2,
+            eval_every: 1,
+            export_pooled: 4,
+            progress: true,
+            verbose: true,
+        }
+    }
+}
+
+impl OptimConfig {
+    /// Learning rate of 0-based `epoch`: the paper's lambda rule (eq. 12),
+    /// `lr * (1 - max(0, epoch + 1 - niter) / (niter_decay + 1))`, never below 0.
+    #[must_use]
+    pub fn lr_at(&self, epoch: usize) -> f64 {
+        let over = (epoch + 1).saturating_sub(self.niter) as f64;
+        let factor = 1.0 - over / (self.niter_decay as f64 + 1.0);
+        self.lr * factor.max(0.0)
+    }
+}
+
+impl TrainConfig {
+    /// A small preset that finishes in a few minutes on two cores and clearly learns on the
+    /// embedded zoo: 3 levels of 32 channels, 2 augmented variants, 20 epochs, 1e-3 held for
+    /// 10 epochs then decayed.
+    #[must_use]
+    pub fn quick() -> Self {
+        let mut c = Self::default();
+        c.epochs = 20;
+        c.augment.num_aug = 2;
+        c.model.channels = vec![32, 32, 32];
+        c.model.pool_targets = vec![450, 300, 200];
+        c.model.fc_hidden = 64;
+        c.model.norm_groups = 8;
+        c.optim.niter = 10;
+        c.optim.niter_decay = 10;
+        c
+    }
+
+    /// Parses a TOML config; missing keys take the paper's defaults.
+    ///
+    /// # Errors
+    /// [`TrainError::ConfigParse`] (with line and column) for bad TOML, unknown keys or
+    /// wrong types, and the errors of [`TrainConfig::validate`].
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, TrainError> {
+        let config: Self = toml::from_str(text).map_err(|e| TrainError::ConfigParse {
+            path: path.to_owned(),
+            source: Box::new(e),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads a TOML config file (see [`TrainConfig::from_toml`]).
+    ///
+    /// # Errors
+    /// [`TrainError::Read`] and the errors of [`TrainConfig::from_toml`].
+    pub fn load(path: &Path) -> Result<Self, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(TrainError::read(path))?;
+        Self::from_toml(&text, path)
+    }
+
+    /// The config as TOML text (every key, so a run folder documents itself).
+    #[must_use]
+    pub fn to_toml(&self) -> String {
+        // Serialising plain structs of numbers, strings, paths and vectors cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Sets one key, `section.key` or a top-level key, from its TOML spelling (`1e-4`,
+    /// `[16, 32]`, `true`); a bare word is taken as a string (`task=segmentation`).
+    ///
+    /// # Errors
+    /// [`TrainError::UnknownKey`] for a key that is not in the config,
+    /// [`TrainError::ConfigParse`] for a value of the wrong type.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), TrainError> {
+        let cli = PathBuf::from("<command line>");
+        let mut table: toml::Table =
+            toml::from_str(&self.to_toml()).map_err(|e| TrainError::ConfigParse {
+                path: cli.clone(),
+                source: Box::new(e),
+            })?;
+        let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+            Ok(mut t) => t
+                .remove("v")
+                .unwrap_or(toml::Value::String(value.to_owned())),
+            Err(_) => toml::Value::String(value.to_owned()),
+        };
+        let parts: Vec<&str> = key.split('.').collect();
+        let unknown = || TrainError::UnknownKey {
+            key: key.to_owned(),
+        };
+        let mut cur = &mut table;
+        for (i, part) in parts.iter().enumerate() {
+            if i + 1 == parts.len() {
+                if !cur.contains_key(*part) || cur.get(*part).is_some_and(toml::Value::is_table) {
+                    return Err(unknown());
+                }
+                cur.insert((*part).to_owned(), parsed);
+                break;
+            }
+            cur = match cur.get_mut(*part) {
+                Some(toml::Value::Table(t)) => t,
+                _ => return Err(unknown()),
+            };
+        }
+        let text = toml::to_string(&table).unwrap_or_default();
+        *self = toml::from_str(&text).map_err(|e| TrainError::ConfigParse {
+            path: cli,
+            source: Box::new(e),
+        })?;
+        Ok(())
+    }
+
+    /// Checks ranges and consistency.
+    ///
+    /// # Errors
+    /// [`TrainError::InvalidConfig`] naming the field.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |field, reason| Err(TrainError::InvalidConfig { field, reason });
+        if self.optim.batch_size == 0 {
+            return bad("optim.batch_size", "must be at least 1");
+        }
+        if !(self.optim.lr.is_finite() && self.optim.lr > 0.0) {
+            return bad("optim.lr", "must be a positive number");
+        }
+        if self.augment.num_aug == 0 {
+            return bad("augment.num_aug", "must be at least 1");
+        }
+        if self.model.channels.is_empty() {
+            return bad("model.channels", "needs at least one level");
+        }
+        let levels = self.model.channels.len();
+        let ok = match self.task {
+            Task::Classification => self.model.pool_targets.len() == levels,
+            Task::Segmentation => self.model.pool_targets.len() + 1 >= levels,
+        };
+        if !ok {
+            return bad(
+                "model.pool_targets",
+                "classification needs one target per level, segmentation at least one per level but the last",
+            );
+        }
+        if self.model.norm_groups == 0
+            || self
+                .model
+                .channels
+                .iter()
+                .any(|c| c % self.model.norm_groups != 0)
+        {
+            return bad(
+                "model.norm_groups",
+                "every entry of model.channels must be divisible by it",
+            );
+        }
+        let a = &self.augment;
+        if !(0.0..=1.0).contains(&a.slide_fraction) || !(0.0..=1.0).contains(&a.rotate_fraction) {
+            return bad("augment", "fractions must lie in 0..=1");
+        }
+        if !(0.0 <= a.slide_min && a.slide_min <= a.slide_max && a.slide_max < 1.0) {
+            return bad("augment.slide_min", "need 0 <= slide_min <= slide_max < 1");
+        }
+        if !(a.scale_sigma.is_finite() && a.scale_sigma >= 0.0) {
+            return bad("augment.scale_sigma", "must be a non-negative number");
+        }
+        if self.run.checkpoint_every == 0 || self.run.eval_every == 0 {
+            return bad("run", "checkpoint_every and eval_every must be at least 1");
+        }
+        if self.run.keep_checkpoints == 0 {
+            return bad("run.keep_checkpoints", "must be at least 1");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,303 @@
+//! Dataset discovery and segmentation labels.
+//!
+//! # Layout
+//! ```text
+//! <root>/<class>/train/*.obj | *.off | *.obj.gz | *.off.gz
+//! <root>/<class>/test/...
+//! ```
+//! Classes are the sorted names of the folders of `<root>` (folders starting with `.` are
+//! ignored); files are sorted by name. Every class needs both splits, each with at least one
+//! mesh; every mesh must be a valid pure-quad mesh.
+//!
+//! # Segmentation labels
+//! Next to `name.obj` (or `name.off`, `.obj.gz`, `.off.gz`) lies either
+//! - `name.fseg`: one label per **face**, in the order of the faces in the mesh file, or
+//! - `name.eseg`: one label per **edge**, in the edge order of
+//!   [`quadmesh_core::Mesh`] built from the file: edges numbered in order of first
+//!   appearance when walking the faces in file order and each face's corners in order
+//!   (corner `k` to `k + 1`).
+//!
+//! Labels are non-negative integers separated by whitespace (one per line by convention);
+//! `#` starts a comment. When both files exist `.fseg` wins, because face labels survive
+//! edge rotation unambiguously. Per-face labels become per-edge labels by taking the label
+//! of the edge's first face (see [`edge_labels_from_faces`]). The number of parts is one
+//! more than the largest label over the dataset.
+
+use std::path::{Path, PathBuf};
+
+use quadmesh_core::Mesh;
+
+use crate::error::{Split, TrainError};
+
+/// One mesh file of the dataset.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MeshEntry {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// Index of its class in [`Dataset::classes`].
+    pub class: usize,
+    /// Its split.
+    pub split: Split,
+}
+
+/// The files of a dataset root.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Dataset {
+    /// The root folder.
+    pub root: PathBuf,
+    /// Class names (sorted folder names).
+    pub classes: Vec<String>,
+    /// Training meshes, by class then file name.
+    pub train: Vec<MeshEntry>,
+    /// Test meshes, by class then file name.
+    pub test: Vec<MeshEntry>,
+}
+
+/// Whether a file name is a mesh this crate reads.
+#[must_use]
+pub fn is_mesh_file(path: &Path) -> bool {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_ascii_lowercase();
+    [".obj", ".off", ".obj.gz", ".off.gz"]
+        .iter()
+        .any(|ext| name.ends_with(ext))
+}
+
+/// The file name of `path` without its mesh extension (`a.obj.gz` -> `a`).
+#[must_use]
+pub fn mesh_stem(path: &Path) -> String {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_owned();
+    let lower = name.to_ascii_lowercase();
+    for ext in [".obj.gz", ".off.gz", ".obj", ".off"] {
+        if lower.ends_with(ext) {
+            return name[..name.len() - ext.len()].to_owned();
+        }
+    }
+    name
+}
+
+fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(TrainError::read(dir))? {
+        let entry = entry.map_err(TrainError::read(dir))?;
+        out.push(entry.path());
+    }
+    out.sort();
+    Ok(out)
+}
+
+impl Dataset {
+    /// Scans `root` (see the module docs for the layout). `max_per_class` > 0 keeps only the
+    /// first that many files of each class and split.
+    ///
+    /// # Errors
+    /// [`TrainError::NoClasses`], [`TrainError::MissingSplit`], [`TrainError::EmptyClass`],
+    /// [`TrainError::Read`].
+    pub fn scan(root: &Path, max_per_class: usize) -> Result<Self, TrainError> {
+        let mut classes = Vec::new();
+        let mut train = Vec::new();
+        let mut test = Vec::new();
+        for dir in sorted_entries(root)? {
+            let hidden = dir
+                .file_name()
+                .and_then(|n| n.to_str())
+                .is_none_or(|n| n.starts_with('.'));
+            if hidden || !dir.is_dir() {
+                continue;
+            }
+            let class = dir
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or_default()
+                .to_owned();
+            let index = classes.len();
+            for split in [Split::Train, Split::Test] {
+                let sdir = dir.join(split.dir());
+                if !sdir.is_dir() {
+                    return Err(TrainError::MissingSplit {
+                        path: dir.clone(),
+                        class,
+                        split,
+                    });
+                }
+                let mut files: Vec<PathBuf> = sorted_entries(&sdir)?
+                    .into_iter()
+                    .filter(|p| p.is_file() && is_mesh_file(p))
+                    .collect();
+                if files.is_empty() {
+                    return Err(TrainError::EmptyClass {
+                        path: sdir,
+                        class,
+                        split,
+                    });
+                }
+                if max_per_class > 0 {
+                    files.truncate(max_per_class);
+                }
+                let list = if split == Split::Train {
+                    &mut train
+                } else {
+                    &mut test
+                };
+                list.extend(files.into_iter().map(|path| MeshEntry {
+                    path,
+                    class: index,
+                    split,
+                }));
+            }
+            classes.push(class);
+        }
+        if classes.is_empty() {
+            return Err(TrainError::NoClasses {
+                root: root.to_owned(),
+            });
+        }
+        Ok(Self {
+            root: root.to_owned(),
+            classes,
+            train,
+            test,
+        })
+    }
+
+    /// The entries of one split.
+    #[must_use]
+    pub fn split(&self, split: Split) -> &[MeshEntry] {
+        match split {
+            Split::Train => &self.train,
+            Split::Test => &self.test,
+        }
+    }
+}
+
+/// Segmentation labels of one mesh, as stored on disk.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SegLabels {
+    /// One label per face (`.fseg`).
+    Faces(Vec<u32>),
+    /// One label per edge (`.eseg`).
+    Edges(Vec<u32>),
+}
+
+impl SegLabels {
+    /// The largest label.
+    #[must_use]
+    pub fn max_label(&self) -> u32 {
+        match self {
+            SegLabels::Faces(v) | SegLabels::Edges(v) => v.iter().copied().max().unwrap_or(0),
+        }
+    }
+}
+
+/// The label files looked for next to `mesh`: `(eseg, fseg)`.
+#[must_use]
+pub fn label_paths(mesh: &Path) -> (PathBuf, PathBuf) {
+    let stem = mesh_stem(mesh);
+    let dir = mesh.parent().unwrap_or(Path::new(""));
+    (
+        dir.join(format!("{stem}.eseg")),
+        dir.join(format!("{stem}.fseg")),
+    )
+}
+
+/// Parses a label file's text: non-negative integers separated by whitespace, `#` comments.
+///
+/// # Errors
+/// [`TrainError::BadLabel`] naming the file and line.
+pub fn parse_labels(text: &str, path: &Path) -> Result<Vec<u32>, TrainError> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or_default();
+        for token in line.split_whitespace() {
+            // Accept `3` and `3.0` (some exporters write floats), nothing else.
+            let value = token
+                .parse::<u32>()
+                .ok()
+                .or_else(|| {
+                    token
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.fract() == 0.0 && *v >= 0.0 && *v <= f64::from(u32::MAX))
+                        .map(|v| v as u32)
+                })
+                .ok_or_else(|| TrainError::BadLabel {
+                    path: path.to_owned(),
+                    line: i + 1,
+                    token: token.chars().take(40).collect(),
+                })?;
+            out.push(value);
+        }
+    }
+    Ok(out)
+}
+
+/// Reads the labels of `mesh_path` (`.fseg` preferred over `.eseg`) and checks their count
+/// against `mesh`.
+///
+/// # Errors
+/// [`TrainError::MissingLabels`], [`TrainError::BadLabel`], [`TrainError::LabelCount`],
+/// [`TrainError::Read`].
+pub fn read_labels(mesh_path: &Path, mesh: &Mesh) -> Result<SegLabels, TrainError> {
+    let (eseg, fseg) = label_paths(mesh_path);
+    let (path, faces) = if fseg.is_file() {
+        (fseg, true)
+    } else if eseg.is_file() {
+        (eseg, false)
+    } else {
+        return Err(TrainError::MissingLabels {
+            mesh: mesh_path.to_owned(),
+            eseg,
+            fseg,
+        });
+    };
+    let text = std::fs::read_to_string(&path).map_err(TrainError::read(&path))?;
+    let labels = parse_labels(&text, &path)?;
+    let (what, expected) = if faces {
+        ("faces", mesh.num_faces())
+    } else {
+        ("edges", mesh.num_edges())
+    };
+    if labels.len() != expected {
+        return Err(TrainError::LabelCount {
+            path,
+            what,
+            expected,
+            found: labels.len(),
+        });
+    }
+    Ok(if faces {
+        SegLabels::Faces(labels)
+    } else {
+        SegLabels::Edges(labels)
+    })
+}
+
+/// Per-edge labels from per-face labels: each edge takes the label of its first face (the
+/// face of [`Mesh::edge_face_halfedge`]). The mesh must be compact (faces `0..F`).
+#[must_use]
+pub fn edge_labels_from_faces(mesh: &Mesh, face_labels: &[u32]) -> Vec<u32> {
+    mesh.edges()
+        .map(|e| {
+            mesh.face_of(mesh.edge_face_halfedge(e))
+                .and_then(|f| face_labels.get(f.index()).copied())
+                .unwrap_or(0)
+        })
+        .collect()
+}
+
+/// Per-edge labels of `mesh` (which may be an augmented variant of the labelled mesh with
+/// the same face and edge ids).
+#[must_use]
+pub fn edge_labels(mesh: &Mesh, labels: &SegLabels) -> Vec<u32> {
+    match labels {
+        SegLabels::Faces(f) => edge_labels_from_faces(mesh, f),
+        SegLabels::Edges(e) => e.clone(),
+    }
+}

@@ -1,0 +1,206 @@
+//! The one error type of this crate.
+
+use std::path::PathBuf;
+
+use quadmesh_core::MeshError;
+use quadmesh_nn::NnError;
+
+/// A split of the dataset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// The `train/` folder.
+    Train,
+    /// The `test/` folder.
+    Test,
+}
+
+impl Split {
+    /// Folder name of the split.
+    #[must_use]
+    pub fn dir(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Test => "test",
+        }
+    }
+}
+
+impl std::fmt::Display for Split {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.dir())
+    }
+}
+
+/// Everything that can go wrong loading data, training, evaluating or predicting.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrainError {
+    /// A file or folder could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A file or folder could not be written.
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A mesh could not be loaded (not pure quad, non-manifold, parse error, ...).
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// The dataset root holds no class folder.
+    #[error("{}: no class folders (expected <root>/<class>/{{train,test}}/*.obj)", root.display())]
+    NoClasses {
+        /// The dataset root.
+        root: PathBuf,
+    },
+    /// A class folder lacks a split folder.
+    #[error("{}: class `{class}` has no `{split}` folder", path.display())]
+    MissingSplit {
+        /// The class folder.
+        path: PathBuf,
+        /// The class.
+        class: String,
+        /// The missing split.
+        split: Split,
+    },
+    /// A split folder of a class holds no mesh file.
+    #[error("{}: class `{class}` has no {split} meshes (.obj, .off, .obj.gz, .off.gz)", path.display())]
+    EmptyClass {
+        /// The split folder.
+        path: PathBuf,
+        /// The class.
+        class: String,
+        /// The split.
+        split: Split,
+    },
+    /// A segmentation mesh has no label file next to it.
+    #[error("{}: no segmentation labels (expected {} or {})", mesh.display(), eseg.display(), fseg.display())]
+    MissingLabels {
+        /// The mesh file.
+        mesh: PathBuf,
+        /// The per-edge label file looked for.
+        eseg: PathBuf,
+        /// The per-face label file looked for.
+        fseg: PathBuf,
+    },
+    /// A label that is not a non-negative integer.
+    #[error("{}:{line}: `{token}` is not a label (a non-negative integer)", path.display())]
+    BadLabel {
+        /// The label file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The token (at most 40 characters).
+        token: String,
+    },
+    /// A label file with the wrong number of labels.
+    #[error("{}: {found} labels, but the mesh has {expected} {what}", path.display())]
+    LabelCount {
+        /// The label file.
+        path: PathBuf,
+        /// `edges` or `faces`.
+        what: &'static str,
+        /// Elements of the mesh.
+        expected: usize,
+        /// Labels in the file.
+        found: usize,
+    },
+    /// The config file is not valid TOML or has unknown or ill-typed keys.
+    #[error("{}: {source}", path.display())]
+    ConfigParse {
+        /// The config file (or `<command line>`).
+        path: PathBuf,
+        /// The parser's error, with line and column.
+        source: Box<toml::de::Error>,
+    },
+    /// An override names a key that is not in the config.
+    #[error("unknown config key `{key}` (keys look like `optim.lr` or `seed`)")]
+    UnknownKey {
+        /// The key.
+        key: String,
+    },
+    /// A config value out of range or inconsistent with another.
+    #[error("invalid config: {field}: {reason}")]
+    InvalidConfig {
+        /// The offending field.
+        field: &'static str,
+        /// Why.
+        reason: &'static str,
+    },
+    /// A command-line argument is wrong.
+    #[error("argument `{arg}`: {reason}")]
+    Args {
+        /// The argument.
+        arg: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// Building or running the network failed.
+    #[error(transparent)]
+    Nn(#[from] NnError),
+    /// A model or optimizer file could not be saved or loaded.
+    #[error("{}: {source}", path.display())]
+    Record {
+        /// The file.
+        path: PathBuf,
+        /// Burn's error.
+        source: burn::store::RecordError,
+    },
+    /// A JSON file of a run folder is malformed.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        source: serde_json::Error,
+    },
+    /// The output folder already holds a run.
+    #[error("{}: already holds a run; pass --resume to continue it or choose another --out", path.display())]
+    RunExists {
+        /// The run folder.
+        path: PathBuf,
+    },
+    /// `--resume` on a folder without a checkpoint.
+    #[error("{}: no checkpoint to resume from", path.display())]
+    NoCheckpoint {
+        /// The run folder.
+        path: PathBuf,
+    },
+    /// The config given to `--resume` differs from the run's.
+    #[error("{}: the run was started with another configuration; resume without --config/overrides or start a new run", path.display())]
+    ConfigMismatch {
+        /// The run folder.
+        path: PathBuf,
+    },
+    /// A folder that is neither a run folder nor a model folder.
+    #[error("{}: not a model folder (expected model.bpk and model.json, or a run folder with best/)", path.display())]
+    NotAModel {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// The loss became NaN or infinite.
+    #[error("epoch {epoch}: training loss is not finite")]
+    Diverged {
+        /// The epoch (1-based).
+        epoch: usize,
+    },
+}
+
+impl TrainError {
+    pub(crate) fn read(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> TrainError {
+        let path = path.into();
+        move |source| TrainError::Read { path, source }
+    }
+    pub(crate) fn write(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> TrainError {
+        let path = path.into();
+        move |source| TrainError::Write { path, source }
+    }
+}

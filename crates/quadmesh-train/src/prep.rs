@@ -1,0 +1,573 @@
+//! Preprocessing: augmented variants, stencils and edge features, cached on disk.
+//!
+//! Each mesh file becomes a [`Prepared`] list of variants. Variant `k` of a training mesh is
+//! the mesh augmented with an RNG seeded by `(seed, content hash, k)`, so it does not depend
+//! on the order or the thread in which meshes are processed; a test mesh has one variant,
+//! the mesh itself. Every variant is rebuilt from its positions and quads, so its edge order
+//! is the canonical one of [`Mesh::from_quads`], and then gets its `E x 6` stencil, its
+//! `E x 7` raw (unnormalised) features and, for segmentation, its per-edge labels.
+//!
+//! # Cache
+//! The variants of one mesh are stored in `<cache_dir>/<key>.qmc`, where `key` is a 64-bit
+//! FNV-1a hash of [`CACHE_VERSION`], the bytes of the mesh file and of its label file, the
+//! augmentation settings, the number of variants and the seed. A second run with the same
+//! data and settings reads the cache instead of recomputing. Files are written to a
+//! temporary name and renamed, so a killed run never leaves a torn entry; an unreadable entry
+//! is recomputed.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use indicatif::{ProgressBar, ProgressStyle};
+use quadmesh_core::{EdgeId, HalfedgeId, Mesh, read_mesh};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::augment::augment;
+use crate::config::{AugmentConfig, Task};
+use crate::dataset::{MeshEntry, SegLabels, label_paths, read_labels};
+use crate::error::TrainError;
+
+/// Version of the cache format and of the feature definitions; bump to invalidate caches.
+pub const CACHE_VERSION: u32 = 1;
+
+/// Edge features per edge.
+pub const FEATURES: usize = 7;
+
+/// Neighbours per edge in a stencil.
+pub const STENCIL: usize = 6;
+
+/// One preprocessed variant of a mesh.
+#[derive(Clone, Debug)]
+pub struct Variant {
+    /// The (augmented) mesh, compact, edges in canonical order.
+    pub mesh: Mesh,
+    /// Raw edge features, `E x 7` row-major.
+    pub features: Vec<f32>,
+    /// Neighbour stencil `(a, b, c, d, f, g)` per edge, `E x 6`, `-1` for none.
+    pub stencil: Vec<i32>,
+    /// Per-edge labels (segmentation), empty for classification.
+    pub labels: Vec<u32>,
+}
+
+impl Variant {
+    /// Number of edges.
+    #[must_use]
+    pub fn num_edges(&self) -> usize {
+        self.stencil.len() / STENCIL
+    }
+}
+
+/// All variants of one mesh file.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The file and its class.
+    pub entry: MeshEntry,
+    /// Variant 0 is the unaugmented mesh for test meshes; training meshes have `num_aug`
+    /// augmented variants.
+    pub variants: Vec<Variant>,
+}
+
+/// What [`prepare_all`] needs to know.
+#[derive(Clone, Debug)]
+pub struct PrepSettings {
+    /// Augmentation settings (used for training meshes only).
+    pub augment: AugmentConfig,
+    /// Variants per training mesh.
+    pub num_aug: usize,
+    /// Seed of the augmentation.
+    pub seed: u64,
+    /// Whether to read segmentation labels.
+    pub task: Task,
+    /// Cache folder; `None` disables the cache.
+    pub cache_dir: Option<PathBuf>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// 64-bit FNV-1a.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv64(u64);
+
+impl Default for Fnv64 {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv64 {
+    /// Feeds bytes.
+    pub fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    /// Feeds a length-prefixed byte string (so that concatenations differ).
+    pub fn write_chunk(&mut self, bytes: &[u8]) {
+        self.write(&(bytes.len() as u64).to_le_bytes());
+        self.write(bytes);
+    }
+    /// The hash.
+    #[must_use]
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+}
+
+/// The stencil of a compact mesh: for edge `e` with half-edge `h` in its first face and twin
+/// `t`, `[next(h), next²(h), prev(h), next(t), next²(t), prev(t)]`, `-1` for the twin side of
+/// a boundary edge.
+#[must_use]
+pub fn stencil(mesh: &Mesh) -> Vec<i32> {
+    let mut out = Vec::with_capacity(mesh.num_edges() * STENCIL);
+    let idx = |h: HalfedgeId| h.edge().index() as i32;
+    for e in mesh.edges() {
+        let h = mesh.edge_face_halfedge(e);
+        let t = h.twin();
+        out.extend([
+            idx(mesh.next(h)),
+            idx(mesh.next(mesh.next(h))),
+            idx(mesh.prev(h)),
+        ]);
+        if mesh.is_boundary_halfedge(t) {
+            out.extend([-1, -1, -1]);
+        } else {
+            out.extend([
+                idx(mesh.next(t)),
+                idx(mesh.next(mesh.next(t))),
+                idx(mesh.prev(t)),
+            ]);
+        }
+    }
+    out
+}
+
+fn angle(a: DVec3, b: DVec3) -> f64 {
+    let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
+    if a == DVec3::ZERO || b == DVec3::ZERO {
+        return 0.0;
+    }
+    a.dot(b).clamp(-1.0, 1.0).acos()
+}
+
+fn ratio(a: f64, b: f64) -> f64 {
+    if b > 1e-12 * a.max(1.0) {
+        (a / b).min(1e3)
+    } else if a > 0.0 {
+        1e3
+    } else {
+        1.0
+    }
+}
+
+/// The 7 edge features of REFERENCE.md (dihedral angle, four sorted inner angles, two sorted
+/// diagonal ratios), invariant to translation, rotation and uniform scale, finite for
+/// degenerate input. Row `e` belongs to edge `e` of the compact mesh.
+#[must_use]
+pub fn features(mesh: &Mesh) -> Vec<f32> {
+    let mut out = Vec::with_capacity(mesh.num_edges() * FEATURES);
+    let pos = |h: HalfedgeId| mesh.position(mesh.head(h));
+    for e in mesh.edges() {
+        let h = mesh.edge_face_halfedge(e);
+        let t = h.twin();
+        let p0 = pos(h);
+        let p1 = mesh.position(mesh.tail(h));
+        let p2 = pos(mesh.next(h));
+        let p3 = mesh.position(mesh.tail(mesh.prev(h)));
+        let (p4, p5) = if mesh.is_boundary_halfedge(t) {
+            (p2, p3)
+        } else {
+            (pos(mesh.next(t)), mesh.position(mesh.tail(mesh.prev(t))))
+        };
+        let na = (p2 - p0).cross(p1 - p0);
+        let nb = (p4 - p1).cross(p0 - p1);
+        let dihedral = std::f64::consts::PI - angle(na, nb);
+        let mut inner = [
+            angle(p0 - p2, p3 - p2),
+            angle(p2 - p3, p1 - p3),
+            angle(p1 - p4, p5 - p4),
+            angle(p4 - p5, p0 - p5),
+        ];
+        inner.sort_by(f64::total_cmp);
+        let mut ratios = [
+            ratio((p0 - p3).length(), (p1 - p2).length()),
+            ratio((p1 - p5).length(), (p0 - p4).length()),
+        ];
+        ratios.sort_by(f64::total_cmp);
+        out.push(dihedral as f32);
+        out.extend(inner.map(|v| v as f32));
+        out.extend(ratios.map(|v| v as f32));
+    }
+    out
+}
+
+/// Rebuilds `mesh` from its live positions and faces so that its ids are compact and its
+/// edges in canonical order; per-edge labels follow their edges by endpoints.
+fn canonical(mesh: &Mesh, edge_labels: Option<&[u32]>) -> Result<(Mesh, Vec<u32>), TrainError> {
+    let mut new_of = vec![u32::MAX; mesh.vertex_capacity()];
+    let mut positions = Vec::with_capacity(mesh.num_vertices());
+    for v in mesh.vertices() {
+        new_of[v.index()] = positions.len() as u32;
+        positions.push(mesh.position(v));
+    }
+    let mut quads = Vec::with_capacity(mesh.num_faces());
+    for f in mesh.faces() {
+        let c: Vec<u32> = mesh.face_vertices(f).map(|v| new_of[v.index()]).collect();
+        if let [a, b, c, d] = c[..] {
+            quads.push([a, b, c, d]);
+        }
+    }
+    let rebuilt = Mesh::from_quads(&positions, &quads)?;
+    let labels = match edge_labels {
+        None => Vec::new(),
+        Some(labels) => {
+            let mut out = vec![0; rebuilt.num_edges()];
+            for e in mesh.edges() {
+                let [a, b] = mesh.edge_vertices(e);
+                let (a, b) = (new_of[a.index()], new_of[b.index()]);
+                if let (Some(va), Some(vb)) =
+                    (rebuilt.vertex(a as usize), rebuilt.vertex(b as usize))
+                    && let Some(h) = rebuilt.find_halfedge(va, vb)
+                    && let Some(&l) = labels.get(e.index())
+                {
+                    out[h.edge().index()] = l;
+                }
+            }
+            out
+        }
+    };
+    Ok((rebuilt, labels))
+}
+
+/// Preprocesses one loaded mesh into `count` variants (`augment_cfg = None`: one plain
+/// variant). `labels` are the mesh's segmentation labels, if any.
+///
+/// # Errors
+/// [`TrainError::Mesh`] if a variant cannot be rebuilt (never expected: augmentation keeps
+/// meshes valid).
+pub fn make_variants(
+    mesh: &Mesh,
+    labels: Option<&SegLabels>,
+    augment_cfg: Option<&AugmentConfig>,
+    count: usize,
+    seed: u64,
+) -> Result<Vec<Variant>, TrainError> {
+    let count = if augment_cfg.is_some() {
+        count.max(1)
+    } else {
+        1
+    };
+    (0..count)
+        .map(|k| {
+            let mut m = mesh.clone();
+            let edge_labels: Option<Vec<u32>> = labels.map(|l| match l {
+                SegLabels::Edges(e) => e.clone(),
+                SegLabels::Faces(_) => Vec::new(),
+            });
+            if let Some(cfg) = augment_cfg {
+                let mut rng = ChaCha8Rng::seed_from_u64(
+                    seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                );
+                augment(&mut m, cfg, &mut rng);
+            }
+            let (m, mut edge) = canonical(&m, edge_labels.as_deref().filter(|l| !l.is_empty()))?;
+            if let Some(SegLabels::Faces(f)) = labels {
+                edge = crate::dataset::edge_labels_from_faces(&m, f);
+            }
+            Ok(Variant {
+                features: features(&m),
+                stencil: stencil(&m),
+                labels: edge,
+                mesh: m,
+            })
+        })
+        .collect()
+}
+
+fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, train: bool) -> u64 {
+    let mut h = Fnv64::default();
+    h.write(&CACHE_VERSION.to_le_bytes());
+    h.write_chunk(mesh_bytes);
+    h.write_chunk(label_bytes);
+    h.write(&[
+        u8::from(train),
+        u8::from(settings.task == Task::Segmentation),
+    ]);
+    if train {
+        let aug = serde_json::to_vec(&settings.augment).unwrap_or_default();
+        h.write_chunk(&aug);
+        h.write(&(settings.num_aug as u64).to_le_bytes());
+        h.write(&settings.seed.to_le_bytes());
+    }
+    h.finish()
+}
+
+/// Preprocesses every entry (in parallel, with a progress bar), reading and writing the cache.
+///
+/// # Errors
+/// The first failing mesh's [`TrainError`] (e.g. a mesh that is not pure quad), in entry
+/// order.
+pub fn prepare_all(
+    entries: &[MeshEntry],
+    settings: &PrepSettings,
+    what: &str,
+) -> Result<Vec<Prepared>, TrainError> {
+    let bar = progress_bar(entries.len() as u64, what, settings.progress);
+    if let Some(dir) = &settings.cache_dir {
+        std::fs::create_dir_all(dir).map_err(TrainError::write(dir))?;
+    }
+    let out: Vec<Result<Prepared, TrainError>> = entries
+        .par_iter()
+        .map(|entry| {
+            let r = prepare_one(entry, settings);
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    out.into_iter().collect()
+}
+
+/// A progress bar with rate and ETA (hidden when `show` is false).
+pub(crate) fn progress_bar(len: u64, what: &str, show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{msg:>12} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {prefix}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(what.to_owned());
+    bar
+}
+
+fn prepare_one(entry: &MeshEntry, settings: &PrepSettings) -> Result<Prepared, TrainError> {
+    let train = entry.split == crate::error::Split::Train;
+    let mesh_bytes = std::fs::read(&entry.path).map_err(TrainError::read(&entry.path))?;
+    let (eseg, fseg) = label_paths(&entry.path);
+    let label_bytes = if settings.task == Task::Segmentation {
+        let p = if fseg.is_file() { &fseg } else { &eseg };
+        std::fs::read(p).unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let key = cache_key(&mesh_bytes, &label_bytes, settings, train);
+    let cache_path = settings
+        .cache_dir
+        .as_ref()
+        .map(|d| d.join(format!("{key:016x}.qmc")));
+    if let Some(p) = &cache_path
+        && let Ok(bytes) = std::fs::read(p)
+        && let Some(variants) = decode(&bytes)
+    {
+        return Ok(Prepared {
+            entry: entry.clone(),
+            variants,
+        });
+    }
+    let mesh = read_mesh(&entry.path)?;
+    let labels = if settings.task == Task::Segmentation {
+        Some(read_labels(&entry.path, &mesh)?)
+    } else {
+        None
+    };
+    let seed = settings.seed ^ key;
+    let variants = make_variants(
+        &mesh,
+        labels.as_ref(),
+        train.then_some(&settings.augment),
+        settings.num_aug,
+        seed,
+    )?;
+    if let Some(p) = &cache_path {
+        // A cache that cannot be written only costs time on the next run.
+        let _ = write_atomic(p, &encode(&variants));
+    }
+    Ok(Prepared {
+        entry: entry.clone(),
+        variants,
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
+    let tmp = path.with_extension(format!(
+        "tmp{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    let tmp = PathBuf::from(
+        tmp.to_string_lossy()
+            .replace(['(', ')', ' '], "")
+            .to_string(),
+    );
+    let mut f = std::fs::File::create(&tmp).map_err(TrainError::write(&tmp))?;
+    f.write_all(bytes).map_err(TrainError::write(&tmp))?;
+    f.sync_all().map_err(TrainError::write(&tmp))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(TrainError::write(path))
+}
+
+const MAGIC: &[u8; 4] = b"QMC1";
+
+fn encode(variants: &[Variant]) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend_from_slice(MAGIC);
+    b.extend_from_slice(&CACHE_VERSION.to_le_bytes());
+    let u = |b: &mut Vec<u8>, v: usize| b.extend_from_slice(&(v as u32).to_le_bytes());
+    u(&mut b, variants.len());
+    for v in variants {
+        let m = &v.mesh;
+        u(&mut b, m.num_vertices());
+        for p in m.positions() {
+            for c in p.to_array() {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        let faces = m.face_corner_lists();
+        u(&mut b, faces.len());
+        for f in &faces {
+            for &c in f {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        u(&mut b, v.features.len());
+        for x in &v.features {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        u(&mut b, v.stencil.len());
+        for x in &v.stencil {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        u(&mut b, v.labels.len());
+        for x in &v.labels {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    b
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
+        let (head, rest) = self.0.split_first_chunk::<N>()?;
+        self.0 = rest;
+        Some(*head)
+    }
+    fn len(&mut self) -> Option<usize> {
+        let n = u32::from_le_bytes(self.take()?) as usize;
+        // Guard allocations against a corrupt count.
+        (n <= self.0.len()).then_some(n)
+    }
+}
+
+fn decode(bytes: &[u8]) -> Option<Vec<Variant>> {
+    let mut r = Reader(bytes);
+    if &r.take::<4>()? != MAGIC || u32::from_le_bytes(r.take()?) != CACHE_VERSION {
+        return None;
+    }
+    let n = r.len()?;
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let nv = r.len()?;
+        let mut positions = Vec::with_capacity(nv);
+        for _ in 0..nv {
+            let c = [0; 3].map(|_| r.take::<8>().map(f64::from_le_bytes));
+            positions.push(DVec3::new(c[0]?, c[1]?, c[2]?));
+        }
+        let nf = r.len()?;
+        let mut quads = Vec::with_capacity(nf);
+        for _ in 0..nf {
+            let c = [0; 4].map(|_| r.take::<4>().map(u32::from_le_bytes));
+            quads.push([c[0]?, c[1]?, c[2]?, c[3]?]);
+        }
+        let nfeat = r.len()?;
+        let features = (0..nfeat)
+            .map(|_| r.take::<4>().map(f32::from_le_bytes))
+            .collect::<Option<Vec<_>>>()?;
+        let ns = r.len()?;
+        let stencil = (0..ns)
+            .map(|_| r.take::<4>().map(i32::from_le_bytes))
+            .collect::<Option<Vec<_>>>()?;
+        let nl = r.len()?;
+        let labels = (0..nl)
+            .map(|_| r.take::<4>().map(u32::from_le_bytes))
+            .collect::<Option<Vec<_>>>()?;
+        let mesh = Mesh::from_quads(&positions, &quads).ok()?;
+        if features.len() != mesh.num_edges() * FEATURES
+            || stencil.len() != mesh.num_edges() * STENCIL
+        {
+            return None;
+        }
+        out.push(Variant {
+            mesh,
+            features,
+            stencil,
+            labels,
+        });
+    }
+    r.0.is_empty().then_some(out)
+}
+
+/// Per-channel mean and standard deviation of edge features over a set of variants (no
+/// padding is counted: every row is a real edge).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FeatureStats {
+    /// Mean per channel.
+    pub mean: Vec<f32>,
+    /// Standard deviation per channel (at least 1e-6).
+    pub std: Vec<f32>,
+}
+
+impl FeatureStats {
+    /// Statistics over every edge of every variant of `data`.
+    #[must_use]
+    pub fn compute(data: &[Prepared]) -> Self {
+        let mut sum = [0f64; FEATURES];
+        let mut sq = [0f64; FEATURES];
+        let mut n = 0usize;
+        for v in data.iter().flat_map(|p| &p.variants) {
+            for row in v.features.chunks_exact(FEATURES) {
+                for (k, &x) in row.iter().enumerate() {
+                    sum[k] += f64::from(x);
+                    sq[k] += f64::from(x) * f64::from(x);
+                }
+                n += 1;
+            }
+        }
+        let n = n.max(1) as f64;
+        let mean: Vec<f32> = sum.iter().map(|s| (s / n) as f32).collect();
+        let std = (0..FEATURES)
+            .map(|k| {
+                let m = sum[k] / n;
+                ((sq[k] / n - m * m).max(0.0).sqrt() as f32).max(1e-6)
+            })
+            .collect();
+        Self { mean, std }
+    }
+
+    /// `(x - mean) / std` per channel.
+    #[must_use]
+    pub fn apply(&self, features: &[f32]) -> Vec<f32> {
+        features
+            .chunks_exact(FEATURES)
+            .flat_map(|row| {
+                row.iter()
+                    .enumerate()
+                    .map(|(k, &x)| (x - self.mean[k]) / self.std[k])
+            })
+            .collect()
+    }
+}
+
+/// Helper for tests and tools: the raw feature row of edge `e`.
+#[must_use]
+pub fn feature_row(features: &[f32], e: EdgeId) -> &[f32] {
+    &features[e.index() * FEATURES..(e.index() + 1) * FEATURES]
+}

@@ -1,0 +1,743 @@
+//! The training loop, evaluation and the run folder.
+//!
+//! # Run folder
+//! ```text
+//! <out>/config.toml          the resolved configuration (every key)
+//! <out>/metrics.jsonl        one EpochMetrics object per line
+//! <out>/metrics.csv          the same as CSV
+//! <out>/checkpoints/epoch-NNNNN/{model.bpk, optim.bpk, state.json}
+//! <out>/checkpoints/latest   name of the newest complete checkpoint
+//! <out>/best/{model.bpk, model.json}   weights of the best test accuracy
+//! <out>/last/{model.bpk, model.json}   weights after the last epoch
+//! <out>/plots/loss.png       training loss per epoch (paper figure 21)
+//! <out>/plots/accuracy.png   train (blue) and test (orange) accuracy (paper figure 22)
+//! <out>/confusion.csv, confusion.txt   on the test split after the last epoch (table 3)
+//! <out>/pooled/<class>-<mesh>.obj      input and last-pooling-layer meshes (figure 23)
+//! ```
+//! Every file is written to a temporary name and renamed; a checkpoint folder is renamed
+//! into place only when complete, and `latest` is updated after it. A run killed at any
+//! moment resumes from the last complete checkpoint and, because all randomness is derived
+//! from `(seed, epoch)` and model, optimizer and metrics history are restored, continues
+//! bit-identically.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::nn::loss::CrossEntropyLossConfig;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use burn::tensor::activation::softmax;
+use quadmesh_core::{Mesh, write_mesh};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::args::TrainArgs;
+use crate::config::{Task, TrainConfig};
+use crate::dataset::{Dataset, mesh_stem};
+use crate::error::TrainError;
+use crate::metrics::{Confusion, EpochMetrics};
+use crate::model::{ModelMeta, Net, make_batch};
+use crate::plot::{COLORS, Series, line_plot};
+use crate::pooling::MeshPooler;
+use crate::prep::{FeatureStats, PrepSettings, Prepared, prepare_all, progress_bar, write_atomic};
+
+/// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
+static INIT_LOCK: Mutex<()> = Mutex::new(());
+
+/// What a finished run reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    /// The run folder.
+    pub out: PathBuf,
+    /// Class names.
+    pub classes: Vec<String>,
+    /// Metrics of every epoch so far (including those of a resumed run's earlier part).
+    pub history: Vec<EpochMetrics>,
+    /// Best test accuracy and its epoch.
+    pub best: Option<(usize, f64)>,
+    /// Confusion matrix of the final model on the test split.
+    pub confusion: Confusion,
+    /// Trainable parameters of the network.
+    pub parameters: usize,
+    /// Seconds spent preprocessing (near zero with a warm cache).
+    pub prep_seconds: f64,
+}
+
+/// Checkpoint state besides the weights.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct TrainState {
+    epoch: usize,
+    history: Vec<EpochMetrics>,
+    best: Option<(usize, f64)>,
+    stats: FeatureStats,
+    classes: Vec<String>,
+}
+
+/// An evaluation result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalReport {
+    /// Mean cross-entropy.
+    pub loss: f64,
+    /// Confusion matrix (meshes for classification, edges for segmentation).
+    pub confusion: Confusion,
+}
+
+fn mix(a: u64, b: u64) -> u64 {
+    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), TrainError> {
+    write_atomic(path, text.as_bytes())
+}
+
+fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError> {
+    let text = serde_json::to_string_pretty(value).map_err(|source| TrainError::Json {
+        path: path.to_owned(),
+        source,
+    })?;
+    write_text(path, &text)
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, TrainError> {
+    let text = std::fs::read_to_string(path).map_err(TrainError::read(path))?;
+    serde_json::from_str(&text).map_err(|source| TrainError::Json {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+fn mkdir(path: &Path) -> Result<(), TrainError> {
+    std::fs::create_dir_all(path).map_err(TrainError::write(path))
+}
+
+fn record_err(path: &Path) -> impl FnOnce(burn::store::RecordError) -> TrainError + '_ {
+    move |source| TrainError::Record {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// Replaces folder `dst` by the complete folder `tmp` (rename; the old one is removed).
+fn replace_dir(tmp: &Path, dst: &Path) -> Result<(), TrainError> {
+    let old = dst.with_extension("old");
+    if dst.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+        std::fs::rename(dst, &old).map_err(TrainError::write(dst))?;
+    }
+    std::fs::rename(tmp, dst).map_err(TrainError::write(dst))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}
+
+/// Saves a model folder (`model.bpk` + `model.json`) atomically.
+fn save_model_dir(net: &Net, meta: &ModelMeta, dst: &Path) -> Result<(), TrainError> {
+    let tmp = dst.with_extension("tmp");
+    let _ = std::fs::remove_dir_all(&tmp);
+    mkdir(&tmp)?;
+    let bpk = tmp.join("model.bpk");
+    net.valid().save_file(&bpk).map_err(record_err(&bpk))?;
+    write_json(&tmp.join("model.json"), meta)?;
+    replace_dir(&tmp, dst)
+}
+
+/// Loads a model folder: a folder with `model.bpk` and `model.json`, or a run folder (its
+/// `best/`, else `last/`). The network is created on `device`.
+///
+/// # Errors
+/// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`].
+pub fn load_model(dir: &Path, device: &Device) -> Result<(Net, ModelMeta), TrainError> {
+    let dir = [dir.to_owned(), dir.join("best"), dir.join("last")]
+        .into_iter()
+        .find(|d| d.join("model.bpk").is_file() && d.join("model.json").is_file())
+        .ok_or_else(|| TrainError::NotAModel {
+            path: dir.to_owned(),
+        })?;
+    let meta = ModelMeta::load(&dir.join("model.json"))?;
+    let net = Net::init(meta.task, &meta.model, meta.classes.len(), device)?;
+    let bpk = dir.join("model.bpk");
+    let net = net.try_load_file(&bpk).map_err(record_err(&bpk))?;
+    Ok((net, meta))
+}
+
+/// One item of a split: which prepared mesh, which variant, which class.
+fn class_of(p: &Prepared) -> usize {
+    p.entry.class
+}
+
+/// Evaluates `net` (plain, non-autodiff device) on variant 0 of every prepared mesh.
+/// Returns the report and, for the first `keep_pooled` meshes, their last pooled meshes.
+fn evaluate(
+    net: &Net,
+    data: &[Prepared],
+    task: Task,
+    stats: &FeatureStats,
+    classes: &[String],
+    batch_size: usize,
+    keep_pooled: usize,
+    device: &Device,
+) -> Result<(EvalReport, Vec<Mesh>), TrainError> {
+    let mut confusion = Confusion::new(classes.to_vec());
+    let ce = CrossEntropyLossConfig::new().init(device);
+    let (mut loss_sum, mut weight) = (0.0, 0usize);
+    let mut pooled = Vec::new();
+    for chunk in data.chunks(batch_size) {
+        let items: Vec<_> = chunk
+            .iter()
+            .map(|p| (&p.variants[0], class_of(p)))
+            .collect();
+        let batch = make_batch(&items, task, stats, device)?;
+        let mut pooler = MeshPooler::new(batch.meshes.clone());
+        let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+        let n = batch.target_values.len();
+        let loss: f32 = ce.forward(logits.clone(), batch.targets).into_scalar();
+        loss_sum += f64::from(loss) * n as f64;
+        weight += n;
+        let pred: Vec<i64> = logits.argmax(1).into_data().iter::<i64>().collect();
+        for (&t, &p) in batch.target_values.iter().zip(&pred) {
+            confusion.add(t as usize, p as usize);
+        }
+        if pooled.len() < keep_pooled {
+            let left = keep_pooled - pooled.len();
+            pooled.extend(pooler.into_meshes().into_iter().take(left));
+        }
+    }
+    Ok((
+        EvalReport {
+            loss: loss_sum / weight.max(1) as f64,
+            confusion,
+        },
+        pooled,
+    ))
+}
+
+fn write_metrics(out: &Path, history: &[EpochMetrics]) -> Result<(), TrainError> {
+    let mut jsonl = String::new();
+    let mut csv = format!("{}\n", EpochMetrics::CSV_HEADER);
+    for m in history {
+        jsonl.push_str(&serde_json::to_string(m).unwrap_or_default());
+        jsonl.push('\n');
+        csv.push_str(&m.csv_row());
+        csv.push('\n');
+    }
+    write_text(&out.join("metrics.jsonl"), &jsonl)?;
+    write_text(&out.join("metrics.csv"), &csv)?;
+    let plots = out.join("plots");
+    mkdir(&plots)?;
+    let loss: Vec<(f64, f64)> = history
+        .iter()
+        .map(|m| (m.epoch as f64, m.train_loss))
+        .collect();
+    let train_acc: Vec<(f64, f64)> = history
+        .iter()
+        .map(|m| (m.epoch as f64, m.train_acc))
+        .collect();
+    let test_acc: Vec<(f64, f64)> = history
+        .iter()
+        .filter_map(|m| m.test_acc.map(|a| (m.epoch as f64, a)))
+        .collect();
+    let img = line_plot(
+        &[Series {
+            points: &loss,
+            color: COLORS[0],
+        }],
+        640,
+        400,
+        None,
+    );
+    write_atomic(&plots.join("loss.png"), &img.to_png())?;
+    let img = line_plot(
+        &[
+            Series {
+                points: &train_acc,
+                color: COLORS[0],
+            },
+            Series {
+                points: &test_acc,
+                color: COLORS[1],
+            },
+        ],
+        640,
+        400,
+        Some((0.0, 1.0)),
+    );
+    write_atomic(&plots.join("accuracy.png"), &img.to_png())
+}
+
+/// Prepares the train and test splits of `config` (cached).
+fn prepare(config: &TrainConfig) -> Result<(Dataset, Vec<Prepared>, Vec<Prepared>), TrainError> {
+    let ds = Dataset::scan(&config.data.root, config.data.max_per_class)?;
+    let settings = PrepSettings {
+        augment: config.augment.clone(),
+        num_aug: config.augment.num_aug,
+        seed: config.seed,
+        task: config.task,
+        cache_dir: Some(config.data.cache_dir.clone()),
+        progress: config.run.progress,
+    };
+    let train = prepare_all(&ds.train, &settings, "prep train")?;
+    let test = prepare_all(&ds.test, &settings, "prep test")?;
+    Ok((ds, train, test))
+}
+
+fn class_names(
+    config: &TrainConfig,
+    ds: &Dataset,
+    train: &[Prepared],
+    test: &[Prepared],
+) -> Vec<String> {
+    match config.task {
+        Task::Classification => ds.classes.clone(),
+        Task::Segmentation => {
+            let max = train
+                .iter()
+                .chain(test)
+                .flat_map(|p| &p.variants)
+                .flat_map(|v| v.labels.iter().copied())
+                .max()
+                .unwrap_or(0);
+            (0..=max).map(|k| format!("part{k}")).collect()
+        }
+    }
+}
+
+/// Trains as `args` describe (see [`TrainArgs::resolve`]) and writes the run folder.
+///
+/// `device` is a plain (non-autodiff) device, e.g. [`crate::default_device`]; training runs
+/// on its autodiff wrapper.
+///
+/// # Errors
+/// Data errors ([`TrainError::EmptyClass`], [`TrainError::Mesh`], ...), run-folder errors
+/// ([`TrainError::RunExists`], [`TrainError::NoCheckpoint`], [`TrainError::ConfigMismatch`])
+/// and I/O errors.
+pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError> {
+    let mut config = args.resolve()?;
+    let out = config.run.out.clone();
+    let config_path = out.join("config.toml");
+    let latest = out.join("checkpoints").join("latest");
+    let resume_from = if args.resume {
+        let saved = TrainConfig::load(&config_path)?;
+        // Only the number of epochs (and output verbosity) may change on resume.
+        let mut a = saved.clone();
+        let mut b = config.clone();
+        a.epochs = 0;
+        b.epochs = 0;
+        a.run.progress = b.run.progress;
+        a.run.verbose = b.run.verbose;
+        let explicit = args.config.is_some() || !args.overrides.is_empty() || args.task.is_some();
+        if explicit && a != b {
+            return Err(TrainError::ConfigMismatch { path: out });
+        }
+        let (progress, verbose) = (config.run.progress, config.run.verbose);
+        let epochs = args.epochs.unwrap_or(saved.epochs);
+        config = saved;
+        config.epochs = epochs;
+        config.run.progress = progress;
+        config.run.verbose = verbose;
+        config.run.out.clone_from(&out);
+        let name = std::fs::read_to_string(&latest)
+            .map_err(|_| TrainError::NoCheckpoint { path: out.clone() })?;
+        Some(out.join("checkpoints").join(name.trim()))
+    } else {
+        if config_path.exists() || latest.exists() {
+            return Err(TrainError::RunExists { path: out });
+        }
+        None
+    };
+    mkdir(&out)?;
+    mkdir(&out.join("checkpoints"))?;
+    if resume_from.is_none() {
+        write_text(&config_path, &config.to_toml())?;
+    }
+    let verbose = config.run.verbose;
+
+    let t0 = Instant::now();
+    let (ds, train_data, test_data) = prepare(&config)?;
+    let prep_seconds = t0.elapsed().as_secs_f64();
+    let classes = class_names(&config, &ds, &train_data, &test_data);
+    if verbose {
+        let edges: usize = train_data.iter().map(|p| p.variants[0].num_edges()).sum();
+        eprintln!(
+            "data: {} classes, {} train meshes x {} variants, {} test meshes, {:.0} edges per mesh; prep {:.1} s",
+            classes.len(),
+            train_data.len(),
+            config.augment.num_aug,
+            test_data.len(),
+            edges as f64 / train_data.len().max(1) as f64,
+            prep_seconds
+        );
+    }
+
+    let ad = device.clone().autodiff();
+    let (mut net, mut optim, mut state) = {
+        let _guard = INIT_LOCK
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        ad.seed(config.seed);
+        let net = Net::init(config.task, &config.model, classes.len(), &ad)?;
+        net.materialize_params();
+        let optim = AdamConfig::new()
+            .with_beta_1(config.optim.beta1)
+            .with_beta_2(config.optim.beta2)
+            .with_epsilon(config.optim.epsilon)
+            .init();
+        match &resume_from {
+            None => (
+                net,
+                optim,
+                TrainState {
+                    epoch: 0,
+                    history: Vec::new(),
+                    best: None,
+                    stats: FeatureStats::compute(&train_data),
+                    classes: classes.clone(),
+                },
+            ),
+            Some(dir) => {
+                let bpk = dir.join("model.bpk");
+                let net = net.try_load_file(&bpk).map_err(record_err(&bpk))?;
+                let opk = dir.join("optim.bpk");
+                let optim = optim.load(&opk).map_err(record_err(&opk))?;
+                let state: TrainState = read_json(&dir.join("state.json"))?;
+                (net, optim, state)
+            }
+        }
+    };
+    let parameters = net.num_parameters();
+    if verbose {
+        eprintln!(
+            "model: {parameters} parameters; starting at epoch {}",
+            state.epoch + 1
+        );
+    }
+    let ce = CrossEntropyLossConfig::new().init(&ad);
+    let bs = config.optim.batch_size;
+
+    let mut last_pooled: Vec<Mesh> = Vec::new();
+    let mut last_confusion = Confusion::new(classes.clone());
+    while state.epoch < config.epochs {
+        let epoch = state.epoch; // 0-based
+        let lr = config.optim.lr_at(epoch);
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(config.seed, epoch as u64 + 1));
+        let mut order: Vec<usize> = (0..train_data.len()).collect();
+        order.shuffle(&mut rng);
+        let picks: Vec<usize> = order
+            .iter()
+            .map(|&i| rng.random_range(0..train_data[i].variants.len()))
+            .collect();
+        let bar = progress_bar(
+            order.len().div_ceil(bs) as u64,
+            &format!("epoch {}/{}", epoch + 1, config.epochs),
+            config.run.progress,
+        );
+        let t = Instant::now();
+        let (mut loss_sum, mut right, mut count) = (0.0f64, 0usize, 0usize);
+        for (idx, pick) in order.chunks(bs).zip(picks.chunks(bs)) {
+            let items: Vec<_> = idx
+                .iter()
+                .zip(pick)
+                .map(|(&i, &k)| (&train_data[i].variants[k], class_of(&train_data[i])))
+                .collect();
+            let batch = make_batch(&items, config.task, &state.stats, &ad)?;
+            let mut pooler = MeshPooler::new(batch.meshes);
+            let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+            let loss = ce.forward(logits.clone(), batch.targets);
+            let value: f32 = loss.clone().into_scalar();
+            if !value.is_finite() {
+                return Err(TrainError::Diverged { epoch: epoch + 1 });
+            }
+            let n = batch.target_values.len();
+            loss_sum += f64::from(value) * n as f64;
+            count += n;
+            let pred: Vec<i64> = logits.argmax(1).into_data().iter::<i64>().collect();
+            right += pred
+                .iter()
+                .zip(&batch.target_values)
+                .filter(|(p, t)| p == t)
+                .count();
+            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            net = optim.step(lr, net, grads);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let train_seconds = t.elapsed().as_secs_f64();
+        state.epoch += 1;
+        let last_epoch = state.epoch == config.epochs;
+        let mut m = EpochMetrics {
+            epoch: state.epoch,
+            lr,
+            train_loss: loss_sum / count.max(1) as f64,
+            train_acc: right as f64 / count.max(1) as f64,
+            test_loss: None,
+            test_acc: None,
+            train_seconds,
+            eval_seconds: 0.0,
+        };
+        let mut improved = false;
+        if state.epoch % config.run.eval_every == 0 || last_epoch {
+            let t = Instant::now();
+            let keep = if last_epoch {
+                config.run.export_pooled
+            } else {
+                0
+            };
+            let (report, pooled) = evaluate(
+                &net.valid(),
+                &test_data,
+                config.task,
+                &state.stats,
+                &classes,
+                bs,
+                keep,
+                device,
+            )?;
+            m.eval_seconds = t.elapsed().as_secs_f64();
+            let acc = report.confusion.accuracy();
+            m.test_loss = Some(report.loss);
+            m.test_acc = Some(acc);
+            if state.best.is_none_or(|(_, b)| acc > b) {
+                state.best = Some((state.epoch, acc));
+                improved = true;
+            }
+            last_confusion = report.confusion;
+            last_pooled = pooled;
+        }
+        if verbose {
+            let test = m
+                .test_acc
+                .map(|a| {
+                    format!(
+                        " test_loss {:.4} test_acc {:.2}%",
+                        m.test_loss.unwrap_or(0.0),
+                        100.0 * a
+                    )
+                })
+                .unwrap_or_default();
+            eprintln!(
+                "epoch {:>4}/{} lr {:.2e} train_loss {:.4} train_acc {:.2}%{test} ({:.1} s + {:.1} s eval)",
+                m.epoch,
+                config.epochs,
+                lr,
+                m.train_loss,
+                100.0 * m.train_acc,
+                m.train_seconds,
+                m.eval_seconds
+            );
+        }
+        state.history.push(m.clone());
+        let meta = ModelMeta {
+            task: config.task,
+            classes: classes.clone(),
+            model: config.model.clone(),
+            stats: state.stats.clone(),
+            epoch: state.epoch,
+            test_acc: m.test_acc,
+        };
+        if improved {
+            save_model_dir(&net, &meta, &out.join("best"))?;
+        }
+        write_metrics(&out, &state.history)?;
+        if state.epoch % config.run.checkpoint_every == 0 || last_epoch {
+            checkpoint(&out, &net, &optim, &state, config.run.keep_checkpoints)?;
+            save_model_dir(&net, &meta, &out.join("last"))?;
+        }
+    }
+
+    // Final outputs (also when resuming a finished run: evaluate the last model again).
+    if last_confusion.total() == 0 {
+        let (report, pooled) = evaluate(
+            &net.valid(),
+            &test_data,
+            config.task,
+            &state.stats,
+            &classes,
+            bs,
+            config.run.export_pooled,
+            device,
+        )?;
+        last_confusion = report.confusion;
+        last_pooled = pooled;
+    }
+    write_text(&out.join("confusion.csv"), &last_confusion.to_csv())?;
+    write_text(&out.join("confusion.txt"), &last_confusion.to_table())?;
+    if verbose {
+        eprintln!(
+            "confusion on the test split:\n{}",
+            last_confusion.to_table()
+        );
+    }
+    export_pooled(&out, &test_data, &ds.classes, config.task, &last_pooled)?;
+    Ok(RunSummary {
+        out,
+        classes,
+        history: state.history,
+        best: state.best,
+        confusion: last_confusion,
+        parameters,
+        prep_seconds,
+    })
+}
+
+fn checkpoint(
+    out: &Path,
+    net: &Net,
+    optim: &burn::optim::ModuleOptimizer,
+    state: &TrainState,
+    keep: usize,
+) -> Result<(), TrainError> {
+    let dir = out.join("checkpoints");
+    let name = format!("epoch-{:05}", state.epoch);
+    let tmp = dir.join(format!(".{name}.tmp"));
+    let _ = std::fs::remove_dir_all(&tmp);
+    mkdir(&tmp)?;
+    let bpk = tmp.join("model.bpk");
+    net.valid().save_file(&bpk).map_err(record_err(&bpk))?;
+    let opk = tmp.join("optim.bpk");
+    optim.save(&opk).map_err(record_err(&opk))?;
+    write_json(&tmp.join("state.json"), state)?;
+    replace_dir(&tmp, &dir.join(&name))?;
+    write_text(&dir.join("latest"), &name)?;
+    // Keep the newest `keep` checkpoints.
+    let mut all: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map_err(TrainError::read(&dir))?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_dir()
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("epoch-"))
+        })
+        .collect();
+    all.sort();
+    if all.len() > keep {
+        for p in &all[..all.len() - keep] {
+            let _ = std::fs::remove_dir_all(p);
+        }
+    }
+    Ok(())
+}
+
+fn export_pooled(
+    out: &Path,
+    test: &[Prepared],
+    class_names: &[String],
+    task: Task,
+    pooled: &[Mesh],
+) -> Result<(), TrainError> {
+    if pooled.is_empty() {
+        return Ok(());
+    }
+    let dir = out.join("pooled");
+    mkdir(&dir)?;
+    let _ = task;
+    for (p, m) in test.iter().zip(pooled) {
+        let class = class_names.get(p.entry.class).map_or("?", String::as_str);
+        let stem = format!("{class}-{}", mesh_stem(&p.entry.path));
+        write_mesh(&p.variants[0].mesh, dir.join(format!("{stem}-input.obj")))?;
+        write_mesh(m, dir.join(format!("{stem}-pooled.obj")))?;
+    }
+    Ok(())
+}
+
+/// Evaluates a trained model (model or run folder) on the test split of `data`.
+///
+/// # Errors
+/// The errors of [`load_model`], [`Dataset::scan`] and preprocessing.
+pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport, TrainError> {
+    let (net, meta) = load_model(model_dir, device)?;
+    let ds = Dataset::scan(data, 0)?;
+    let settings = PrepSettings {
+        augment: crate::config::AugmentConfig::default(),
+        num_aug: 1,
+        seed: 0,
+        task: meta.task,
+        cache_dir: None,
+        progress: true,
+    };
+    let test = prepare_all(&ds.test, &settings, "prep test")?;
+    let (report, _) = evaluate(
+        &net,
+        &test,
+        meta.task,
+        &meta.stats,
+        &meta.classes,
+        8,
+        0,
+        device,
+    )?;
+    Ok(report)
+}
+
+/// The prediction for one mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prediction {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// Predicted class name (classification) or `None` (segmentation).
+    pub class: Option<String>,
+    /// Class probabilities (classification), in the order of the model's classes.
+    pub probabilities: Vec<f32>,
+    /// Per-edge labels (segmentation), in the mesh's edge order.
+    pub edge_labels: Vec<u32>,
+}
+
+/// Predicts each mesh file with a trained model (model or run folder).
+///
+/// # Errors
+/// The errors of [`load_model`] and of reading the meshes.
+pub fn predict(
+    model_dir: &Path,
+    meshes: &[PathBuf],
+    device: &Device,
+) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
+    let (net, meta) = load_model(model_dir, device)?;
+    let mut out = Vec::with_capacity(meshes.len());
+    for path in meshes {
+        let mesh = quadmesh_core::read_mesh(path)?;
+        let v = crate::prep::make_variants(&mesh, None, None, 1, 0)?;
+        let v = &v[0];
+        let items = [(v, 0usize)];
+        let task = meta.task;
+        let batch = make_batch(&items, Task::Classification, &meta.stats, device)?;
+        let mut pooler = MeshPooler::new(batch.meshes);
+        let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+        match task {
+            Task::Classification => {
+                let probs: Vec<f32> = softmax(logits, 1).into_data().iter::<f32>().collect();
+                let best = probs
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| a.1.total_cmp(b.1))
+                    .map_or(0, |(i, _)| i);
+                out.push(Prediction {
+                    path: path.clone(),
+                    class: meta.classes.get(best).cloned(),
+                    probabilities: probs,
+                    edge_labels: Vec::new(),
+                });
+            }
+            Task::Segmentation => {
+                let labels: Vec<u32> = logits
+                    .argmax(1)
+                    .into_data()
+                    .iter::<i64>()
+                    .map(|l| l.max(0) as u32)
+                    .collect();
+                out.push(Prediction {
+                    path: path.clone(),
+                    class: None,
+                    probabilities: Vec::new(),
+                    edge_labels: labels,
+                });
+            }
+        }
+    }
+    Ok((meta, out))
+}

@@ -1,0 +1,295 @@
+//! Dataset scanning, labels, augmentation validity, preprocessing and its cache.
+
+mod common;
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use quadmesh_core::Mesh;
+use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
+use quadmesh_train::augment::{augment, scale_axes, slide_vertices};
+use quadmesh_train::config::AugmentConfig;
+use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
+use quadmesh_train::prep::{
+    FeatureStats, PrepSettings, features, make_variants, prepare_all, stencil,
+};
+use quadmesh_train::{Split, Task, TrainError};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+#[test]
+fn scan_finds_sorted_classes_and_splits() {
+    let root = common::temp_dir("scan");
+    common::tiny_dataset(&root);
+    std::fs::create_dir_all(root.join(".hidden")).expect("mkdir");
+    let ds = Dataset::scan(&root, 0).expect("scan");
+    assert_eq!(ds.classes, ["ball", "ring"]);
+    assert_eq!(ds.train.len(), 8);
+    assert_eq!(ds.test.len(), 4);
+    assert!(ds.train.iter().all(|e| e.split == Split::Train));
+    assert_eq!(ds.train[4].class, 1);
+    let ds = Dataset::scan(&root, 1).expect("scan");
+    assert_eq!(ds.train.len(), 2);
+}
+
+fn check_scan_error(setup: impl FnOnce(&Path), want: impl Fn(&TrainError) -> bool, name: &str) {
+    let root = common::temp_dir(name);
+    setup(&root);
+    let err = Dataset::scan(&root, 0).expect_err("must fail");
+    assert!(want(&err), "{name}: unexpected {err}");
+    // Errors name the offending folder.
+    assert!(
+        err.to_string().contains(root.to_str().expect("utf8")),
+        "{err}"
+    );
+}
+
+#[test]
+fn scan_errors_are_clear() {
+    check_scan_error(
+        |_| {},
+        |e| matches!(e, TrainError::NoClasses { .. }),
+        "noclass",
+    );
+    check_scan_error(
+        |r| {
+            common::put(&r.join("a/train/x.obj"), &grid(2, 2).mesh());
+        },
+        |e| {
+            matches!(
+                e,
+                TrainError::MissingSplit {
+                    split: Split::Test,
+                    ..
+                }
+            )
+        },
+        "nosplit",
+    );
+    check_scan_error(
+        |r| {
+            common::put(&r.join("a/train/x.obj"), &grid(2, 2).mesh());
+            std::fs::create_dir_all(r.join("a/test")).expect("mkdir");
+            std::fs::write(r.join("a/test/readme.txt"), "no mesh").expect("write");
+        },
+        |e| {
+            matches!(
+                e,
+                TrainError::EmptyClass {
+                    split: Split::Test,
+                    ..
+                }
+            )
+        },
+        "empty",
+    );
+}
+
+#[test]
+fn a_mesh_that_is_not_pure_quad_is_rejected_with_its_file_and_line() {
+    let root = common::temp_dir("nonquad");
+    common::tiny_dataset(&root);
+    let bad = root.join("ball/train/tri.obj");
+    std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("write");
+    let ds = Dataset::scan(&root, 0).expect("scan");
+    let settings = PrepSettings {
+        augment: AugmentConfig::default(),
+        num_aug: 1,
+        seed: 0,
+        task: Task::Classification,
+        cache_dir: None,
+        progress: false,
+    };
+    let err = prepare_all(&ds.train, &settings, "t").expect_err("triangle");
+    let text = err.to_string();
+    assert!(text.contains("tri.obj:4"), "{text}");
+    assert!(text.contains("expected a quad"), "{text}");
+}
+
+#[test]
+fn labels_parse_and_are_counted() {
+    let p = Path::new("x.eseg");
+    assert_eq!(
+        parse_labels("0\n1 2 # c\n\n3.0\n", p).expect("ok"),
+        [0, 1, 2, 3]
+    );
+    let err = parse_labels("0\nx1\n", p).expect_err("bad");
+    assert!(matches!(err, TrainError::BadLabel { line: 2, .. }), "{err}");
+    let root = common::temp_dir("labels");
+    let mesh = grid(2, 1).mesh();
+    let path = root.join("g.obj");
+    common::put(&path, &mesh);
+    assert!(matches!(
+        read_labels(&path, &mesh),
+        Err(TrainError::MissingLabels { .. })
+    ));
+    std::fs::write(root.join("g.eseg"), "0 1 2").expect("write");
+    assert!(matches!(
+        read_labels(&path, &mesh),
+        Err(TrainError::LabelCount {
+            what: "edges",
+            expected: 7,
+            found: 3,
+            ..
+        })
+    ));
+    std::fs::write(root.join("g.fseg"), "4\n5\n").expect("write");
+    assert_eq!(
+        read_labels(&path, &mesh).expect("ok"),
+        SegLabels::Faces(vec![4, 5])
+    );
+}
+
+#[test]
+fn stencil_and_features_follow_the_reference() {
+    let mesh = grid(3, 2).mesh();
+    let s = stencil(&mesh);
+    assert_eq!(s.len(), 6 * mesh.num_edges());
+    for (e, row) in s.chunks(6).enumerate() {
+        let boundary = mesh.is_boundary_edge(mesh.edge(e).expect("edge"));
+        assert_eq!(row[3..].iter().all(|&x| x == -1), boundary);
+        assert!(
+            row.iter()
+                .all(|&x| x >= -1 && (x as i64) < mesh.num_edges() as i64)
+        );
+        assert!(row.iter().all(|&x| x != e as i32));
+    }
+    // A flat grid of squares: dihedral pi, inner angles pi/2, diagonal ratios 1 (interior
+    // edges; boundary edges follow the boundary convention).
+    let f = features(&mesh);
+    for (e, row) in f.chunks(7).enumerate() {
+        if mesh.is_boundary_edge(mesh.edge(e).expect("edge")) {
+            continue;
+        }
+        assert!((row[0] - std::f32::consts::PI).abs() < 1e-5, "{row:?}");
+        for a in &row[1..5] {
+            assert!((a - std::f32::consts::FRAC_PI_2).abs() < 1e-5, "{row:?}");
+        }
+        assert!((row[5] - 1.0).abs() < 1e-5 && (row[6] - 1.0).abs() < 1e-5);
+    }
+    // Invariant to uniform scale and translation.
+    let mut m = cube_sphere(3, true).mesh();
+    let a = features(&m);
+    for p in m.positions_mut() {
+        *p = *p * 7.5 + glam::DVec3::new(1.0, -2.0, 3.0);
+    }
+    let b = features(&m);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-4, "{x} vs {y}");
+    }
+}
+
+fn all_on() -> AugmentConfig {
+    AugmentConfig {
+        slide_fraction: 0.3,
+        rotate_fraction: 0.3,
+        ..AugmentConfig::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Every augmented variant is a valid pure-quad mesh with the same counts.
+    #[test]
+    fn augmented_meshes_stay_valid_pure_quad(spec in arb_quad_mesh(), seed in any::<u64>()) {
+        let mesh = spec.mesh();
+        let mut m = mesh.clone();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        augment(&mut m, &all_on(), &mut rng);
+        prop_assert!(m.check_invariants().is_ok());
+        prop_assert!(m.is_pure_quad());
+        prop_assert_eq!(m.num_vertices(), mesh.num_vertices());
+        prop_assert_eq!(m.num_edges(), mesh.num_edges());
+        prop_assert_eq!(m.num_faces(), mesh.num_faces());
+        prop_assert!(m.positions().iter().all(|p| p.is_finite()));
+        // And the preprocessed variants are consistent.
+        let vs = make_variants(&mesh, None, Some(&all_on()), 3, seed).expect("variants");
+        prop_assert_eq!(vs.len(), 3);
+        for v in &vs {
+            prop_assert!(v.mesh.check_invariants().is_ok());
+            prop_assert_eq!(v.features.len(), 7 * v.mesh.num_edges());
+            prop_assert_eq!(v.stencil.len(), 6 * v.mesh.num_edges());
+            prop_assert!(v.features.iter().all(|x| x.is_finite()));
+        }
+    }
+}
+
+#[test]
+fn each_augmentation_does_what_it_says() {
+    let mesh = cube_sphere(4, true).mesh();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut m = mesh.clone();
+    scale_axes(&mut m, [2.0, 1.0, 0.5]);
+    let (lo, hi) = m.bounding_box().expect("box");
+    let (lo0, hi0) = mesh.bounding_box().expect("box");
+    assert!(((hi - lo).x - 2.0 * (hi0 - lo0).x).abs() < 1e-9);
+    assert!(((hi - lo).z - 0.5 * (hi0 - lo0).z).abs() < 1e-9);
+    // Slide on a flat grid: about 10% of the interior vertices move, each along an edge.
+    let g = grid(10, 10).mesh();
+    let mut m = g.clone();
+    let n = slide_vertices(&mut m, 0.1, 0.2, 0.5, 2.65, &mut rng);
+    assert!(n > 0 && n <= 13, "{n}");
+    let moved = g
+        .positions()
+        .iter()
+        .zip(m.positions())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(moved, n);
+    // Switched off: nothing changes.
+    let off = AugmentConfig {
+        scale: false,
+        slide: false,
+        rotate: false,
+        ..AugmentConfig::default()
+    };
+    let mut m = mesh.clone();
+    augment(&mut m, &off, &mut rng);
+    assert_eq!(m.positions(), mesh.positions());
+    // Deterministic for a seed.
+    let a = make_variants(&mesh, None, Some(&all_on()), 2, 9).expect("a");
+    let b = make_variants(&mesh, None, Some(&all_on()), 2, 9).expect("b");
+    assert_eq!(a[1].features, b[1].features);
+    assert_ne!(a[0].features, a[1].features);
+}
+
+#[test]
+fn preprocessing_is_cached_and_survives_a_corrupt_entry() {
+    let root = common::temp_dir("cache");
+    common::tiny_dataset(&root);
+    let cache = root.join(".cache");
+    let ds = Dataset::scan(&root, 0).expect("scan");
+    let settings = PrepSettings {
+        augment: all_on(),
+        num_aug: 3,
+        seed: 5,
+        task: Task::Segmentation,
+        cache_dir: Some(cache.clone()),
+        progress: false,
+    };
+    let first = prepare_all(&ds.train, &settings, "t").expect("first");
+    let files: Vec<_> = std::fs::read_dir(&cache).expect("cache").collect();
+    assert_eq!(files.len(), ds.train.len(), "one entry per distinct mesh");
+    let second = prepare_all(&ds.train, &settings, "t").expect("second");
+    for (a, b) in first.iter().zip(&second) {
+        assert_eq!(a.variants.len(), 3);
+        for (va, vb) in a.variants.iter().zip(&b.variants) {
+            assert_eq!(va.features, vb.features);
+            assert_eq!(va.stencil, vb.stencil);
+            assert_eq!(va.labels, vb.labels);
+            assert_eq!(va.labels.len(), va.mesh.num_edges());
+            assert_eq!(va.mesh.positions(), vb.mesh.positions());
+        }
+    }
+    for f in std::fs::read_dir(&cache).expect("cache") {
+        std::fs::write(f.expect("entry").path(), b"garbage").expect("corrupt");
+    }
+    let third = prepare_all(&ds.train, &settings, "t").expect("third");
+    assert_eq!(third[0].variants[2].features, first[0].variants[2].features);
+    // Normalisation statistics.
+    let stats = FeatureStats::compute(&first);
+    let z = stats.apply(&first[0].variants[0].features);
+    assert!(z.iter().all(|x| x.is_finite()));
+    let _unused: Option<Mesh> = None;
+}

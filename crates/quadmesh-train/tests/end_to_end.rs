@@ -1,0 +1,165 @@
+//! Trains tiny configs end to end and checks the run folder, resume and predict.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use quadmesh_train::{
+    EpochMetrics, Task, TrainArgs, TrainConfig, TrainError, default_device, eval, load_model,
+    predict, train,
+};
+
+/// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
+fn tiny_args(root: &Path, out: &Path, task: Task, epochs: usize) -> TrainArgs {
+    let dir = out.parent().expect("parent");
+    let config = dir.join(format!(
+        "{}.toml",
+        out.file_name().and_then(|n| n.to_str()).expect("name")
+    ));
+    let mut c = TrainConfig::quick();
+    c.task = task;
+    c.epochs = epochs;
+    c.data.root = root.to_owned();
+    c.data.cache_dir = dir.join("cache");
+    c.augment.num_aug = 2;
+    c.model.channels = vec![8, 8];
+    c.model.pool_targets = vec![60, 40];
+    c.model.fc_hidden = 8;
+    c.model.norm_groups = 4;
+    c.optim.batch_size = 4;
+    c.optim.lr = 1e-2;
+    c.run.out = out.to_owned();
+    c.run.progress = false;
+    c.run.verbose = false;
+    c.run.export_pooled = 2;
+    std::fs::write(&config, c.to_toml()).expect("write config");
+    TrainArgs {
+        config: Some(config),
+        ..TrainArgs::default()
+    }
+}
+
+fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .expect("metrics.jsonl")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("metrics line parses"))
+        .collect()
+}
+
+fn without_times(mut m: Vec<EpochMetrics>) -> Vec<EpochMetrics> {
+    for e in &mut m {
+        e.train_seconds = 0.0;
+        e.eval_seconds = 0.0;
+    }
+    m
+}
+
+#[test]
+fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
+    let dir = common::temp_dir("e2e-cls");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let device = default_device();
+
+    let full = dir.join("full");
+    let summary = train(&tiny_args(&root, &full, Task::Classification, 3), &device).expect("train");
+    assert_eq!(summary.history.len(), 3);
+    assert_eq!(summary.classes, ["ball", "ring"]);
+    assert_eq!(summary.confusion.total(), 4);
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "metrics.jsonl",
+        "checkpoints/latest",
+        "best/model.bpk",
+        "best/model.json",
+        "last/model.bpk",
+        "last/model.json",
+        "plots/loss.png",
+        "plots/accuracy.png",
+        "confusion.csv",
+        "confusion.txt",
+    ] {
+        assert!(full.join(f).is_file(), "missing {f}");
+    }
+    TrainConfig::load(&full.join("config.toml")).expect("config parses");
+    let metrics = read_metrics(&full);
+    assert_eq!(metrics.len(), 3);
+    assert!(
+        metrics
+            .iter()
+            .all(|m| m.test_acc.is_some() && m.train_loss.is_finite())
+    );
+    let csv = std::fs::read_to_string(full.join("metrics.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 4);
+    assert!(
+        std::fs::read(full.join("plots/loss.png"))
+            .expect("png")
+            .starts_with(b"\x89PNG")
+    );
+    let confusion = std::fs::read_to_string(full.join("confusion.csv")).expect("confusion");
+    assert!(confusion.starts_with("true\\predicted,ball,ring\n"));
+    let pooled: Vec<PathBuf> = std::fs::read_dir(full.join("pooled"))
+        .expect("pooled")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    assert_eq!(pooled.len(), 4, "{pooled:?}");
+    for p in &pooled {
+        quadmesh_core::read_mesh(p).expect("pooled mesh is a valid quad mesh");
+    }
+    // A second run into the same folder is refused.
+    assert!(matches!(
+        train(&tiny_args(&root, &full, Task::Classification, 3), &device),
+        Err(TrainError::RunExists { .. })
+    ));
+
+    // 1 epoch, then resume to 3: the same metrics and bit-identical weights.
+    let split = dir.join("split");
+    train(&tiny_args(&root, &split, Task::Classification, 1), &device).expect("first part");
+    let resume = TrainArgs {
+        out: Some(split.clone()),
+        epochs: Some(3),
+        resume: true,
+        ..TrainArgs::default()
+    };
+    let resumed = train(&resume, &device).expect("resume");
+    assert_eq!(resumed.history.len(), 3);
+    assert_eq!(without_times(read_metrics(&split)), without_times(metrics));
+    let (a, _) = load_model(&split.join("last"), &device).expect("split weights");
+    let (b, _) = load_model(&full.join("last"), &device).expect("full weights");
+    let (a, b) = (a.parameter_values(), b.parameter_values());
+    assert!(!a.is_empty());
+    assert!(
+        a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+        "resumed weights differ"
+    );
+
+    // Evaluate and predict with the trained model.
+    let report = eval(&full, &root, &device).expect("eval");
+    assert_eq!(report.confusion.total(), 4);
+    let mesh = root.join("ring/test/m0.obj");
+    let (meta, preds) = predict(&full, &[mesh], &device).expect("predict");
+    assert_eq!(meta.classes, ["ball", "ring"]);
+    let p = &preds[0];
+    assert_eq!(p.probabilities.len(), 2);
+    assert!((p.probabilities.iter().sum::<f32>() - 1.0).abs() < 1e-4);
+    assert!(p.class.is_some());
+}
+
+#[test]
+fn segmentation_run_trains_per_edge() {
+    let dir = common::temp_dir("e2e-seg");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let out = dir.join("seg");
+    let device = default_device();
+    let summary = train(&tiny_args(&root, &out, Task::Segmentation, 2), &device).expect("train");
+    assert_eq!(summary.classes, ["part0", "part1"]);
+    assert!(summary.confusion.total() > 100, "edges are counted");
+    assert!(out.join("best/model.bpk").is_file());
+    let mesh = root.join("ball/test/m0.obj");
+    let (_, preds) = predict(&out, std::slice::from_ref(&mesh), &device).expect("predict");
+    let m = quadmesh_core::read_mesh(&mesh).expect("mesh");
+    assert_eq!(preds[0].edge_labels.len(), m.num_edges());
+}

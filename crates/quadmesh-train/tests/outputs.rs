@@ -1,0 +1,205 @@
+//! Config, arguments, metrics, confusion matrix and PNG output.
+
+use quadmesh_train::config::OptimConfig;
+use quadmesh_train::plot::{Image, Series, crc32, line_plot};
+use quadmesh_train::{Confusion, Task, TrainConfig, TrainError, parse_train_args};
+
+#[test]
+fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
+    let c = TrainConfig::default();
+    assert_eq!(c.optim.lr, 1e-3);
+    assert_eq!(c.optim.batch_size, 8);
+    assert_eq!(
+        (c.optim.niter, c.optim.niter_decay, c.epochs),
+        (350, 700, 1050)
+    );
+    assert_eq!(c.augment.num_aug, 30);
+    assert_eq!(c.model.channels, [64, 128, 256, 256]);
+    assert_eq!(c.model.pool_targets, [1100, 900, 600, 400]);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let paper = TrainConfig::load(&root.join("paper.toml")).expect("paper.toml");
+    let mut want = TrainConfig::default();
+    want.run.out = "runs/paper".into();
+    assert_eq!(paper, want);
+    let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
+    assert_eq!(quick, TrainConfig::quick());
+    // The whole config survives a TOML round trip.
+    let text = quick.to_toml();
+    assert_eq!(
+        TrainConfig::from_toml(&text, "x".as_ref()).expect("round trip"),
+        quick
+    );
+}
+
+#[test]
+fn config_errors_name_the_key() {
+    let err = TrainConfig::from_toml("[optim]\nlr = 1e-3\nlearning_rate = 2\n", "c.toml".as_ref())
+        .expect_err("unknown key");
+    let text = err.to_string();
+    assert!(
+        text.contains("c.toml") && text.contains("learning_rate"),
+        "{text}"
+    );
+    let err = TrainConfig::from_toml("[optim]\nbatch_size = 0\n", "c.toml".as_ref())
+        .expect_err("zero batch");
+    assert!(matches!(
+        err,
+        TrainError::InvalidConfig {
+            field: "optim.batch_size",
+            ..
+        }
+    ));
+    let mut c = TrainConfig::default();
+    c.set("optim.lr", "1e-4").expect("set");
+    c.set("model.channels", "[16, 32, 32, 32]").expect("set");
+    c.set("task", "segmentation").expect("set");
+    c.set("data.root", "elsewhere").expect("set");
+    assert_eq!(c.optim.lr, 1e-4);
+    assert_eq!(c.model.channels, [16, 32, 32, 32]);
+    assert_eq!(c.task, Task::Segmentation);
+    assert_eq!(c.data.root, std::path::PathBuf::from("elsewhere"));
+    assert!(matches!(
+        c.set("optim.lr_typo", "1"),
+        Err(TrainError::UnknownKey { .. })
+    ));
+    assert!(matches!(
+        c.set("optim", "1"),
+        Err(TrainError::UnknownKey { .. })
+    ));
+    assert!(matches!(
+        c.set("optim.lr", "fast"),
+        Err(TrainError::ConfigParse { .. })
+    ));
+}
+
+#[test]
+fn lambda_schedule_matches_equation_12() {
+    let o = OptimConfig::default();
+    assert_eq!(o.lr_at(0), 1e-3);
+    assert_eq!(o.lr_at(348), 1e-3);
+    assert!((o.lr_at(349) - 1e-3 * (1.0 - 1.0 / 701.0)).abs() < 1e-15);
+    assert!((o.lr_at(1049) - 1e-3 * (1.0 - 701.0 / 701.0)).abs() < 1e-15);
+    assert_eq!(o.lr_at(5000), 0.0);
+}
+
+#[test]
+fn train_arguments_parse() {
+    let args: Vec<String> = [
+        "--config",
+        "c.toml",
+        "--data=d",
+        "--task",
+        "segmentation",
+        "--epochs",
+        "3",
+        "--out",
+        "o",
+        "--resume",
+        "--set",
+        "optim.lr=1e-4",
+        "seed=3",
+    ]
+    .map(String::from)
+    .to_vec();
+    let a = parse_train_args(&args).expect("parse");
+    assert_eq!(a.config.as_deref(), Some("c.toml".as_ref()));
+    assert_eq!(a.data.as_deref(), Some("d".as_ref()));
+    assert_eq!(a.task, Some(Task::Segmentation));
+    assert_eq!(a.epochs, Some(3));
+    assert!(a.resume);
+    assert_eq!(
+        a.overrides,
+        [
+            ("optim.lr".into(), "1e-4".into()),
+            ("seed".into(), "3".into())
+        ]
+    );
+    for bad in [
+        &["--epochs", "x"][..],
+        &["--bogus"],
+        &["--out"],
+        &["--task", "cut"],
+    ] {
+        let v: Vec<String> = bad.iter().map(|s| (*s).to_owned()).collect();
+        assert!(
+            matches!(parse_train_args(&v), Err(TrainError::Args { .. })),
+            "{bad:?}"
+        );
+    }
+    let a = parse_train_args(&[]).expect("empty");
+    assert_eq!(a.resolve().expect("quick"), TrainConfig::quick());
+}
+
+#[test]
+fn confusion_matrix_counts_and_prints() {
+    let mut c = Confusion::new(vec!["cow".into(), "lion".into()]);
+    for (t, p) in [(0, 0), (0, 0), (0, 0), (0, 1), (1, 1), (1, 1)] {
+        c.add(t, p);
+    }
+    assert_eq!(c.total(), 6);
+    assert!((c.accuracy() - 5.0 / 6.0).abs() < 1e-12);
+    assert_eq!(c.rates()[0], [0.75, 0.25]);
+    let csv = c.to_csv();
+    assert!(
+        csv.starts_with("true\\predicted,cow,lion\ncow,75.0,25.0\nlion,0.0,100.0\n"),
+        "{csv}"
+    );
+    let table = c.to_table();
+    assert!(
+        table.contains("75%") && table.contains("accuracy 83.33%"),
+        "{table}"
+    );
+}
+
+/// Walks the PNG chunks, checking every CRC; returns (width, height, chunk names).
+fn parse_png(bytes: &[u8]) -> (u32, u32, Vec<String>) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let mut i = 8;
+    let mut names = Vec::new();
+    let (mut w, mut h) = (0, 0);
+    while i < bytes.len() {
+        let len = u32::from_be_bytes(bytes[i..i + 4].try_into().expect("len")) as usize;
+        let kind = &bytes[i + 4..i + 8];
+        let data = &bytes[i + 8..i + 8 + len];
+        let crc = u32::from_be_bytes(bytes[i + 8 + len..i + 12 + len].try_into().expect("crc"));
+        assert_eq!(crc, crc32(&[kind, data]));
+        if kind == b"IHDR" {
+            w = u32::from_be_bytes(data[..4].try_into().expect("w"));
+            h = u32::from_be_bytes(data[4..8].try_into().expect("h"));
+        }
+        names.push(String::from_utf8_lossy(kind).into_owned());
+        i += 12 + len;
+    }
+    (w, h, names)
+}
+
+#[test]
+fn png_encoder_writes_valid_chunks() {
+    assert_eq!(crc32(&[b"IEND"]), 0xAE42_6082);
+    assert_eq!(crc32(&[b"123456789"]), 0xCBF4_3926);
+    let img = line_plot(
+        &[Series {
+            points: &[(1.0, 2.0), (2.0, 1.0), (3.0, 0.5)],
+            color: [255, 0, 0],
+        }],
+        120,
+        80,
+        None,
+    );
+    assert!(img.rgb.chunks(3).any(|p| p == [255, 0, 0]));
+    let (w, h, names) = parse_png(&img.to_png());
+    assert_eq!((w, h), (120, 80));
+    assert_eq!(names, ["IHDR", "IDAT", "IEND"]);
+    // The image data decompresses to height rows of 1 + 3 width bytes.
+    let png = Image::new(3, 2, [1, 2, 3]).to_png();
+    let idat_len = u32::from_be_bytes(png[33..37].try_into().expect("len")) as usize;
+    let mut raw = Vec::new();
+    use std::io::Read;
+    flate2::read::ZlibDecoder::new(&png[41..41 + idat_len])
+        .read_to_end(&mut raw)
+        .expect("zlib");
+    assert_eq!(
+        raw,
+        [0, 1, 2, 3, 1, 2, 3, 1, 2, 3, 0, 1, 2, 3, 1, 2, 3, 1, 2, 3]
+    );
+}
