@@ -1,16 +1,27 @@
 //! Project automation. Run as `cargo xtask <command>`:
 //!
 //! - `train [ARGS]`: train the classifier on the embedded dataset in `data/`.
+//! - `bench [-- CRITERION ARGS]`: run the criterion benches and write
+//!   `docs/benchmarks.json` and the table in `docs/BENCHMARKS.md`
+//!   (`--collect-only` re-reads existing results).
+//! - `gen-data [OUT]`: regenerate the embedded creature dataset (default
+//!   `data/zoo`) bit-identically from its seed.
 //! - `help`: this list.
 
 use std::process::ExitCode;
+
+mod bench;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("train") => train(&args[1..]),
+        Some("bench") => bench::run(&args[1..]),
+        Some("gen-data") => gen_data(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
-            println!("usage: cargo xtask <command>\n\ncommands:\n  train [ARGS]   train on the embedded dataset in data/");
+            println!(
+                "usage: cargo xtask <command>\n\ncommands:\n  train [ARGS]   train on the embedded dataset in data/\n  bench          run the benchmarks, write docs/BENCHMARKS.md\n  gen-data [OUT] regenerate the embedded dataset (default data/zoo)"
+            );
             ExitCode::SUCCESS
         }
         Some(other) => {
@@ -21,6 +32,42 @@ fn main() -> ExitCode {
 }
 
 fn train(_args: &[String]) -> ExitCode {
-    println!("quadmesh: the training pipeline (quadmesh-train) is not built yet; it arrives with the training issue.");
+    println!(
+        "quadmesh: the training pipeline (quadmesh-train) is not built yet; it arrives with the training issue."
+    );
     ExitCode::SUCCESS
+}
+
+fn gen_data(args: &[String]) -> ExitCode {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let out = args
+        .first()
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| root.join("data").join("zoo"));
+    let opts = quadmesh_zoo::ZooOptions::default();
+    match quadmesh_zoo::generate_dataset(&out, &opts) {
+        Ok(report) => {
+            for c in &report.classes {
+                println!(
+                    "{:?}: {} meshes ({} train), {}-{} edges",
+                    c.class, c.meshes, c.train, c.min_edges, c.max_edges
+                );
+            }
+            println!(
+                "wrote {} files ({} bytes) to {} in {:.1} s",
+                report.files,
+                report.bytes,
+                out.display(),
+                report.seconds
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
