@@ -215,6 +215,50 @@ pub fn compute_into(mesh: &Mesh, out: &mut EdgeData) {
     out.boundary_edges = boundary;
 }
 
+/// The stencil alone (no features), written into `out` (`6 * E` entries,
+/// `-1` for a missing neighbour), in the same edge order and with the same
+/// values as [`compute`]'s. For pooled meshes, whose features come from the
+/// network rather than from geometry.
+pub fn stencil_into(mesh: &Mesh, out: &mut Vec<i32>) {
+    out.clear();
+    out.reserve(mesh.num_edges() * STENCIL_WIDTH);
+    let compact = mesh.is_compact();
+    let mut rank = Vec::new();
+    if !compact {
+        rank.resize(mesh.edge_capacity(), u32::MAX);
+        for (r, e) in mesh.edges().enumerate() {
+            rank[e.index()] = r as u32;
+        }
+    }
+    let row_of = |e: EdgeId| -> i32 {
+        if compact {
+            e.index() as i32
+        } else {
+            rank[e.index()] as i32
+        }
+    };
+    for e in mesh.edges() {
+        let h = mesh.edge_face_halfedge(e);
+        let t = h.twin();
+        let n = mesh.next(h);
+        out.extend([
+            row_of(n.edge()),
+            row_of(mesh.next(n).edge()),
+            row_of(mesh.prev(h).edge()),
+        ]);
+        if mesh.is_boundary_halfedge(t) {
+            out.extend([-1, -1, -1]);
+        } else {
+            let nt = mesh.next(t);
+            out.extend([
+                row_of(nt.edge()),
+                row_of(mesh.next(nt).edge()),
+                row_of(mesh.prev(t).edge()),
+            ]);
+        }
+    }
+}
+
 /// Fill the per-face scratch; `false` (and scratch unusable) if some face is
 /// not a quad, in which case every edge is computed directly.
 fn face_pass(mesh: &Mesh, s: &mut Scratch) -> bool {

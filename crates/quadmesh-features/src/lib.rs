@@ -104,7 +104,7 @@ mod norm;
 
 pub use edges::{
     ChannelSummary, EdgeData, compute, compute_batch, compute_batch_into, compute_into,
-    edge_features, edge_neighbours,
+    edge_features, edge_neighbours, stencil_into,
 };
 pub use norm::{
     NormAccumulator, NormError, NormStats, STATS_FILE_NAME, STATS_FORMAT_VERSION, STD_FLOOR,

@@ -417,3 +417,16 @@ fn non_quad_faces_use_the_direct_formula() {
     }
     assert_eq!(d.boundary_edges, 5);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The stencil-only pass gives exactly the stencil of `compute`.
+    #[test]
+    fn stencil_only_pass_equals_compute(spec in arb_quad_mesh()) {
+        let m = spec.mesh();
+        let mut s = Vec::new();
+        quadmesh_features::stencil_into(&m, &mut s);
+        prop_assert_eq!(&s, &compute(&m).stencil);
+    }
+}
