@@ -87,7 +87,8 @@ pub fn run(args: &[String]) -> ExitCode {
     }
     let criterion_s = started.elapsed().as_secs_f64();
 
-    let scaling_path = root.join("target").join("scaling.jsonl");
+    let target_dir = target_dir(&root);
+    let scaling_path = target_dir.join("scaling.jsonl");
     let scaling_cmd = format!(
         "cargo run --release -p quadmesh-ops --example scaling -- --edges E (E = {})",
         sizes
@@ -116,7 +117,7 @@ pub fn run(args: &[String]) -> ExitCode {
         .filter_map(|l| serde_json::from_str(l).ok())
         .collect();
 
-    let results = match collect(&root.join("target").join("criterion")) {
+    let results = match collect(&target_dir.join("criterion")) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: reading criterion results: {e}");
@@ -215,10 +216,10 @@ fn run_scaling_sizes(root: &Path, cargo: &str, sizes: &[usize]) -> Result<Vec<St
         ]),
         build,
     )?;
-    let target_dir = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
-    let exe = target_dir.join("release").join("examples").join("scaling");
+    let exe = target_dir(root)
+        .join("release")
+        .join("examples")
+        .join("scaling");
     let mut runs: Vec<Vec<String>> = sizes
         .iter()
         .map(|e| vec!["--edges".to_string(), e.to_string()])
@@ -254,6 +255,14 @@ fn run_scaling_sizes(root: &Path, cargo: &str, sizes: &[usize]) -> Result<Vec<St
         lines.push(line);
     }
     Ok(lines)
+}
+
+fn target_dir(root: &Path) -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from) {
+        Some(p) if p.is_absolute() => p,
+        Some(p) => root.join(p),
+        None => root.join("target"),
+    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -356,7 +365,13 @@ pub fn to_markdown_table(results: &[BenchResult]) -> String {
     s
 }
 
-fn to_json(results: &[BenchResult], command: &str) -> String {
+fn to_json_full(
+    results: &[BenchResult],
+    command: &str,
+    scaling_command: &str,
+    report: &Report,
+    (criterion_s, total_s): (f64, f64),
+) -> String {
     let items: Vec<serde_json::Value> = results
         .iter()
         .map(|r| {
@@ -370,11 +385,539 @@ fn to_json(results: &[BenchResult], command: &str) -> String {
         })
         .collect();
     let v = serde_json::json!({
-        "command": command,
-        "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        "command": "cargo xtask bench",
+        "criterion_command": command,
+        "scaling_command": scaling_command,
+        "cores": cores(),
+        "seconds": {"criterion": criterion_s, "total": total_s},
         "results": items,
+        "targets": report.targets_json(),
+        "roofline": report.roofline_json(),
+        "scaling": {"runs": report.scaling, "fits": report.fits_json()},
     });
     serde_json::to_string_pretty(&v).unwrap_or_default()
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// The original's measured figures (docs/REFERENCE.md, this kind of machine).
+const ORIGINAL_POOL_S: f64 = 9.3;
+const ORIGINAL_STEP_S: f64 = 11.3;
+
+/// The paper's classifier as `quadmesh_nn::MeshClassifierConfig`'s defaults:
+/// input channels, per-level output channels, per-level pool targets, FC
+/// width; input meshes of 2,000 edges.
+const NET_INPUT: usize = 7;
+const NET_CHANNELS: [usize; 4] = [64, 128, 256, 256];
+const NET_TARGETS: [usize; 4] = [1100, 900, 600, 400];
+const NET_FC: usize = 100;
+const NET_EDGES: usize = 2000;
+
+/// Forward FLOPs per mesh of the network's matrix products: per level a
+/// residual block of two MeshConvs (`2 E 7 C_in C_out` each, one matrix
+/// product over the 7-wide stencil stack), at the level's input edge count;
+/// the FC head. Norms, gathers, pooling averages are left out (they are
+/// memory-bound and small). A training step costs 3x forward (forward,
+/// grad-input and grad-weight products).
+pub fn network_forward_flops(classes: usize) -> f64 {
+    let mut edges = NET_EDGES;
+    let mut cin = NET_INPUT;
+    let mut f = 0.0;
+    for (&cout, &target) in NET_CHANNELS.iter().zip(&NET_TARGETS) {
+        let e = edges as f64;
+        f += 2.0 * e * 7.0 * (cin * cout) as f64 + 2.0 * e * 7.0 * (cout * cout) as f64;
+        edges = target;
+        cin = cout;
+    }
+    f + 2.0 * (cin * NET_FC + NET_FC * classes) as f64
+}
+
+/// Results arranged for the tables.
+pub struct Report<'a> {
+    results: &'a [BenchResult],
+    scaling: Vec<serde_json::Value>,
+}
+
+fn ms(ns: f64) -> f64 {
+    ns / 1e6
+}
+
+/// Least-squares slope of log(y) on log(x).
+pub fn loglog_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// The exponent `E log E` has between the smallest and largest size.
+fn elog_exponent(e0: f64, e1: f64) -> f64 {
+    ((e1 * e1.ln()) / (e0 * e0.ln())).ln() / (e1 / e0).ln()
+}
+
+const PHASES: [&str; 3] = ["features", "pool_half", "simplify_2k"];
+
+impl<'a> Report<'a> {
+    pub fn new(results: &'a [BenchResult], scaling: &[serde_json::Value]) -> Self {
+        Self {
+            results,
+            scaling: scaling.to_vec(),
+        }
+    }
+
+    fn find(&self, id: &str) -> Option<&BenchResult> {
+        self.results.iter().find(|r| r.id == id)
+    }
+
+    fn find_prefix(&self, prefix: &str) -> Option<&BenchResult> {
+        self.results.iter().find(|r| r.id.starts_with(prefix))
+    }
+
+    /// Matrix-product ceiling, GFLOP/s (nn bench, same run).
+    fn ceiling(&self) -> Option<(f64, &BenchResult)> {
+        let r = self.find("mesh_conv_8x2000_64to128/matmul_ceiling")?;
+        Some((r.elements? / r.median_ns, r))
+    }
+
+    /// Criterion's training-step bench (quadmesh-train `benches/step.rs`,
+    /// ids `train_step/...`, per batch of 8), when it exists.
+    fn step(&self) -> Option<&BenchResult> {
+        self.find_prefix("train_step/")
+    }
+
+    fn generated(&self) -> Vec<&serde_json::Value> {
+        self.scaling
+            .iter()
+            .filter(|r| {
+                r["source"]
+                    .as_str()
+                    .is_some_and(|s| s.starts_with("cube_sphere"))
+            })
+            .collect()
+    }
+
+    fn generated_at(&self, edges: f64) -> Option<&serde_json::Value> {
+        self.generated()
+            .into_iter()
+            .min_by(|a, b| {
+                let d =
+                    |r: &serde_json::Value| (r["edges"].as_f64().unwrap_or(0.0) / edges).ln().abs();
+                d(a).total_cmp(&d(b))
+            })
+            .filter(|r| {
+                let ratio = r["edges"].as_f64().unwrap_or(0.0) / edges;
+                (0.8..1.25).contains(&ratio)
+            })
+    }
+
+    fn fits(&self) -> Vec<(String, Option<f64>, Option<f64>, Option<f64>)> {
+        // (phase, time exponent on thread CPU, on wall, peak-memory exponent)
+        let g = self.generated();
+        let mut out = Vec::new();
+        for ph in PHASES {
+            // simplification to 2k edges is only a measurement above 10x the target
+            let rows: Vec<&&serde_json::Value> = g
+                .iter()
+                .filter(|r| ph != "simplify_2k" || r["edges"].as_f64().unwrap_or(0.0) >= 10_000.0)
+                .collect();
+            let pts = |key: &str| -> Vec<(f64, f64)> {
+                rows.iter()
+                    .map(|r| {
+                        (
+                            r["edges"].as_f64().unwrap_or(0.0),
+                            r[ph][key].as_f64().unwrap_or(0.0),
+                        )
+                    })
+                    .collect()
+            };
+            let mem: Vec<(f64, f64)> = rows
+                .iter()
+                .map(|r| {
+                    (
+                        r["edges"].as_f64().unwrap_or(0.0),
+                        r[ph]["peak_rss_kib"].as_f64().unwrap_or(0.0)
+                            - r["rss_start_kib"].as_f64().unwrap_or(0.0),
+                    )
+                })
+                .collect();
+            out.push((
+                ph.to_string(),
+                loglog_slope(&pts("thread_cpu_ms")),
+                loglog_slope(&pts("wall_ms")),
+                loglog_slope(&mem),
+            ));
+        }
+        let mesh: Vec<(f64, f64)> = g
+            .iter()
+            .map(|r| {
+                (
+                    r["edges"].as_f64().unwrap_or(0.0),
+                    r["mesh_rss_kib"].as_f64().unwrap_or(0.0)
+                        - r["rss_start_kib"].as_f64().unwrap_or(0.0),
+                )
+            })
+            .collect();
+        out.push((
+            "mesh + features resident".into(),
+            None,
+            None,
+            loglog_slope(&mesh),
+        ));
+        out
+    }
+
+    fn fits_json(&self) -> serde_json::Value {
+        let g = self.generated();
+        let (lo, hi) = (
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(f64::INFINITY, f64::min),
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(0.0, f64::max),
+        );
+        serde_json::json!({
+            "method": "least-squares slope of log(time or memory) on log(edges) over the generated sizes (simplify: sizes >= 10,000 edges); memory = phase peak VmHWM - VmRSS at process start",
+            "elog_e_exponent": if hi > lo { Some(elog_exponent(lo, hi)) } else { None },
+            "phases": self.fits().iter().map(|(p, c, w, m)| serde_json::json!({
+                "phase": p, "time_exponent_cpu": c, "time_exponent_wall": w, "memory_exponent": m,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    fn roofline_json(&self) -> serde_json::Value {
+        let fwd = network_forward_flops(19);
+        serde_json::json!({
+            "ceiling_gflops": self.ceiling().map(|c| c.0),
+            "ceiling_bench": "mesh_conv_8x2000_64to128/matmul_ceiling ([16000 x 448] x [448 x 128], flex, all cores)",
+            "forward_flops_per_mesh": fwd,
+            "train_step_flops_per_mesh": 3.0 * fwd,
+            "train_step_ms_per_mesh": self.step().map(|s| ms(s.median_ns) / 8.0),
+        })
+    }
+
+    pub fn roofline_table(&self) -> String {
+        let fwd = network_forward_flops(19);
+        let mut s = String::from("| quantity | value |\n|---|---|\n");
+        match self.ceiling() {
+            Some((g, r)) => writeln!(
+                s,
+                "| matrix-product ceiling (fp32, {} cores, `{}`) | {g:.1} GFLOP/s (median {}, MAD {}) |",
+                cores(),
+                r.id,
+                human(r.median_ns),
+                human(r.mad_ns)
+            ),
+            None => writeln!(s, "| matrix-product ceiling | not measured (nn bench missing) |"),
+        }
+        .ok();
+        writeln!(
+            s,
+            "| network forward FLOPs per 2,000-edge mesh (analytic, matrix products) | {:.3} GFLOP |",
+            fwd / 1e9
+        )
+        .ok();
+        writeln!(
+            s,
+            "| training step FLOPs per mesh (3x forward) | {:.3} GFLOP |",
+            3.0 * fwd / 1e9
+        )
+        .ok();
+        if let Some((g, _)) = self.ceiling() {
+            writeln!(
+                s,
+                "| step time per mesh at 100% / 40% of the ceiling | {:.0} ms / {:.0} ms |",
+                3.0 * fwd / (g * 1e6),
+                3.0 * fwd / (0.4 * g * 1e6)
+            )
+            .ok();
+            writeln!(
+                s,
+                "| epoch of 304 meshes at 40% of the ceiling (steps only) | {:.0} s |",
+                304.0 * 3.0 * fwd / (0.4 * g * 1e9)
+            )
+            .ok();
+        }
+        s
+    }
+
+    fn targets(&self) -> Vec<(String, String, String, String)> {
+        // (target, measured, status, source)
+        let mut t = Vec::new();
+        let pool = self.find("pool_mesh/cube_sphere_2028_to_1100");
+        t.push(match pool {
+            Some(r) => (
+                "MeshPool 2,028 -> 1,100 edges, one thread: <= 2 ms (>= 4,000x the original 9.3 s)"
+                    .into(),
+                format!(
+                    "{} (MAD {}), {:.0}x the original",
+                    human(r.median_ns),
+                    human(r.mad_ns),
+                    ORIGINAL_POOL_S * 1e9 / r.median_ns
+                ),
+                status(r.median_ns <= 2e6),
+                format!("criterion `{}`", r.id),
+            ),
+            None => missing("MeshPool 2,028 -> 1,100 <= 2 ms"),
+        });
+        let feat = self.find("compute_into/cube_sphere_2028_edges");
+        t.push(match feat {
+            Some(r) => (
+                "Features + stencil, 2,028-edge mesh: <= 0.2 ms".into(),
+                format!("{} (MAD {})", human(r.median_ns), human(r.mad_ns)),
+                status(r.median_ns <= 0.2e6),
+                format!("criterion `{}`", r.id),
+            ),
+            None => missing("Features + stencil <= 0.2 ms"),
+        });
+        let fwd = network_forward_flops(19);
+        t.push(match (self.step(), self.ceiling()) {
+            (Some(r), Some((g, _))) => {
+                let per_mesh_ms = ms(r.median_ns) / 8.0;
+                let achieved = 3.0 * fwd / (per_mesh_ms * 1e6);
+                (
+                    "Training step, batch 8 x 2,000 edges, both cores: >= 40% of the ceiling".into(),
+                    format!(
+                        "{per_mesh_ms:.0} ms per mesh ({:.0}x the original 11.3 s), {achieved:.1} GFLOP/s = {:.0}% of {g:.0}",
+                        ORIGINAL_STEP_S * 1e3 / per_mesh_ms,
+                        100.0 * achieved / g
+                    ),
+                    status(achieved >= 0.4 * g),
+                    format!("criterion `{}`", r.id),
+                )
+            }
+            _ => (
+                "Training step, batch 8 x 2,000 edges: >= 40% of the ceiling".into(),
+                "not measured: no `train_step/*` criterion result (quadmesh-train's step bench has not landed)".into(),
+                "pending".into(),
+                "-".into(),
+            ),
+        });
+        t.push((
+            "One epoch of psb-quad (304 training meshes) < 2 min".into(),
+            "not measured by this run (needs the training loop; see the roofline's 40% estimate)"
+                .into(),
+            "pending".into(),
+            "-".into(),
+        ));
+        let big = self.find("large/simplify/torus_100352_to_2000");
+        let gen100 = self.generated_at(100_000.0);
+        t.push(match (big, gen100) {
+            (Some(r), g) => {
+                let extra = g
+                    .map(|g| {
+                        format!(
+                            "; jittered cube-sphere {} edges: {:.0} ms wall, {:.0} ms CPU",
+                            g["edges"],
+                            g["simplify_2k"]["wall_ms"].as_f64().unwrap_or(f64::NAN),
+                            g["simplify_2k"]["thread_cpu_ms"]
+                                .as_f64()
+                                .unwrap_or(f64::NAN)
+                        )
+                    })
+                    .unwrap_or_default();
+                (
+                    "Simplifier, 100k-edge quad mesh -> 2k edges: < 1 s".into(),
+                    format!("{} (MAD {}){extra}", human(r.median_ns), human(r.mad_ns)),
+                    status(r.median_ns < 1e9),
+                    format!("criterion `{}` + scaling run", r.id),
+                )
+            }
+            (None, Some(g)) => {
+                let w = g["simplify_2k"]["wall_ms"].as_f64().unwrap_or(f64::NAN);
+                (
+                    "Simplifier, 100k-edge quad mesh -> 2k edges: < 1 s".into(),
+                    format!("{w:.0} ms wall ({} edges)", g["edges"]),
+                    status(w < 1000.0),
+                    "scaling run".into(),
+                )
+            }
+            _ => missing("Simplifier 100k -> 2k < 1 s"),
+        });
+        let fits = self.fits();
+        let g = self.generated();
+        let (lo, hi) = (
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(f64::INFINITY, f64::min),
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(0.0, f64::max),
+        );
+        if hi > lo {
+            let bound = elog_exponent(lo, hi);
+            let worst_t = fits
+                .iter()
+                .filter_map(|f| f.1)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let worst_m = fits
+                .iter()
+                .filter_map(|f| f.3)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let list = fits
+                .iter()
+                .filter(|f| f.1.is_some())
+                .map(|f| format!("{} {:.2}", f.0, f.1.unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            t.push((
+                format!(
+                    "Scaling {lo:.0} -> {hi:.0} edges: time no worse than E log E (exponent <= {bound:.2}), memory linear (<= 1.05)"
+                ),
+                format!("time exponents (CPU): {list}; worst memory exponent {worst_m:.2}"),
+                format!(
+                    "time {}, memory {}",
+                    status(worst_t <= bound + 0.05),
+                    status(worst_m <= 1.05)
+                ),
+                "scaling runs".into(),
+            ));
+        }
+        t
+    }
+
+    fn targets_json(&self) -> serde_json::Value {
+        serde_json::Value::Array(
+            self.targets()
+                .into_iter()
+                .map(|(t, m, s, src)| serde_json::json!({"target": t, "measured": m, "status": s, "source": src}))
+                .collect(),
+        )
+    }
+
+    pub fn targets_table(&self) -> String {
+        let mut s =
+            String::from("| target | measured (median) | status | source |\n|---|---|---|---|\n");
+        for (t, m, st, src) in self.targets() {
+            writeln!(s, "| {t} | {m} | {st} | {src} |").ok();
+        }
+        s
+    }
+
+    pub fn scaling_table(&self) -> String {
+        let mut s = String::from(
+            "| mesh | edges | features | pool to half | simplify to 2k | peak RSS (features / pool / simplify) | mesh + features resident |\n|---|---|---|---|---|---|---|\n",
+        );
+        let cell = |r: &serde_json::Value, ph: &str| {
+            let p = &r[ph];
+            format!(
+                "{:.3} ms ({:.3} CPU; {}-{}, n={})",
+                p["wall_ms"].as_f64().unwrap_or(f64::NAN),
+                p["thread_cpu_ms"].as_f64().unwrap_or(f64::NAN),
+                short(p["wall_min_ms"].as_f64().unwrap_or(f64::NAN)),
+                short(p["wall_max_ms"].as_f64().unwrap_or(f64::NAN)),
+                p["reps"]
+            )
+        };
+        let mib = |r: &serde_json::Value, ph: &str| {
+            r[ph]["peak_rss_kib"].as_f64().unwrap_or(f64::NAN) / 1024.0
+        };
+        for r in &self.scaling {
+            writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {:.1} / {:.1} / {:.1} MiB | {:.1} MiB |",
+                r["source"].as_str().unwrap_or("?"),
+                r["edges"],
+                cell(r, "features"),
+                cell(r, "pool_half"),
+                cell(r, "simplify_2k"),
+                mib(r, "features"),
+                mib(r, "pool_half"),
+                mib(r, "simplify_2k"),
+                (r["mesh_rss_kib"].as_f64().unwrap_or(f64::NAN)
+                    - r["rss_start_kib"].as_f64().unwrap_or(f64::NAN))
+                    / 1024.0
+            )
+            .ok();
+        }
+        s.push_str("\nTimes: median wall (median thread CPU; wall min-max, repetitions). Peak RSS: the process's VmHWM, reset before each phase.\n\n");
+        s.push_str("| phase | time exponent (CPU) | time exponent (wall) | memory exponent |\n|---|---|---|---|\n");
+        for (p, c, w, m) in self.fits() {
+            let f = |x: Option<f64>| x.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
+            writeln!(s, "| {p} | {} | {} | {} |", f(c), f(w), f(m)).ok();
+        }
+        let g = self.generated();
+        let (lo, hi) = (
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(f64::INFINITY, f64::min),
+            g.iter()
+                .filter_map(|r| r["edges"].as_f64())
+                .fold(0.0, f64::max),
+        );
+        if hi > lo {
+            writeln!(
+                s,
+                "\nFitted over the generated cube-spheres (simplify: sizes >= 10,000 edges); memory = phase peak minus the process's RSS at start. E log E corresponds to exponent {:.2} over {lo:.0}-{hi:.0} edges.",
+                elog_exponent(lo, hi)
+            )
+            .ok();
+        }
+        s
+    }
+
+    pub fn pooling_table(&self) -> String {
+        let mut s = String::from(
+            "| mesh | edges | sequential (`pool_mesh`) | batched, 1 thread | batched, rayon | rounds | batched rayon / sequential (wall) |\n|---|---|---|---|---|---|---|\n",
+        );
+        for r in &self.scaling {
+            let w = |ph: &str| r[ph]["wall_ms"].as_f64().unwrap_or(f64::NAN);
+            let c = |ph: &str| r[ph]["thread_cpu_ms"].as_f64().unwrap_or(f64::NAN);
+            let pc = |ph: &str| r[ph]["process_cpu_ms"].as_f64().unwrap_or(f64::NAN);
+            writeln!(
+                s,
+                "| {} | {} | {:.3} ms | {:.3} ms | {:.3} ms (main thread CPU {:.3}, process CPU {:.3}) | {} | {:.2} |",
+                r["source"].as_str().unwrap_or("?"),
+                r["edges"],
+                w("pool_half"),
+                w("pool_half_batched_1thread"),
+                w("pool_half_parallel"),
+                c("pool_half_parallel"),
+                pc("pool_half_parallel"),
+                r["pool_half_parallel"]["rounds"],
+                w("pool_half_parallel") / w("pool_half")
+            )
+            .ok();
+        }
+        s
+    }
+}
+
+fn short(ms: f64) -> String {
+    if ms >= 100.0 {
+        format!("{ms:.0}")
+    } else if ms >= 1.0 {
+        format!("{ms:.2}")
+    } else {
+        format!("{ms:.3}")
+    }
+}
+
+fn status(ok: bool) -> String {
+    if ok { "met".into() } else { "MISSED".into() }
+}
+
+fn missing(target: &str) -> (String, String, String, String) {
+    (
+        target.into(),
+        "not measured in this run".into(),
+        "pending".into(),
+        "-".into(),
+    )
 }
 
 const BEGIN: &str = "<!-- BEGIN GENERATED: cargo xtask bench -->";
@@ -386,7 +929,7 @@ pub fn replace_generated(md: &str, table: &str, command: &str) -> String {
         .map(|n| n.get())
         .unwrap_or(1);
     let block = format!(
-        "{BEGIN}\nMachine: {cores} cores. Command: `cargo xtask bench` (runs `{command}`).\n\n{table}{END}"
+        "{BEGIN}\nMachine: {cores} cores. Command: `cargo xtask bench` (runs `{command}` and the scaling example).\n\n{table}{END}"
     );
     match (md.find(BEGIN), md.find(END)) {
         (Some(a), Some(b)) if b > a => format!("{}{}{}", &md[..a], block, &md[b + END.len()..]),
@@ -428,5 +971,22 @@ mod tests {
         assert_eq!(once, twice);
         assert!(twice.contains("prose"));
         assert_eq!(twice.matches(BEGIN).count(), 1);
+    }
+
+    #[test]
+    fn loglog_slope_recovers_exponents() {
+        let pts: Vec<(f64, f64)> = [1e3, 1e4, 1e5].iter().map(|&x| (x, 3.0 * x * x)).collect();
+        assert!((loglog_slope(&pts).unwrap_or(0.0) - 2.0).abs() < 1e-9);
+        assert!(loglog_slope(&pts[..1]).is_none());
+        let e = elog_exponent(2e3, 2e5);
+        assert!(e > 1.0 && e < 1.2);
+    }
+
+    #[test]
+    fn network_flops_match_the_paper_config() {
+        // level sums: 2000*(7*64+64*64), 1100*(64*128+128*128), 900*(128*256+256*256), 600*(256*256*2)
+        let want = 14.0 * (2000.0 * 4544.0 + 1100.0 * 24576.0 + 900.0 * 98304.0 + 600.0 * 131072.0)
+            + 2.0 * (256.0 * 100.0 + 100.0 * 19.0);
+        assert!((network_forward_flops(19) - want).abs() < 1.0);
     }
 }

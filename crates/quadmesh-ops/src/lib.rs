@@ -20,6 +20,7 @@
 pub mod clean;
 pub mod ops;
 pub mod pool;
+pub mod pool_parallel;
 pub mod quadrangulate;
 pub mod record;
 pub mod simplify;

@@ -1,0 +1,549 @@
+//! Batched MeshPool: independent collapses by priority, checked in parallel.
+//!
+//! The paper's future work ("parallel pooling of non-interacting
+//! collapses"). [`pool_mesh_batched`] runs [`pool_mesh`](crate::pool_mesh)'s
+//! algorithm in rounds; each round works on a *window* of the cheapest heap
+//! entries at once:
+//!
+//! 1. Pop up to `window` live interior edges from the heap (deleted and
+//!    boundary edges are dropped, as in the sequential pass).
+//! 2. For every window entry, on the mesh as it is at the start of the round
+//!    and in parallel (read-only, one rayon task per chunk): its region
+//!    `R(e)` = every corner of every face incident to either endpoint, and
+//!    its collapse check (pivot = lower-valence endpoint, else the other,
+//!    else refused), with the pivot's half-edge ring.
+//! 3. Sequentially, in priority order: an entry whose region meets the
+//!    region of an entry already selected this round is *deferred* (pushed
+//!    back on the heap, to be re-examined on the updated mesh); otherwise a
+//!    refused entry is dropped (as the sequential pass drops it) and an
+//!    accepted one is selected and its region marked. At most
+//!    `(edges - target) / 2` entries are selected (each collapse removes 2
+//!    edges), so the round never undershoots.
+//! 4. The selected collapses are applied in priority order, then the
+//!    doublets around all of them are cleaned (worklist, gated as in the
+//!    sequential pass).
+//!
+//! # Why the parallel checks are exact
+//! A collapse of `e = (s, t)` around pivot `u` reads only the faces incident
+//! to `s` and `t` (the pivot's outgoing ring and its quads, the ring of the
+//! other endpoint for the link condition, the two valences) and writes only
+//! those faces, their half-edges, the `vertex -> half-edge` pointers and
+//! positions of their corners, and deletes the other endpoint. If
+//! `R(a) ∩ R(b) = ∅`, no face is incident to both pairs of endpoints (its
+//! corners would lie in both regions), so `a`'s writes are disjoint from
+//! `b`'s reads and writes: `b`'s check gives the same answer, and its edit
+//! the same result, before or after `a` is applied. Hence the round's
+//! outcome does not depend on the order in which its selected collapses are
+//! applied, nor on whether their checks ran in parallel: the parallel run
+//! equals the same algorithm run with `parallel = false` bit for bit (tested,
+//! and in debug builds every selected collapse is re-checked against the
+//! current mesh just before it is applied and must produce the same ring).
+//! The edits themselves run sequentially: applying them concurrently would
+//! need disjoint mutable access to one [`Mesh`]'s arrays, which its safe API
+//! cannot express (the workspace forbids `unsafe`); by the argument above
+//! that would not change the result.
+//!
+//! # How it differs from the sequential Algorithm 1
+//! With `window = 1` it *is* [`pool_mesh`](crate::pool_mesh) (tested: same
+//! mesh and same groups). With a larger window two things change: an entry
+//! deferred for a conflict is collapsed after more expensive entries of the
+//! same round that did not conflict with anything (priority order holds
+//! between interacting entries, not across the whole heap), and doublet
+//! cleaning runs after the round's collapses instead of after each one. So the pooled mesh and groups are in general different
+//! from the sequential pass's (they are still a valid pooling: same stopping
+//! rule, every invariant kept, groups a partition; tested), and
+//! [`BatchStats`] reports the rounds taken.
+
+use quadmesh_core::{EdgeId, HalfedgeId, Mesh, VertexId};
+use rayon::prelude::*;
+
+use crate::clean::run_worklist;
+use crate::ops::{check_edge_collapse, do_edge_collapse};
+use crate::pool::{PoolError, PoolOutcome};
+use crate::record::OpRecord;
+
+/// Parameters of [`pool_mesh_batched`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct BatchOptions {
+    /// Most heap entries examined per round (at least 1; 1 = the sequential
+    /// pass). A round examines at most `edges / window_divisor` entries (at
+    /// least 1): two regions conflict unless their edges are about three
+    /// rings apart, so a wider window mostly defers (re-examines) entries.
+    pub window: usize,
+    /// See [`window`](Self::window); 0 means no size-dependent cap.
+    pub window_divisor: usize,
+    /// Run the window's checks on the rayon pool (`false`: the same
+    /// algorithm on one thread, the reference for the parallel run).
+    pub parallel: bool,
+    /// Window entries per parallel task.
+    pub chunk: usize,
+}
+
+impl Default for BatchOptions {
+    fn default() -> Self {
+        Self {
+            window: 4096,
+            window_divisor: 16,
+            parallel: true,
+            chunk: 64,
+        }
+    }
+}
+
+/// Counters of one [`pool_mesh_batched`] run.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct BatchStats {
+    /// Rounds run.
+    pub rounds: usize,
+    /// Collapses applied.
+    pub collapses: usize,
+    /// Window entries deferred for a conflict (re-examined later).
+    pub deferred: usize,
+}
+
+/// Reusable buffers of [`pool_mesh_batched`].
+#[derive(Clone, Debug, Default)]
+pub struct ParallelPoolScratch {
+    heap: Vec<u64>,
+    parent: Vec<u32>,
+    work: Vec<VertexId>,
+    rec: OpRecord,
+    stamp: Vec<u32>,
+    window: Vec<(u64, EdgeId)>,
+    deferred: Vec<u64>,
+    selected: Vec<(EdgeId, VertexId, u32, u32)>,
+    rings: Vec<HalfedgeId>,
+}
+
+impl ParallelPoolScratch {
+    /// Empty buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// The result of examining one window entry on the round's starting mesh.
+#[derive(Clone, Debug, Default)]
+struct Chunk {
+    /// Per entry: pivot (if accepted), region range, ring range.
+    entries: Vec<(Option<VertexId>, (u32, u32), (u32, u32))>,
+    regions: Vec<u32>,
+    rings: Vec<HalfedgeId>,
+}
+
+#[inline]
+fn ordered_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b & 0x8000_0000 != 0 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
+}
+
+#[inline]
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let p = parent[i as usize];
+        parent[i as usize] = parent[p as usize];
+        i = p;
+    }
+    i
+}
+
+#[inline]
+fn merge(parent: &mut [u32], rec: &OpRecord) {
+    for &(removed, survivor) in rec.merges() {
+        parent[removed.index()] = survivor.index() as u32;
+    }
+}
+
+/// Region and check of one entry, appended to `out`.
+fn examine(mesh: &Mesh, e: EdgeId, out: &mut Chunk, ring: &mut Vec<HalfedgeId>) {
+    let [s, t] = mesh.edge_vertices(e);
+    let r0 = out.regions.len() as u32;
+    for x in [s, t] {
+        for o in mesh.outgoing(x) {
+            match mesh.face_of(o) {
+                Some(f) => out
+                    .regions
+                    .extend(mesh.face_vertices(f).map(|w| w.index() as u32)),
+                None => out.regions.push(mesh.head(o).index() as u32),
+            }
+        }
+        out.regions.push(x.index() as u32);
+    }
+    let r1 = out.regions.len() as u32;
+    let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
+        (s, t)
+    } else {
+        (t, s)
+    };
+    let pivot = if check_edge_collapse(mesh, e, first, ring).is_ok() {
+        Some(first)
+    } else if check_edge_collapse(mesh, e, second, ring).is_ok() {
+        Some(second)
+    } else {
+        None
+    };
+    let g0 = out.rings.len() as u32;
+    if pivot.is_some() {
+        out.rings.extend_from_slice(ring);
+    }
+    let g1 = out.rings.len() as u32;
+    out.entries.push((pivot, (r0, r1), (g0, g1)));
+}
+
+fn examine_chunk(mesh: &Mesh, entries: &[(u64, EdgeId)]) -> Chunk {
+    let mut out = Chunk::default();
+    let mut ring = Vec::new();
+    for &(_, e) in entries {
+        examine(mesh, e, &mut out, &mut ring);
+    }
+    out
+}
+
+/// Pool `mesh` to `target_edges` edges in rounds of independent collapses
+/// (see the module docs). Same inputs, stopping rule and outcome as
+/// [`pool_mesh`](crate::pool_mesh); identical to it when
+/// `opts.window == 1`. On return the mesh is compacted.
+///
+/// # Errors
+/// [`PoolError::NotCompact`], [`PoolError::PriorityLength`]; the mesh is
+/// untouched then.
+pub fn pool_mesh_batched(
+    mesh: &mut Mesh,
+    priority: &[f32],
+    target_edges: usize,
+    opts: &BatchOptions,
+    scratch: &mut ParallelPoolScratch,
+) -> Result<(PoolOutcome, BatchStats), PoolError> {
+    if !mesh.is_compact() {
+        return Err(PoolError::NotCompact {
+            edges: mesh.num_edges(),
+            edge_slots: mesh.edge_capacity(),
+        });
+    }
+    let n = mesh.num_edges();
+    if priority.len() != n {
+        return Err(PoolError::PriorityLength {
+            expected: n,
+            found: priority.len(),
+        });
+    }
+    let ParallelPoolScratch {
+        heap,
+        parent,
+        work,
+        rec,
+        stamp,
+        window,
+        deferred,
+        selected,
+        rings,
+    } = scratch;
+    parent.clear();
+    parent.extend(0..n as u32);
+    stamp.clear();
+    stamp.resize(mesh.vertex_capacity(), 0);
+    let allow = move |m: &Mesh| m.num_edges() >= target_edges + 2;
+    let window_len = opts.window.max(1);
+    let chunk_len = opts.chunk.max(1);
+    let mut stats = BatchStats::default();
+
+    if n > target_edges {
+        work.clear();
+        work.extend(mesh.vertices());
+        run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+
+        let mut v = std::mem::take(heap);
+        v.clear();
+        v.extend(
+            priority
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| !((u64::from(ordered_bits(p)) << 32) | i as u64)),
+        );
+        let mut h = std::collections::BinaryHeap::from(v);
+        let mut round: u32 = 0;
+        while allow(mesh) {
+            let budget = (mesh.num_edges() - target_edges) / 2;
+            let window_len = match opts.window_divisor {
+                0 => window_len,
+                d => window_len.min(mesh.num_edges() / d).max(1),
+            };
+            // 1. the window
+            window.clear();
+            while window.len() < window_len {
+                let Some(key) = h.pop() else { break };
+                let idx = (!key & 0xFFFF_FFFF) as usize;
+                let Some(e) = mesh.edge(idx) else { continue };
+                if mesh.is_boundary_edge(e) {
+                    continue;
+                }
+                window.push((key, e));
+            }
+            if window.is_empty() {
+                break;
+            }
+            round = round.wrapping_add(1);
+            if round == 0 {
+                stamp.fill(0);
+                round = 1;
+            }
+            stats.rounds += 1;
+            // 2. regions and checks on the round's starting mesh
+            let m: &Mesh = mesh;
+            let chunks: Vec<Chunk> = if opts.parallel && window.len() > chunk_len {
+                window
+                    .par_chunks(chunk_len)
+                    .map(|c| examine_chunk(m, c))
+                    .collect()
+            } else {
+                window
+                    .chunks(chunk_len)
+                    .map(|c| examine_chunk(m, c))
+                    .collect()
+            };
+            // 3. greedy independent selection in priority order
+            selected.clear();
+            rings.clear();
+            deferred.clear();
+            let mut k = 0;
+            for c in &chunks {
+                for &(pivot, (r0, r1), (g0, g1)) in &c.entries {
+                    let key = window[k].0;
+                    let e = window[k].1;
+                    k += 1;
+                    if selected.len() >= budget {
+                        deferred.push(key);
+                        continue;
+                    }
+                    let region = &c.regions[r0 as usize..r1 as usize];
+                    if region.iter().any(|&w| stamp[w as usize] == round) {
+                        deferred.push(key);
+                        continue;
+                    }
+                    let Some(u) = pivot else { continue };
+                    for &w in region {
+                        stamp[w as usize] = round;
+                    }
+                    let a = rings.len() as u32;
+                    rings.extend_from_slice(&c.rings[g0 as usize..g1 as usize]);
+                    selected.push((e, u, a, rings.len() as u32));
+                }
+            }
+            stats.deferred += deferred.len();
+            for &key in deferred.iter() {
+                h.push(key);
+            }
+            // 4. apply in priority order, then clean around all of them
+            work.clear();
+            for &(e, u, a, b) in selected.iter() {
+                if !allow(mesh) {
+                    break;
+                }
+                let [s, t] = mesh.edge_vertices(e);
+                let v = if u == s { t } else { s };
+                rec.begin();
+                rec.ring_a.clear();
+                rec.ring_a.extend_from_slice(&rings[a as usize..b as usize]);
+                #[cfg(debug_assertions)]
+                {
+                    let mut again = Vec::new();
+                    assert!(
+                        check_edge_collapse(mesh, e, u, &mut again).is_ok(),
+                        "independent collapse of {e:?} refused after its batch mates"
+                    );
+                    assert_eq!(again, rec.ring_a, "ring of {u:?} changed within its batch");
+                }
+                let pos = (mesh.position(u) + mesh.position(v)) * 0.5;
+                do_edge_collapse(mesh, u, v, pos, rec);
+                merge(parent, rec);
+                stats.collapses += 1;
+                work.extend_from_slice(&rec.touched);
+            }
+            run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+        }
+        *heap = h.into_vec();
+    }
+
+    let edges_out = mesh.num_edges();
+    let remap = mesh.compact();
+    let new_index = remap.edge_indices();
+    let mut group_of = Vec::with_capacity(n);
+    for i in 0..n as u32 {
+        let root = find(parent, i);
+        group_of.push(new_index[root as usize]);
+    }
+    Ok((
+        PoolOutcome {
+            group_of,
+            edges_out,
+            target_reached: edges_out <= target_edges + 1,
+        },
+        stats,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{PoolScratch, pool_mesh};
+    use proptest::prelude::*;
+    use quadmesh_core::testing::{
+        MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, torus,
+    };
+
+    fn lcg(n: usize, mut s: u64) -> Vec<f32> {
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 40) as f32 / (1u64 << 24) as f32
+            })
+            .collect()
+    }
+
+    fn jittered(mut spec: MeshSpec, seed: u64) -> Mesh {
+        let units: Vec<f64> = lcg(3 * spec.positions.len(), seed)
+            .iter()
+            .map(|&x| f64::from(x) * 2.0 - 1.0)
+            .collect();
+        spec.jitter(0.2, &units);
+        spec.mesh()
+    }
+
+    fn meshes() -> Vec<Mesh> {
+        vec![
+            jittered(cube_sphere(13, true), 1),
+            jittered(torus(48, 21), 2),
+            grid(20, 15).mesh(),
+            cube_sphere(3, false).mesh(),
+        ]
+    }
+
+    fn batched(
+        mesh: &Mesh,
+        prio: &[f32],
+        target: usize,
+        opts: &BatchOptions,
+    ) -> (Mesh, PoolOutcome, BatchStats) {
+        let mut m = mesh.clone();
+        let (out, st) =
+            pool_mesh_batched(&mut m, prio, target, opts, &mut ParallelPoolScratch::new())
+                .expect("pool");
+        (m, out, st)
+    }
+
+    /// Everything a pooling promises (as for `pool_mesh`).
+    fn check_outcome(mesh: &Mesh, pooled: &Mesh, out: &PoolOutcome, target: usize) {
+        pooled.check_invariants().expect("pooled mesh valid");
+        assert!(pooled.is_compact());
+        assert_eq!(pooled.euler_characteristic(), mesh.euler_characteristic());
+        assert_eq!(out.edges_out, pooled.num_edges());
+        assert_eq!(out.group_of.len(), mesh.num_edges());
+        let mut members = vec![0usize; out.edges_out];
+        for &g in &out.group_of {
+            members[g as usize] += 1;
+        }
+        assert!(
+            members.iter().all(|&c| c > 0),
+            "groups are a partition onto the output"
+        );
+        if mesh.num_edges() >= target {
+            assert!(out.edges_out >= target, "never below the target");
+        }
+        assert_eq!(out.target_reached, out.edges_out <= target + 1);
+    }
+
+    #[test]
+    fn window_one_is_the_sequential_pass() {
+        for (k, mesh) in meshes().iter().enumerate() {
+            let prio = lcg(mesh.num_edges(), 10 + k as u64);
+            let target = mesh.num_edges() * 11 / 20;
+            let mut seq = mesh.clone();
+            let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
+            let opts = BatchOptions {
+                window: 1,
+                ..BatchOptions::default()
+            };
+            let (m, got, st) = batched(mesh, &prio, target, &opts);
+            assert_eq!(got, want, "mesh {k}: groups");
+            assert_eq!(
+                m.face_corner_lists(),
+                seq.face_corner_lists(),
+                "mesh {k}: faces"
+            );
+            assert_eq!(m.positions(), seq.positions(), "mesh {k}: positions");
+            assert_eq!(st.deferred, 0);
+        }
+    }
+
+    #[test]
+    fn parallel_equals_its_single_thread_reference() {
+        for (k, mesh) in meshes().iter().enumerate() {
+            let prio = lcg(mesh.num_edges(), 20 + k as u64);
+            let target = mesh.num_edges() / 2;
+            // small chunks so that even the small meshes run on several tasks
+            for (window, divisor) in [(4096, 16), (64, 0), (4096, 0)] {
+                let par = BatchOptions {
+                    window,
+                    window_divisor: divisor,
+                    parallel: true,
+                    chunk: 4,
+                };
+                let ser = BatchOptions {
+                    parallel: false,
+                    ..par
+                };
+                let (mp, op, sp) = batched(mesh, &prio, target, &par);
+                let (ms, os, ss) = batched(mesh, &prio, target, &ser);
+                assert_eq!(op, os, "mesh {k} window {window}: groups");
+                assert_eq!(sp, ss, "mesh {k} window {window}: rounds");
+                assert_eq!(mp.face_corner_lists(), ms.face_corner_lists());
+                assert_eq!(mp.positions(), ms.positions());
+                check_outcome(mesh, &mp, &op, target);
+            }
+        }
+    }
+
+    /// The batched algorithm is a relaxation of Algorithm 1: on a 2k-edge
+    /// mesh with random priorities it pools differently (documented in the
+    /// module docs), while reaching the same edge count.
+    #[test]
+    fn wide_window_differs_from_sequential_but_reaches_the_target() {
+        let mesh = jittered(cube_sphere(13, true), 1);
+        let prio = lcg(mesh.num_edges(), 5);
+        let target = 1100;
+        let mut seq = mesh.clone();
+        let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
+        let (m, got, st) = batched(&mesh, &prio, target, &BatchOptions::default());
+        check_outcome(&mesh, &m, &got, target);
+        assert_eq!(got.edges_out, want.edges_out);
+        assert!(st.rounds > 1 && st.deferred > 0);
+        assert_ne!(got.group_of, want.group_of);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn batched_pooling_is_valid_and_thread_independent(
+            spec in prop_oneof![arb_closed_quad_mesh(), arb_quad_mesh()],
+            seed in any::<u64>(),
+            frac in 0.2f64..0.9,
+        ) {
+            let mesh = spec.mesh();
+            let prio = lcg(mesh.num_edges(), seed);
+            let target = (mesh.num_edges() as f64 * frac) as usize;
+            let par = BatchOptions { window: 32, window_divisor: 0, parallel: true, chunk: 2 };
+            let ser = BatchOptions { parallel: false, ..par };
+            let (mp, op, _) = batched(&mesh, &prio, target, &par);
+            let (ms, os, _) = batched(&mesh, &prio, target, &ser);
+            prop_assert_eq!(&op, &os);
+            prop_assert_eq!(mp.face_corner_lists(), ms.face_corner_lists());
+            check_outcome(&mesh, &mp, &op, target);
+        }
+    }
+}
