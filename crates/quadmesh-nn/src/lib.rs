@@ -2,10 +2,11 @@
 //!
 //! This crate holds the tensor half of QuadMeshCNN: the mesh convolution, the feature
 //! averaging of mesh pooling and its inverse (unpooling), per-mesh normalisation, and the
-//! classification and segmentation networks. It contains no topology code: meshes enter as
+//! classification and segmentation networks. Its layers see no topology code: meshes enter as
 //! plain index arrays (an `E x 6` neighbour stencil per mesh, and per pooling layer a
 //! `group_of` partition), and the topology of pooling is delegated to a [`PoolTopology`]
-//! provider (the real one lives in `quadmesh-ops`).
+//! provider; the real one, [`MeshTopology`], runs quadmesh-ops' edge collapses in parallel
+//! across the meshes of a batch.
 //!
 //! # Data layout
 //!
@@ -36,6 +37,7 @@ mod pool;
 mod segmenter;
 mod segments;
 mod stencil;
+mod topology;
 
 pub use block::{ResidualConv, ResidualConvConfig};
 pub use classifier::{MeshClassifier, MeshClassifierConfig};
@@ -46,6 +48,7 @@ pub use pool::{MeshPool, PoolOutput, PoolPlan, PoolPlanPart, PoolTopology, group
 pub use segmenter::{MeshSegmenter, MeshSegmenterConfig};
 pub use segments::RowSegments;
 pub use stencil::{STENCIL_WIDTH, StencilBatch};
+pub use topology::{MeshTopology, TopologyInputError};
 
 /// The CPU device this build's features select: flex (default) or ndarray.
 ///
