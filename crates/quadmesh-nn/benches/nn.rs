@@ -28,10 +28,24 @@ fn torus_stencil(nu: usize, nv: usize) -> Vec<i32> {
             let (im, jm) = (i + nu - 1, j + nv - 1);
             // H(i, j): first face F(i, j), twin in F(i, j - 1).
             let e = h(i, j) as usize;
-            s[e * 6..e * 6 + 6].copy_from_slice(&[v(ip, j), h(i, jp), v(i, j), v(i, jm), h(i, jm), v(ip, jm)]);
+            s[e * 6..e * 6 + 6].copy_from_slice(&[
+                v(ip, j),
+                h(i, jp),
+                v(i, j),
+                v(i, jm),
+                h(i, jm),
+                v(ip, jm),
+            ]);
             // V(i, j): first face F(i - 1, j), twin in F(i, j).
             let e = v(i, j) as usize;
-            s[e * 6..e * 6 + 6].copy_from_slice(&[h(im, jp), v(im, j), h(im, j), h(i, j), v(ip, j), h(i, jp)]);
+            s[e * 6..e * 6 + 6].copy_from_slice(&[
+                h(im, jp),
+                v(im, j),
+                h(im, j),
+                h(i, j),
+                v(ip, j),
+                h(i, jp),
+            ]);
         }
     }
     s
@@ -82,7 +96,10 @@ fn bench_conv(c: &mut Criterion) {
     });
     group.bench_function("fwd_bwd_stacked", |b| {
         b.iter(|| {
-            let g = conv_ad.forward_stacked(x_ad.clone(), &st_ad).sum().backward();
+            let g = conv_ad
+                .forward_stacked(x_ad.clone(), &st_ad)
+                .sum()
+                .backward();
             ad.sync().expect("sync");
             g
         })
@@ -107,7 +124,13 @@ fn bench_pool(c: &mut Criterion) {
     let (n_in, n_out, ch) = (2000usize, 1100usize, 128usize);
     // Groups of 1-3 edges: 900 pairs... every output row gets one edge, the rest spread.
     let group_of: Vec<u32> = (0..n_in as u32)
-        .map(|i| if (i as usize) < n_out { i } else { (i * 7919) % n_out as u32 })
+        .map(|i| {
+            if (i as usize) < n_out {
+                i
+            } else {
+                (i * 7919) % n_out as u32
+            }
+        })
         .collect();
     let groups: Vec<&[u32]> = vec![&group_of; MESHES];
     let outs = vec![n_out; MESHES];

@@ -23,7 +23,10 @@ fn f64_device() -> Device {
             .expect("f64 is supported by the CPU backends");
     });
     let device = common::test_device();
-    assert_eq!(Tensor::<1>::zeros([1], &device).dtype(), burn::tensor::DType::F64);
+    assert_eq!(
+        Tensor::<1>::zeros([1], &device).dtype(),
+        burn::tensor::DType::F64
+    );
     device
 }
 
@@ -77,7 +80,11 @@ fn mesh_conv_gradients() {
                 ))),
             };
             let xt = t2(x, edges, c, dev);
-        let xt = if dev.is_autodiff() { xt.require_grad() } else { xt };
+            let xt = if dev.is_autodiff() {
+                xt.require_grad()
+            } else {
+                xt
+            };
             let y = conv.forward(xt.clone(), &st);
             ((y * t2(&r, edges, co, dev)).sum(), conv, xt)
         };
@@ -111,7 +118,11 @@ fn group_mean_gradients() {
     let loss = |x: &[f64], dev: &Device| -> (Tensor<1>, Tensor<2>) {
         let plan = PoolPlan::new(&[&groups_a, &groups_b], &[3, 2], dev).expect("partition");
         let xt = t2(x, n_in, c, dev);
-        let xt = if dev.is_autodiff() { xt.require_grad() } else { xt };
+        let xt = if dev.is_autodiff() {
+            xt.require_grad()
+        } else {
+            xt
+        };
         // Pool, then unpool and pool again: exercises both directions.
         let y = plan.mean(xt.clone());
         let y = y.clone() + plan.mean(plan.unpool(y) * 0.5);
@@ -135,7 +146,11 @@ fn mesh_group_norm_gradients() {
         let seg = RowSegments::from_counts(&counts, dev);
         let norm = MeshGroupNormConfig::new(2, c).init(dev).expect("divisible");
         let xt = t2(x, n, c, dev);
-        let xt = if dev.is_autodiff() { xt.require_grad() } else { xt };
+        let xt = if dev.is_autodiff() {
+            xt.require_grad()
+        } else {
+            xt
+        };
         (
             (norm.forward(xt.clone(), &seg) * t2(&r, n, c, dev)).sum(),
             xt,

@@ -11,7 +11,10 @@ use quadmesh_nn::{MeshConvConfig, MeshGroupNormConfig, NnError, RowSegments, Ste
 fn assert_close(a: &[f64], b: &[f64], tol: f64) {
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!((x - y).abs() <= tol * (1.0 + y.abs()), "entry {i}: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= tol * (1.0 + y.abs()),
+            "entry {i}: {x} vs {y}"
+        );
     }
 }
 
@@ -24,7 +27,9 @@ fn mesh_group_norm_equals_burn_group_norm_per_mesh() {
     let total: usize = counts.iter().sum();
     let x = rng.normals(total * c);
     let seg = RowSegments::from_counts(&counts, &device);
-    let ours = MeshGroupNormConfig::new(groups, c).init(&device).expect("divisible");
+    let ours = MeshGroupNormConfig::new(groups, c)
+        .init(&device)
+        .expect("divisible");
     let y = values(ours.forward(tensor2(x.clone(), total, c, &device), &seg));
     let burn_gn = GroupNormConfig::new(groups, c).init(&device);
     let mut row = 0;
@@ -43,7 +48,10 @@ fn group_norm_rejects_indivisible_channels() {
     let device = test_device();
     assert!(matches!(
         MeshGroupNormConfig::new(16, 24).init(&device),
-        Err(NnError::Groups { channels: 24, groups: 16 })
+        Err(NnError::Groups {
+            channels: 24,
+            groups: 16
+        })
     ));
 }
 
@@ -59,7 +67,10 @@ fn batch_norm_on_rows_normalises_each_channel_over_all_live_edges() {
         let col: Vec<f64> = (0..n).map(|r| y[r * c + k]).collect();
         let mean = col.iter().sum::<f64>() / n as f64;
         let var = col.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
-        assert!(mean.abs() < 1e-4 && (var - 1.0).abs() < 1e-3, "channel {k}: {mean} {var}");
+        assert!(
+            mean.abs() < 1e-4 && (var - 1.0).abs() < 1e-3,
+            "channel {k}: {mean} {var}"
+        );
     }
 }
 

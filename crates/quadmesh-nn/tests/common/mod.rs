@@ -180,11 +180,23 @@ pub fn torus_stencil(nu: usize, nv: usize) -> Vec<i32> {
         for i in 0..nu {
             let (ip, jp, im, jm) = (i + 1, j + 1, i + nu - 1, j + nv - 1);
             let e = h(i, j) as usize;
-            s[e * 6..e * 6 + 6]
-                .copy_from_slice(&[v(ip, j), h(i, jp), v(i, j), v(i, jm), h(i, jm), v(ip, jm)]);
+            s[e * 6..e * 6 + 6].copy_from_slice(&[
+                v(ip, j),
+                h(i, jp),
+                v(i, j),
+                v(i, jm),
+                h(i, jm),
+                v(ip, jm),
+            ]);
             let e = v(i, j) as usize;
-            s[e * 6..e * 6 + 6]
-                .copy_from_slice(&[h(im, jp), v(im, j), h(im, j), h(i, j), v(ip, j), h(i, jp)]);
+            s[e * 6..e * 6 + 6].copy_from_slice(&[
+                h(im, jp),
+                v(im, j),
+                h(im, j),
+                h(i, j),
+                v(ip, j),
+                h(i, jp),
+            ]);
         }
     }
     s
