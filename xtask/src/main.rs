@@ -31,18 +31,55 @@ fn main() -> ExitCode {
     }
 }
 
-fn train(_args: &[String]) -> ExitCode {
-    println!(
-        "quadmesh: the training pipeline (quadmesh-train) is not built yet; it arrives with the training issue."
-    );
-    ExitCode::SUCCESS
+fn workspace_root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default()
+}
+
+/// `cargo xtask train [ARGS]`: relative paths (data, run folder, config) are
+/// taken from the workspace root, so the command works from any folder.
+fn train(args: &[String]) -> ExitCode {
+    let parsed = match quadmesh_train::parse_train_args(args) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!(
+                "error: {e}\n\nusage: cargo xtask {}",
+                quadmesh_train::TRAIN_USAGE
+            );
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = std::env::set_current_dir(workspace_root()) {
+        eprintln!("error: cannot enter the workspace root: {e}");
+        return ExitCode::FAILURE;
+    }
+    let device = quadmesh_train::default_device();
+    match quadmesh_train::train(&parsed, &device) {
+        Ok(summary) => {
+            if let Some(last) = summary.history.last() {
+                let test = last
+                    .test_acc
+                    .map_or_else(|| "-".to_string(), |a| format!("{:.1}%", 100.0 * a));
+                println!(
+                    "final epoch {}: train accuracy {:.1}%, test accuracy {test}",
+                    last.epoch,
+                    100.0 * last.train_acc,
+                );
+            }
+            println!("run folder: {}", summary.out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn gen_data(args: &[String]) -> ExitCode {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(std::path::Path::to_path_buf)
-        .unwrap_or_default();
+    let root = workspace_root();
     let out = args
         .first()
         .map(std::path::PathBuf::from)
