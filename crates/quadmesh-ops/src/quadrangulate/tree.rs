@@ -255,21 +255,23 @@ fn simplify_to(mesh: &mut Mesh, target: usize) -> Result<SimplifyOutcome, Conver
 }
 
 /// Read `input`, [`convert`] it and write the result to `output` (format by
-/// extension; `None` writes nothing).
+/// extension; `None` writes nothing). An output without a mesh extension,
+/// one that is a folder, or one whose folder cannot be created is refused
+/// before the input is read.
 pub fn convert_file(
     input: &Path,
     output: Option<&Path>,
     opts: &ConvertOptions,
 ) -> Result<FileReport, ConvertError> {
     let start = Instant::now();
+    // Refuse an output that cannot be written before doing the work.
+    if let Some(out) = output {
+        check_output(out)?;
+    }
     let (mesh, load) = read_polygon_mesh(input)
         .map_err(|e| ConvertError::new(input, ConvertErrorKind::Read(e)))?;
     let (quad, report) = convert(&mesh, opts).map_err(|k| ConvertError::new(input, k))?;
     if let Some(out) = output {
-        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| ConvertError::new(out, ConvertErrorKind::CreateDir(e)))?;
-        }
         write_mesh(&quad, out).map_err(|e| ConvertError::new(input, ConvertErrorKind::Write(e)))?;
     }
     Ok(FileReport {
@@ -278,6 +280,51 @@ pub fn convert_file(
         load,
         report,
         elapsed: start.elapsed(),
+    })
+}
+
+/// An output path must have a mesh extension, must not be a folder, and its
+/// folder must exist or be creatable.
+fn check_output(out: &Path) -> Result<(), ConvertError> {
+    if quadmesh_core::MeshFormat::from_path(out).is_none() {
+        return Err(ConvertError::new(
+            out,
+            ConvertErrorKind::Write(MeshError::UnknownFormat {
+                path: out.to_path_buf(),
+            }),
+        ));
+    }
+    if out.is_dir() {
+        return Err(ConvertError::new(
+            out,
+            ConvertErrorKind::Write(MeshError::IsDirectory {
+                path: out.to_path_buf(),
+            }),
+        ));
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| ConvertError::new(out, ConvertErrorKind::CreateDir(e)))?;
+    }
+    Ok(())
+}
+
+/// Create `root` and write (then remove) a probe file in it, so that an
+/// unwritable or full output folder is reported once, before any work.
+fn probe_output_root(root: &Path) -> Result<(), ConvertError> {
+    std::fs::create_dir_all(root)
+        .map_err(|e| ConvertError::new(root, ConvertErrorKind::CreateDir(e)))?;
+    let probe = root.join(format!(".quadmesh-write-probe{}", std::process::id()));
+    let res = std::fs::write(&probe, b"probe\n");
+    let _ = std::fs::remove_file(&probe);
+    res.map_err(|source| {
+        ConvertError::new(
+            root,
+            ConvertErrorKind::Write(MeshError::Write {
+                path: probe.clone(),
+                source,
+            }),
+        )
     })
 }
 
@@ -309,11 +356,13 @@ fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, ConvertError> {
 }
 
 /// Mesh files directly in `dir`, as (id, path), ids sorted numerically when
-/// they are numbers (so `5` comes before `10`) and by name otherwise.
+/// they are numbers (so `5` comes before `10`) and by name otherwise. A
+/// folder with a mesh file name is listed too, so that it is reported
+/// rather than silently skipped.
 fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, ConvertError> {
     let mut files: Vec<(String, PathBuf)> = sorted_entries(dir)?
         .into_iter()
-        .filter(|p| p.is_file())
+        .filter(|p| p.is_file() || p.is_dir())
         .filter_map(|p| mesh_id(&p).map(|id| (id, p)))
         .collect();
     files.sort_by(
@@ -388,7 +437,9 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Con
 /// Convert every mesh of a data set folder (see [`tree_jobs`] for the
 /// layouts) in parallel with rayon, writing `<out_root>/<class>/<split>/<id>.obj`.
 /// `on_done` is called (from worker threads) as each file finishes.
-/// Per-file failures are collected in the report, not returned early.
+/// Per-file failures are collected in the report, not returned early. The
+/// output root is created and probed with a small write first: if that
+/// fails, nothing is converted and that one error is returned.
 pub fn convert_tree(
     in_root: &Path,
     out_root: &Path,
@@ -397,6 +448,7 @@ pub fn convert_tree(
 ) -> Result<TreeReport, ConvertError> {
     let start = Instant::now();
     let jobs = tree_jobs(in_root, out_root)?;
+    probe_output_root(out_root)?;
     let results: Vec<Result<FileReport, ConvertError>> = jobs
         .par_iter()
         .map(|job| {
