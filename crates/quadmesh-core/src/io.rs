@@ -468,7 +468,11 @@ pub fn write_mesh(mesh: &Mesh, path: impl AsRef<Path>) -> Result<(), MeshError> 
         text
     };
     let tmp = tmp_path(path);
-    std::fs::write(&tmp, &bytes).map_err(write_err(path))?;
+    // A failed write (a full disk) must not leave a partial temporary file.
+    std::fs::write(&tmp, &bytes).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        write_err(path)(e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         write_err(path)(e)
