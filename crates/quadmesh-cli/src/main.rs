@@ -26,7 +26,21 @@ commands:
   help               this text";
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `std::env::args` panics on an argument that is not UTF-8; refuse it.
+    let args: Vec<String> = match std::env::args_os()
+        .skip(1)
+        .map(|a| a.into_string())
+        .collect()
+    {
+        Ok(a) => a,
+        Err(bad) => {
+            eprintln!(
+                "error: argument `{}` is not valid UTF-8",
+                bad.to_string_lossy()
+            );
+            return ExitCode::from(2);
+        }
+    };
     let Some(cmd) = args.first() else {
         eprintln!("{USAGE}");
         return ExitCode::from(2);
