@@ -252,19 +252,21 @@ impl OptimConfig {
 
 impl TrainConfig {
     /// A small preset that finishes in a few minutes on two cores and clearly learns on the
-    /// embedded zoo: 3 levels of 32 channels, 2 augmented variants, 20 epochs, 1e-3 held for
-    /// 10 epochs then decayed.
+    /// embedded zoo (about 2 s per epoch): 3 levels of 32/64/64 channels pooled to
+    /// 450/300/200 edges, 8 augmented variants, 40 epochs, 1e-3 held for 20 epochs then
+    /// decayed linearly.
     #[must_use]
+    #[allow(clippy::field_reassign_with_default)]
     pub fn quick() -> Self {
         let mut c = Self::default();
-        c.epochs = 20;
-        c.augment.num_aug = 2;
-        c.model.channels = vec![32, 32, 32];
+        c.epochs = 40;
+        c.augment.num_aug = 8;
+        c.model.channels = vec![32, 64, 64];
         c.model.pool_targets = vec![450, 300, 200];
         c.model.fc_hidden = 64;
         c.model.norm_groups = 8;
-        c.optim.niter = 10;
-        c.optim.niter_decay = 10;
+        c.optim.niter = 20;
+        c.optim.niter_decay = 20;
         c
     }
 

@@ -171,8 +171,15 @@ fn class_of(p: &Prepared) -> usize {
     p.entry.class
 }
 
-/// Evaluates `net` (plain, non-autodiff device) on variant 0 of every prepared mesh.
-/// Returns the report and, for the first `keep_pooled` meshes, their last pooled meshes.
+/// Evaluates `net` on variant 0 of every prepared mesh.
+///
+/// The network runs on the autodiff device without a backward pass, so its batch norms
+/// normalise with the statistics of the batch's edges (as in training) rather than with
+/// running statistics: on the zoo, running statistics collapsed test predictions to one
+/// class while batch statistics over a mesh's ~1,700 edges are well defined even for a
+/// single mesh.
+/// Returns the report and the last pooled meshes of the meshes at indices `keep`.
+#[allow(clippy::too_many_arguments)]
 fn evaluate(
     net: &Net,
     data: &[Prepared],
@@ -180,14 +187,14 @@ fn evaluate(
     stats: &FeatureStats,
     classes: &[String],
     batch_size: usize,
-    keep_pooled: usize,
+    keep: &[usize],
     device: &Device,
-) -> Result<(EvalReport, Vec<Mesh>), TrainError> {
+) -> Result<(EvalReport, Vec<(usize, Mesh)>), TrainError> {
     let mut confusion = Confusion::new(classes.to_vec());
     let ce = CrossEntropyLossConfig::new().init(device);
     let (mut loss_sum, mut weight) = (0.0, 0usize);
     let mut pooled = Vec::new();
-    for chunk in data.chunks(batch_size) {
+    for (c, chunk) in data.chunks(batch_size).enumerate() {
         let items: Vec<_> = chunk
             .iter()
             .map(|p| (&p.variants[0], class_of(p)))
@@ -203,9 +210,11 @@ fn evaluate(
         for (&t, &p) in batch.target_values.iter().zip(&pred) {
             confusion.add(t as usize, p as usize);
         }
-        if pooled.len() < keep_pooled {
-            let left = keep_pooled - pooled.len();
-            pooled.extend(pooler.into_meshes().into_iter().take(left));
+        for (j, m) in pooler.into_meshes().into_iter().enumerate() {
+            let i = c * batch_size + j;
+            if keep.contains(&i) {
+                pooled.push((i, m));
+            }
         }
     }
     Ok((
@@ -419,7 +428,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
     let ce = CrossEntropyLossConfig::new().init(&ad);
     let bs = config.optim.batch_size;
 
-    let mut last_pooled: Vec<Mesh> = Vec::new();
+    let mut last_pooled: Vec<(usize, Mesh)> = Vec::new();
     let mut last_confusion = Confusion::new(classes.clone());
     while state.epoch < config.epochs {
         let epoch = state.epoch; // 0-based
@@ -480,22 +489,22 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             eval_seconds: 0.0,
         };
         let mut improved = false;
-        if state.epoch % config.run.eval_every == 0 || last_epoch {
+        if state.epoch.is_multiple_of(config.run.eval_every) || last_epoch {
             let t = Instant::now();
             let keep = if last_epoch {
-                config.run.export_pooled
+                export_indices(&test_data, config.run.export_pooled)
             } else {
-                0
+                Vec::new()
             };
             let (report, pooled) = evaluate(
-                &net.valid(),
+                &net,
                 &test_data,
                 config.task,
                 &state.stats,
                 &classes,
                 bs,
-                keep,
-                device,
+                &keep,
+                &ad,
             )?;
             m.eval_seconds = t.elapsed().as_secs_f64();
             let acc = report.confusion.accuracy();
@@ -543,7 +552,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             save_model_dir(&net, &meta, &out.join("best"))?;
         }
         write_metrics(&out, &state.history)?;
-        if state.epoch % config.run.checkpoint_every == 0 || last_epoch {
+        if state.epoch.is_multiple_of(config.run.checkpoint_every) || last_epoch {
             checkpoint(&out, &net, &optim, &state, config.run.keep_checkpoints)?;
             save_model_dir(&net, &meta, &out.join("last"))?;
         }
@@ -552,14 +561,14 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
     // Final outputs (also when resuming a finished run: evaluate the last model again).
     if last_confusion.total() == 0 {
         let (report, pooled) = evaluate(
-            &net.valid(),
+            &net,
             &test_data,
             config.task,
             &state.stats,
             &classes,
             bs,
-            config.run.export_pooled,
-            device,
+            &export_indices(&test_data, config.run.export_pooled),
+            &ad,
         )?;
         last_confusion = report.confusion;
         last_pooled = pooled;
@@ -572,7 +581,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             last_confusion.to_table()
         );
     }
-    export_pooled(&out, &test_data, &ds.classes, config.task, &last_pooled)?;
+    export_pooled(&out, &test_data, &ds.classes, &last_pooled)?;
     Ok(RunSummary {
         out,
         classes,
@@ -624,20 +633,36 @@ fn checkpoint(
     Ok(())
 }
 
+/// Up to `n` test meshes, spread over the classes: the first of each class, then the
+/// second, and so on.
+fn export_indices(test: &[Prepared], n: usize) -> Vec<usize> {
+    let mut rank = std::collections::HashMap::new();
+    let mut keyed: Vec<(usize, usize, usize)> = test
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let r = rank.entry(p.entry.class).or_insert(0usize);
+            *r += 1;
+            (*r, p.entry.class, i)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().take(n).map(|(_, _, i)| i).collect()
+}
+
 fn export_pooled(
     out: &Path,
     test: &[Prepared],
     class_names: &[String],
-    task: Task,
-    pooled: &[Mesh],
+    pooled: &[(usize, Mesh)],
 ) -> Result<(), TrainError> {
     if pooled.is_empty() {
         return Ok(());
     }
     let dir = out.join("pooled");
     mkdir(&dir)?;
-    let _ = task;
-    for (p, m) in test.iter().zip(pooled) {
+    for (i, m) in pooled {
+        let Some(p) = test.get(*i) else { continue };
         let class = class_names.get(p.entry.class).map_or("?", String::as_str);
         let stem = format!("{class}-{}", mesh_stem(&p.entry.path));
         write_mesh(&p.variants[0].mesh, dir.join(format!("{stem}-input.obj")))?;
@@ -651,6 +676,7 @@ fn export_pooled(
 /// # Errors
 /// The errors of [`load_model`], [`Dataset::scan`] and preprocessing.
 pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport, TrainError> {
+    let device = &device.clone().autodiff();
     let (net, meta) = load_model(model_dir, device)?;
     let ds = Dataset::scan(data, 0)?;
     let settings = PrepSettings {
@@ -669,7 +695,7 @@ pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport
         &meta.stats,
         &meta.classes,
         8,
-        0,
+        &[],
         device,
     )?;
     Ok(report)
@@ -697,6 +723,7 @@ pub fn predict(
     meshes: &[PathBuf],
     device: &Device,
 ) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
+    let device = &device.clone().autodiff();
     let (net, meta) = load_model(model_dir, device)?;
     let mut out = Vec::with_capacity(meshes.len());
     for path in meshes {

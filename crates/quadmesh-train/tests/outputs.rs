@@ -76,9 +76,9 @@ fn config_errors_name_the_key() {
 fn lambda_schedule_matches_equation_12() {
     let o = OptimConfig::default();
     assert_eq!(o.lr_at(0), 1e-3);
-    assert_eq!(o.lr_at(348), 1e-3);
-    assert!((o.lr_at(349) - 1e-3 * (1.0 - 1.0 / 701.0)).abs() < 1e-15);
-    assert!((o.lr_at(1049) - 1e-3 * (1.0 - 701.0 / 701.0)).abs() < 1e-15);
+    assert_eq!(o.lr_at(349), 1e-3);
+    assert!((o.lr_at(350) - 1e-3 * (1.0 - 1.0 / 701.0)).abs() < 1e-15);
+    assert!((o.lr_at(1049) - 1e-3 * (1.0 - 700.0 / 701.0)).abs() < 1e-15);
     assert_eq!(o.lr_at(5000), 0.0);
 }
 
