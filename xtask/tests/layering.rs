@@ -26,12 +26,19 @@ fn topology_crates_have_no_ml_dependency() {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");
-    assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo metadata failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
     // id -> name, and id -> normal (non-dev, non-build) dependency ids
     let mut name_of = HashMap::new();
     for p in meta["packages"].as_array().expect("packages") {
-        name_of.insert(p["id"].as_str().unwrap_or_default().to_string(), p["name"].as_str().unwrap_or_default().to_string());
+        name_of.insert(
+            p["id"].as_str().unwrap_or_default().to_string(),
+            p["name"].as_str().unwrap_or_default().to_string(),
+        );
     }
     let mut deps: HashMap<String, Vec<String>> = HashMap::new();
     for node in meta["resolve"]["nodes"].as_array().expect("resolve graph") {
@@ -41,7 +48,11 @@ fn topology_crates_have_no_ml_dependency() {
             .into_iter()
             .flatten()
             .filter(|d| {
-                d["dep_kinds"].as_array().into_iter().flatten().any(|k| k["kind"].is_null())
+                d["dep_kinds"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .any(|k| k["kind"].is_null())
             })
             .filter_map(|d| d["pkg"].as_str().map(str::to_string))
             .collect();
@@ -62,10 +73,21 @@ fn topology_crates_have_no_ml_dependency() {
                 }
             }
         }
-        let ml: Vec<&String> = seen.iter().filter_map(|d| name_of.get(d)).filter(|n| is_ml(n)).collect();
-        assert!(ml.is_empty(), "{name} depends on ML crates {ml:?}: the topology crates must stay free of Burn");
+        let ml: Vec<&String> = seen
+            .iter()
+            .filter_map(|d| name_of.get(d))
+            .filter(|n| is_ml(n))
+            .collect();
+        assert!(
+            ml.is_empty(),
+            "{name} depends on ML crates {ml:?}: the topology crates must stay free of Burn"
+        );
     }
-    assert_eq!(checked, TOPOLOGY_CRATES.len(), "every topology crate was found in the workspace");
+    assert_eq!(
+        checked,
+        TOPOLOGY_CRATES.len(),
+        "every topology crate was found in the workspace"
+    );
 }
 
 #[test]
