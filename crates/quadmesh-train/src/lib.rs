@@ -25,7 +25,6 @@ mod error;
 pub mod metrics;
 pub mod model;
 pub mod plot;
-pub mod pooling;
 pub mod prep;
 pub mod train;
 

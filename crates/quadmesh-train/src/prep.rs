@@ -4,8 +4,9 @@
 //! the mesh augmented with an RNG seeded by `(seed, content hash, k)`, so it does not depend
 //! on the order or the thread in which meshes are processed; a test mesh has one variant,
 //! the mesh itself. Every variant is rebuilt from its positions and quads, so its edge order
-//! is the canonical one of [`Mesh::from_quads`], and then gets its `E x 6` stencil, its
-//! `E x 7` raw (unnormalised) features and, for segmentation, its per-edge labels.
+//! is the canonical one of [`Mesh::from_quads`], and then gets its `E x 6` stencil and its
+//! `E x 7` raw (unnormalised) features from [`quadmesh_features::compute`] and, for
+//! segmentation, its per-edge labels.
 //!
 //! # Cache
 //! The variants of one mesh are stored in `<cache_dir>/<key>.qmc`, where `key` is a 64-bit
@@ -20,7 +21,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadmesh_core::{EdgeId, HalfedgeId, Mesh, read_mesh};
+use quadmesh_core::{EdgeId, Mesh, read_mesh};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -31,13 +32,13 @@ use crate::dataset::{MeshEntry, SegLabels, label_paths, read_labels};
 use crate::error::TrainError;
 
 /// Version of the cache format and of the feature definitions; bump to invalidate caches.
-pub const CACHE_VERSION: u32 = 1;
+pub const CACHE_VERSION: u32 = 2;
 
 /// Edge features per edge.
-pub const FEATURES: usize = 7;
+pub const FEATURES: usize = quadmesh_features::NUM_FEATURES;
 
 /// Neighbours per edge in a stencil.
-pub const STENCIL: usize = 6;
+pub const STENCIL: usize = quadmesh_features::STENCIL_WIDTH;
 
 /// One preprocessed variant of a mesh.
 #[derive(Clone, Debug)]
@@ -117,93 +118,6 @@ impl Fnv64 {
     }
 }
 
-/// The stencil of a compact mesh: for edge `e` with half-edge `h` in its first face and twin
-/// `t`, `[next(h), next²(h), prev(h), next(t), next²(t), prev(t)]`, `-1` for the twin side of
-/// a boundary edge.
-#[must_use]
-pub fn stencil(mesh: &Mesh) -> Vec<i32> {
-    let mut out = Vec::with_capacity(mesh.num_edges() * STENCIL);
-    let idx = |h: HalfedgeId| h.edge().index() as i32;
-    for e in mesh.edges() {
-        let h = mesh.edge_face_halfedge(e);
-        let t = h.twin();
-        out.extend([
-            idx(mesh.next(h)),
-            idx(mesh.next(mesh.next(h))),
-            idx(mesh.prev(h)),
-        ]);
-        if mesh.is_boundary_halfedge(t) {
-            out.extend([-1, -1, -1]);
-        } else {
-            out.extend([
-                idx(mesh.next(t)),
-                idx(mesh.next(mesh.next(t))),
-                idx(mesh.prev(t)),
-            ]);
-        }
-    }
-    out
-}
-
-fn angle(a: DVec3, b: DVec3) -> f64 {
-    let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
-    if a == DVec3::ZERO || b == DVec3::ZERO {
-        return 0.0;
-    }
-    a.dot(b).clamp(-1.0, 1.0).acos()
-}
-
-fn ratio(a: f64, b: f64) -> f64 {
-    if b > 1e-12 * a.max(1.0) {
-        (a / b).min(1e3)
-    } else if a > 0.0 {
-        1e3
-    } else {
-        1.0
-    }
-}
-
-/// The 7 edge features of REFERENCE.md (dihedral angle, four sorted inner angles, two sorted
-/// diagonal ratios), invariant to translation, rotation and uniform scale, finite for
-/// degenerate input. Row `e` belongs to edge `e` of the compact mesh.
-#[must_use]
-pub fn features(mesh: &Mesh) -> Vec<f32> {
-    let mut out = Vec::with_capacity(mesh.num_edges() * FEATURES);
-    let pos = |h: HalfedgeId| mesh.position(mesh.head(h));
-    for e in mesh.edges() {
-        let h = mesh.edge_face_halfedge(e);
-        let t = h.twin();
-        let p0 = pos(h);
-        let p1 = mesh.position(mesh.tail(h));
-        let p2 = pos(mesh.next(h));
-        let p3 = mesh.position(mesh.tail(mesh.prev(h)));
-        let (p4, p5) = if mesh.is_boundary_halfedge(t) {
-            (p2, p3)
-        } else {
-            (pos(mesh.next(t)), mesh.position(mesh.tail(mesh.prev(t))))
-        };
-        let na = (p2 - p0).cross(p1 - p0);
-        let nb = (p4 - p1).cross(p0 - p1);
-        let dihedral = std::f64::consts::PI - angle(na, nb);
-        let mut inner = [
-            angle(p0 - p2, p3 - p2),
-            angle(p2 - p3, p1 - p3),
-            angle(p1 - p4, p5 - p4),
-            angle(p4 - p5, p0 - p5),
-        ];
-        inner.sort_by(f64::total_cmp);
-        let mut ratios = [
-            ratio((p0 - p3).length(), (p1 - p2).length()),
-            ratio((p1 - p5).length(), (p0 - p4).length()),
-        ];
-        ratios.sort_by(f64::total_cmp);
-        out.push(dihedral as f32);
-        out.extend(inner.map(|v| v as f32));
-        out.extend(ratios.map(|v| v as f32));
-    }
-    out
-}
-
 /// Rebuilds `mesh` from its live positions and faces so that its ids are compact and its
 /// edges in canonical order; per-edge labels follow their edges by endpoints.
 fn canonical(mesh: &Mesh, edge_labels: Option<&[u32]>) -> Result<(Mesh, Vec<u32>), TrainError> {
@@ -277,9 +191,10 @@ pub fn make_variants(
             if let Some(SegLabels::Faces(f)) = labels {
                 edge = crate::dataset::edge_labels_from_faces(&m, f);
             }
+            let data = quadmesh_features::compute(&m);
             Ok(Variant {
-                features: features(&m),
-                stencil: stencil(&m),
+                features: data.features,
+                stencil: data.stencil,
                 labels: edge,
                 mesh: m,
             })

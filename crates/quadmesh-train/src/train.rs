@@ -42,8 +42,8 @@ use crate::error::TrainError;
 use crate::metrics::{Confusion, EpochMetrics};
 use crate::model::{ModelMeta, Net, make_batch};
 use crate::plot::{COLORS, Series, line_plot};
-use crate::pooling::MeshPooler;
 use crate::prep::{FeatureStats, PrepSettings, Prepared, prepare_all, progress_bar, write_atomic};
+use quadmesh_nn::MeshTopology as MeshPooler;
 
 /// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
 static INIT_LOCK: Mutex<()> = Mutex::new(());

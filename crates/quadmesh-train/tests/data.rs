@@ -10,9 +10,7 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, scale_axes, slide_vertices};
 use quadmesh_train::config::AugmentConfig;
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
-use quadmesh_train::prep::{
-    FeatureStats, PrepSettings, features, make_variants, prepare_all, stencil,
-};
+use quadmesh_train::prep::{FeatureStats, PrepSettings, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -140,42 +138,17 @@ fn labels_parse_and_are_counted() {
     );
 }
 
+/// Every prepared variant carries exactly quadmesh-features' features and
+/// stencil of its own (augmented, canonical) mesh.
 #[test]
-fn stencil_and_features_follow_the_reference() {
-    let mesh = grid(3, 2).mesh();
-    let s = stencil(&mesh);
-    assert_eq!(s.len(), 6 * mesh.num_edges());
-    for (e, row) in s.chunks(6).enumerate() {
-        let boundary = mesh.is_boundary_edge(mesh.edge(e).expect("edge"));
-        assert_eq!(row[3..].iter().all(|&x| x == -1), boundary);
-        assert!(
-            row.iter()
-                .all(|&x| x >= -1 && (x as i64) < mesh.num_edges() as i64)
-        );
-        assert!(row.iter().all(|&x| x != e as i32));
-    }
-    // A flat grid of squares: dihedral pi, inner angles pi/2, diagonal ratios 1 (interior
-    // edges; boundary edges follow the boundary convention).
-    let f = features(&mesh);
-    for (e, row) in f.chunks(7).enumerate() {
-        if mesh.is_boundary_edge(mesh.edge(e).expect("edge")) {
-            continue;
-        }
-        assert!((row[0] - std::f32::consts::PI).abs() < 1e-5, "{row:?}");
-        for a in &row[1..5] {
-            assert!((a - std::f32::consts::FRAC_PI_2).abs() < 1e-5, "{row:?}");
-        }
-        assert!((row[5] - 1.0).abs() < 1e-5 && (row[6] - 1.0).abs() < 1e-5);
-    }
-    // Invariant to uniform scale and translation.
-    let mut m = cube_sphere(3, true).mesh();
-    let a = features(&m);
-    for p in m.positions_mut() {
-        *p = *p * 7.5 + glam::DVec3::new(1.0, -2.0, 3.0);
-    }
-    let b = features(&m);
-    for (x, y) in a.iter().zip(&b) {
-        assert!((x - y).abs() < 1e-4, "{x} vs {y}");
+fn variants_carry_the_features_crate_data() {
+    let mesh = cube_sphere(3, true).mesh();
+    let vs = make_variants(&mesh, None, Some(&all_on()), 3, 5).expect("variants");
+    assert_eq!(vs.len(), 3);
+    for v in &vs {
+        let d = quadmesh_features::compute(&v.mesh);
+        assert_eq!(v.features, d.features);
+        assert_eq!(v.stencil, d.stencil);
     }
 }
 
