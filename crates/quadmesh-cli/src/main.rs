@@ -4,6 +4,7 @@
 //! quadmesh check FILE...          validate meshes, print V/E/F, boundary, genus, components
 //! quadmesh features FILE...       per-channel min/mean/max of the 7 edge features
 //! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
+//! quadmesh train [ARGS] | eval MODEL DATA | predict MODEL MESH...
 //! ```
 
 use std::path::PathBuf;
@@ -12,6 +13,7 @@ use std::process::ExitCode;
 mod cmd_check;
 mod cmd_convert;
 mod cmd_features;
+mod cmd_ml;
 
 const USAGE: &str = "usage: quadmesh <command> [args]
 
@@ -23,6 +25,11 @@ commands:
   convert IN OUT [--target-edges N] [--method split|pair]
                      triangle/polygon meshes (a file, or a <class>/... folder) to
                      pure-quad meshes simplified to about N edges
+  train [ARGS]       train a classifier or segmenter (cargo xtask train uses the same code;
+                     see `quadmesh train --help`)
+  eval MODEL DATA    loss and confusion matrix of a trained model on a data folder
+  predict MODEL MESH...
+                     class and probabilities per mesh; a segmenter writes MESH.seg.ply
   help               this text";
 
 fn main() -> ExitCode {
@@ -51,6 +58,9 @@ fn main() -> ExitCode {
         "check" => cmd_check::run(&paths()),
         "convert" => cmd_convert::run(rest),
         "features" => cmd_features::run(&paths()),
+        "train" => cmd_ml::run_train(rest),
+        "eval" => cmd_ml::run_eval(rest),
+        "predict" => cmd_ml::run_predict(rest),
         "help" | "--help" | "-h" => {
             println!("{USAGE}");
             ExitCode::SUCCESS
