@@ -39,7 +39,7 @@
 //! buffers in its [`OpRecord`]. Each collapse is O(valence²) for the link
 //! checks. Per call, [`Mesh::compact`] and `group_of` allocate.
 //!
-//! # Parallel pooling (design note, not implemented)
+//! # Parallel pooling (design note; implemented in [`crate::pool_parallel`])
 //! Two collapses interact only through the elements their checks read and
 //! their edits write: the rotation star of the pivot `u` (its quads and
 //! their corners), the one-ring of `v` (link condition) and the faces around
