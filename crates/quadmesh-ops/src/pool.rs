@@ -115,7 +115,7 @@ pub enum PoolError {
 
 /// Order-preserving map of an `f32` to `u32` (IEEE total order: NaN last).
 #[inline]
-fn ordered_bits(x: f32) -> u32 {
+pub(crate) fn ordered_bits(x: f32) -> u32 {
     let b = x.to_bits();
     if b & 0x8000_0000 != 0 {
         !b
@@ -124,8 +124,9 @@ fn ordered_bits(x: f32) -> u32 {
     }
 }
 
+/// Union-find root with path halving.
 #[inline]
-fn find(parent: &mut [u32], mut i: u32) -> u32 {
+pub(crate) fn find(parent: &mut [u32], mut i: u32) -> u32 {
     while parent[i as usize] != i {
         let p = parent[i as usize];
         parent[i as usize] = parent[p as usize];

@@ -59,7 +59,7 @@ use rayon::prelude::*;
 
 use crate::clean::run_worklist;
 use crate::ops::{check_edge_collapse, do_edge_collapse};
-use crate::pool::{PoolError, PoolOutcome};
+use crate::pool::{PoolError, PoolOutcome, find, ordered_bits};
 use crate::record::OpRecord;
 
 /// Parameters of [`pool_mesh_batched`].
@@ -129,26 +129,6 @@ struct Chunk {
     entries: Vec<(Option<VertexId>, (u32, u32), (u32, u32))>,
     regions: Vec<u32>,
     rings: Vec<HalfedgeId>,
-}
-
-#[inline]
-fn ordered_bits(x: f32) -> u32 {
-    let b = x.to_bits();
-    if b & 0x8000_0000 != 0 {
-        !b
-    } else {
-        b | 0x8000_0000
-    }
-}
-
-#[inline]
-fn find(parent: &mut [u32], mut i: u32) -> u32 {
-    while parent[i as usize] != i {
-        let p = parent[i as usize];
-        parent[i as usize] = parent[p as usize];
-        i = p;
-    }
-    i
 }
 
 #[inline]
