@@ -58,15 +58,8 @@ fn train(args: &[String]) -> ExitCode {
     let device = quadmesh_train::default_device();
     match quadmesh_train::train(&parsed, &device) {
         Ok(summary) => {
-            if let Some(last) = summary.history.last() {
-                let test = last
-                    .test_acc
-                    .map_or_else(|| "-".to_string(), |a| format!("{:.1}%", 100.0 * a));
-                println!(
-                    "final epoch {}: train accuracy {:.1}%, test accuracy {test}",
-                    last.epoch,
-                    100.0 * last.train_acc,
-                );
+            if let Some(line) = summary.final_line() {
+                println!("{line}");
             }
             println!("run folder: {}", summary.out.display());
             ExitCode::SUCCESS

@@ -67,6 +67,22 @@ pub struct RunSummary {
     pub prep_seconds: f64,
 }
 
+impl RunSummary {
+    /// One line on the last epoch: `final epoch N: train accuracy X%, test accuracy Y%`.
+    #[must_use]
+    pub fn final_line(&self) -> Option<String> {
+        let last = self.history.last()?;
+        let test = last
+            .test_acc
+            .map_or_else(|| "-".to_string(), |a| format!("{:.1}%", 100.0 * a));
+        Some(format!(
+            "final epoch {}: train accuracy {:.1}%, test accuracy {test}",
+            last.epoch,
+            100.0 * last.train_acc
+        ))
+    }
+}
+
 /// Checkpoint state besides the weights.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct TrainState {
