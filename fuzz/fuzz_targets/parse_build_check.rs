@@ -1,6 +1,7 @@
 //! bytes -> parse_obj / parse_off -> Mesh::from_soup (every option) ->
-//! check_invariants, plus the queries later stages use, plus a write/read
-//! round trip that must give back the identical mesh.
+//! check_invariants, plus the queries later stages use (the edge features
+//! must be finite and in range), plus a write/read round trip that must give
+//! back the identical mesh.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -27,6 +28,24 @@ fn round_trip(m: &Mesh, require_quads: bool) {
     let soup = parse_off(text, &src).expect("written OFF parses");
     let (back, _) = Mesh::from_soup(&soup, &opts).expect("written OFF builds");
     assert_eq!(&back, m, "OFF round trip changed the mesh");
+}
+
+/// The network's view of the mesh: every feature finite and in range, the
+/// stencil pointing at real rows.
+fn check_features(m: &Mesh) {
+    let d = quadmesh_features::compute(m);
+    let n = m.num_edges();
+    assert_eq!(d.features.len(), quadmesh_features::NUM_FEATURES * n);
+    for (i, x) in d.features.iter().enumerate() {
+        assert!(x.is_finite(), "feature {i} is {x}");
+        let c = i % quadmesh_features::NUM_FEATURES;
+        if c < 5 {
+            assert!((-1e-5..=3.1416).contains(x), "channel {c} is {x}");
+        } else {
+            assert!(*x > 0.0 && *x <= 1.001e3, "ratio {x}");
+        }
+    }
+    assert!(d.stencil.iter().all(|&k| k >= -1 && (k as i64) < n as i64));
 }
 
 fn build_all(soup: &PolygonSoup) {
@@ -62,6 +81,7 @@ fn build_all(soup: &PolygonSoup) {
             assert_eq!(chi, 2 * comps - 2 * genus - loops, "Euler-Poincare");
             let _ = quality_report(&m);
             let _ = m.bounding_box();
+            check_features(&m);
             round_trip(&m, require_quads);
         }
     }
