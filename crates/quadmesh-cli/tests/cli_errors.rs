@@ -553,11 +553,10 @@ fn convert_a_folder_with_one_bad_file() {
 fn check_and_features_on_folders_and_mixed_lists() {
     let c = corpus("mixed");
     let good = c.dir.join("cube.obj");
-    for (path, e, certain) in c.cases.iter().filter(|(_, e, c)| !e.quad_ok && *c).take(60) {
+    for (path, e, _) in c.cases.iter().filter(|(_, e, c)| !e.quad_ok && *c) {
         for cmd in ["check", "features"] {
             let o = quadmesh(&[cmd.as_ref(), os(&good), os(path), os(&good)]);
             let what = format!("quadmesh {cmd} good {} good", path.display());
-            let _ = certain;
             check(&o, path, e.problem, &what);
             let (out, _) = text(&o);
             assert_eq!(
