@@ -253,20 +253,20 @@ impl OptimConfig {
 impl TrainConfig {
     /// A small preset that finishes in a few minutes on two cores and clearly learns on the
     /// embedded zoo (about 2 s per epoch): 3 levels of 32/64/64 channels pooled to
-    /// 450/300/200 edges, 8 augmented variants, 40 epochs, 1e-3 held for 20 epochs then
+    /// 450/300/200 edges, 8 augmented variants, 100 epochs, 1e-3 held for 50 epochs then
     /// decayed linearly.
     #[must_use]
     #[allow(clippy::field_reassign_with_default)]
     pub fn quick() -> Self {
         let mut c = Self::default();
-        c.epochs = 40;
+        c.epochs = 100;
         c.augment.num_aug = 8;
         c.model.channels = vec![32, 64, 64];
         c.model.pool_targets = vec![450, 300, 200];
         c.model.fc_hidden = 64;
         c.model.norm_groups = 8;
-        c.optim.niter = 20;
-        c.optim.niter_decay = 20;
+        c.optim.niter = 50;
+        c.optim.niter_decay = 50;
         c
     }
 
