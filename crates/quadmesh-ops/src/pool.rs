@@ -135,19 +135,9 @@ pub(crate) fn find(parent: &mut [u32], mut i: u32) -> u32 {
     i
 }
 
-/// Pool `mesh` down to `target_edges` edges, cheapest `priority` first
-/// (see the module docs for the algorithm, the stopping rule and the merge
-/// rules). On return the mesh is compacted.
-///
-/// # Errors
-/// [`PoolError::NotCompact`], [`PoolError::PriorityLength`]; the mesh is
-/// untouched then.
-pub fn pool_mesh(
-    mesh: &mut Mesh,
-    priority: &[f32],
-    target_edges: usize,
-    scratch: &mut PoolScratch,
-) -> Result<PoolOutcome, PoolError> {
+/// The input checks shared by the pooling passes: a compact mesh and one
+/// priority per edge. Returns the edge count.
+pub(crate) fn check_pool_input(mesh: &Mesh, priority: &[f32]) -> Result<usize, PoolError> {
     if !mesh.is_compact() {
         return Err(PoolError::NotCompact {
             edges: mesh.num_edges(),
@@ -161,6 +151,23 @@ pub fn pool_mesh(
             found: priority.len(),
         });
     }
+    Ok(n)
+}
+
+/// Pool `mesh` down to `target_edges` edges, cheapest `priority` first
+/// (see the module docs for the algorithm, the stopping rule and the merge
+/// rules). On return the mesh is compacted.
+///
+/// # Errors
+/// [`PoolError::NotCompact`], [`PoolError::PriorityLength`]; the mesh is
+/// untouched then.
+pub fn pool_mesh(
+    mesh: &mut Mesh,
+    priority: &[f32],
+    target_edges: usize,
+    scratch: &mut PoolScratch,
+) -> Result<PoolOutcome, PoolError> {
+    let n = check_pool_input(mesh, priority)?;
     let PoolScratch {
         heap,
         parent,

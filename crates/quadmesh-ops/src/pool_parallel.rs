@@ -59,7 +59,7 @@ use rayon::prelude::*;
 
 use crate::clean::run_worklist;
 use crate::ops::{check_edge_collapse, do_edge_collapse};
-use crate::pool::{PoolError, PoolOutcome, find, ordered_bits};
+use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, ordered_bits};
 use crate::record::OpRecord;
 
 /// Parameters of [`pool_mesh_batched`].
@@ -198,19 +198,7 @@ pub fn pool_mesh_batched(
     opts: &BatchOptions,
     scratch: &mut ParallelPoolScratch,
 ) -> Result<(PoolOutcome, BatchStats), PoolError> {
-    if !mesh.is_compact() {
-        return Err(PoolError::NotCompact {
-            edges: mesh.num_edges(),
-            edge_slots: mesh.edge_capacity(),
-        });
-    }
-    let n = mesh.num_edges();
-    if priority.len() != n {
-        return Err(PoolError::PriorityLength {
-            expected: n,
-            found: priority.len(),
-        });
-    }
+    let n = check_pool_input(mesh, priority)?;
     let ParallelPoolScratch {
         heap,
         parent,
