@@ -403,21 +403,8 @@ impl Mesh {
                 ));
             }
         }
-        let mesh = Mesh {
-            positions,
-            v_he,
-            he_next,
-            he_prev,
-            he_vertex,
-            he_face,
-            f_he,
-            v_deleted: vec![false; nv],
-            e_deleted: vec![false; ne],
-            f_deleted: vec![false; nf],
-            live_vertices: nv,
-            live_edges: ne,
-            live_faces: nf,
-        };
+        let mesh =
+            Mesh::from_compact_arrays(positions, v_he, he_next, he_prev, he_vertex, he_face, f_he);
         debug_assert!(mesh.check_connectivity().is_ok());
         Ok((mesh, report))
     }

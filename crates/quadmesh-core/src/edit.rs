@@ -153,7 +153,24 @@ impl Mesh {
                 f_he.push(he_map(self.f_he[i]));
             }
         }
-        *self = Mesh {
+        *self =
+            Mesh::from_compact_arrays(positions, v_he, he_next, he_prev, he_vertex, he_face, f_he);
+        Remap { vertex, edge, face }
+    }
+
+    /// A mesh from fully linked compact arrays (no deleted slots): the one
+    /// place that sets the deleted flags and live counts of a new mesh.
+    pub(crate) fn from_compact_arrays(
+        positions: Vec<DVec3>,
+        v_he: Vec<u32>,
+        he_next: Vec<u32>,
+        he_prev: Vec<u32>,
+        he_vertex: Vec<u32>,
+        he_face: Vec<u32>,
+        f_he: Vec<u32>,
+    ) -> Mesh {
+        let (nv, ne, nf) = (positions.len(), he_next.len() / 2, f_he.len());
+        Mesh {
             positions,
             v_he,
             he_next,
@@ -167,8 +184,7 @@ impl Mesh {
             live_vertices: nv,
             live_edges: ne,
             live_faces: nf,
-        };
-        Remap { vertex, edge, face }
+        }
     }
 }
 

@@ -124,6 +124,23 @@ pub(crate) fn ordered_bits(x: f32) -> u32 {
     }
 }
 
+/// A max-heap of inverted keys, i.e. a min-heap of `(priority, edge index)`
+/// (ties by index), built in O(E) in the reused buffer `buf`.
+pub(crate) fn priority_heap(
+    priority: &[f32],
+    buf: &mut Vec<u64>,
+) -> std::collections::BinaryHeap<u64> {
+    let mut v = std::mem::take(buf);
+    v.clear();
+    v.extend(
+        priority
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| !((u64::from(ordered_bits(p)) << 32) | i as u64)),
+    );
+    std::collections::BinaryHeap::from(v)
+}
+
 /// Union-find root with path halving.
 #[inline]
 pub(crate) fn find(parent: &mut [u32], mut i: u32) -> u32 {
@@ -184,16 +201,7 @@ pub fn pool_mesh(
         work.extend(mesh.vertices());
         run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
 
-        // max-heap of inverted keys = min-heap of (priority, index)
-        let mut v = std::mem::take(heap);
-        v.clear();
-        v.extend(
-            priority
-                .iter()
-                .enumerate()
-                .map(|(i, &p)| !((u64::from(ordered_bits(p)) << 32) | i as u64)),
-        );
-        let mut h = std::collections::BinaryHeap::from(v);
+        let mut h = priority_heap(priority, heap);
         while allow(mesh) {
             let Some(key) = h.pop() else { break };
             let idx = (!key & 0xFFFF_FFFF) as usize;

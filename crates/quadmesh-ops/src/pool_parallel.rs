@@ -59,7 +59,7 @@ use rayon::prelude::*;
 
 use crate::clean::run_worklist;
 use crate::ops::{check_edge_collapse, do_edge_collapse};
-use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, ordered_bits};
+use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, priority_heap};
 use crate::record::OpRecord;
 
 /// Parameters of [`pool_mesh_batched`].
@@ -224,15 +224,7 @@ pub fn pool_mesh_batched(
         work.extend(mesh.vertices());
         run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
 
-        let mut v = std::mem::take(heap);
-        v.clear();
-        v.extend(
-            priority
-                .iter()
-                .enumerate()
-                .map(|(i, &p)| !((u64::from(ordered_bits(p)) << 32) | i as u64)),
-        );
-        let mut h = std::collections::BinaryHeap::from(v);
+        let mut h = priority_heap(priority, heap);
         let mut round: u32 = 0;
         while allow(mesh) {
             let budget = (mesh.num_edges() - target_edges) / 2;
