@@ -21,6 +21,9 @@ pub struct TrainArgs {
     pub out: Option<PathBuf>,
     /// `--resume`: continue the run in the run folder from its last checkpoint.
     pub resume: bool,
+    /// `--skip-bad`: leave out mesh files that cannot be loaded, reporting each
+    /// (`data.skip_bad`).
+    pub skip_bad: bool,
     /// `--set key=value` or a bare `key=value`, applied in order after everything else
     /// (e.g. `optim.lr=1e-4`, `model.channels=[16,32]`).
     pub overrides: Vec<(String, String)>,
@@ -29,9 +32,11 @@ pub struct TrainArgs {
 /// Usage text of the train arguments.
 pub const TRAIN_USAGE: &str = "\
 train [--config FILE] [--data DIR] [--task classification|segmentation] [--epochs N]
-      [--out DIR] [--resume] [--set KEY=VALUE]... [KEY=VALUE]...
+      [--out DIR] [--resume] [--skip-bad] [--set KEY=VALUE]... [KEY=VALUE]...
   Without --config the quick preset (configs/quick.toml) is used; configs/paper.toml holds
-  the paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels.";
+  the paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels.
+  A mesh file that cannot be loaded stops the run with an error naming it; with --skip-bad
+  (data.skip_bad = true) bad files are left out, one line each on stderr, and counted.";
 
 /// Parses train arguments (without the program or subcommand name).
 ///
@@ -69,6 +74,7 @@ pub fn parse_train_args(args: &[String]) -> Result<TrainArgs, TrainError> {
                 );
             }
             "--resume" => out.resume = true,
+            "--skip-bad" => out.skip_bad = true,
             "--set" => {
                 let v = value(flag)?;
                 let (k, val) = v
@@ -91,7 +97,8 @@ pub fn parse_train_args(args: &[String]) -> Result<TrainArgs, TrainError> {
 
 impl TrainArgs {
     /// The configuration these arguments describe: the config file (or the quick preset),
-    /// then `--data`, `--task`, `--epochs`, `--out`, then the overrides in order.
+    /// then `--data`, `--task`, `--epochs`, `--out`, `--skip-bad`, then the overrides in
+    /// order.
     ///
     /// # Errors
     /// The errors of [`TrainConfig::load`], [`TrainConfig::set`] and
@@ -112,6 +119,9 @@ impl TrainArgs {
         }
         if let Some(o) = &self.out {
             c.run.out.clone_from(o);
+        }
+        if self.skip_bad {
+            c.data.skip_bad = true;
         }
         for (k, v) in &self.overrides {
             c.set(k, v)?;

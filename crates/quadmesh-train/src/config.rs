@@ -70,6 +70,10 @@ pub struct DataConfig {
     pub cache_dir: PathBuf,
     /// Use at most this many meshes per class and split (0 = all); for quick experiments.
     pub max_per_class: usize,
+    /// Leave out mesh files that cannot be loaded, reporting each on stderr and counting
+    /// them in the run's summary (`--skip-bad`); when false (the default) the first bad
+    /// file stops the run with an error naming it.
+    pub skip_bad: bool,
 }
 
 /// Augmentations of paper section 3.3; each can be switched off.
@@ -178,6 +182,7 @@ impl Default for DataConfig {
             root: PathBuf::from("data/zoo"),
             cache_dir: PathBuf::from("target/quadmesh-cache"),
             max_per_class: 0,
+            skip_bad: false,
         }
     }
 }

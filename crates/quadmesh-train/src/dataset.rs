@@ -7,7 +7,15 @@
 //! ```
 //! Classes are the sorted names of the folders of `<root>` (folders starting with `.` are
 //! ignored); files are sorted by name. Every class needs both splits, each with at least one
-//! mesh; every mesh must be a valid pure-quad mesh.
+//! mesh; every mesh must be a valid pure-quad mesh. A folder with a mesh file name
+//! (`x.obj/`) is listed too, so that it fails with `is a directory` instead of vanishing.
+//!
+//! # Bad files
+//! By default the first mesh that cannot be loaded stops a run with one error naming the
+//! file and the problem. With `skip_bad` ([`crate::config::DataConfig::skip_bad`],
+//! `--skip-bad`), [`Dataset::load`] reads every mesh (and, for segmentation, its labels)
+//! before training, leaves out each one that fails, prints one line per skipped file on
+//! stderr (`skipped bad mesh PATH: PROBLEM`) and records it in [`Dataset::skipped`].
 //!
 //! # Segmentation labels
 //! Next to `name.obj` (or `name.off`, `.obj.gz`, `.off.gz`) lies either
@@ -25,8 +33,10 @@
 
 use std::path::{Path, PathBuf};
 
-use quadmesh_core::Mesh;
+use quadmesh_core::{Mesh, read_mesh};
+use rayon::prelude::*;
 
+use crate::config::{DataConfig, Task};
 use crate::error::{Split, TrainError};
 
 /// One mesh file of the dataset.
@@ -51,6 +61,42 @@ pub struct Dataset {
     pub train: Vec<MeshEntry>,
     /// Test meshes, by class then file name.
     pub test: Vec<MeshEntry>,
+    /// Mesh files left out because they could not be loaded (only with `skip_bad`).
+    pub skipped: Vec<Skipped>,
+}
+
+/// A mesh file left out of a dataset by `skip_bad`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Skipped {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// The error that loading it gave, as printed (it names the file, and the line where
+    /// there is one).
+    pub problem: String,
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "skipped bad mesh {}: {}",
+            self.path.display(),
+            self.problem
+        )
+    }
+}
+
+/// Loads one mesh file as preprocessing will (and its labels for segmentation), keeping
+/// only the error.
+///
+/// # Errors
+/// The errors of [`quadmesh_core::read_mesh`] and [`read_labels`].
+pub fn check_mesh_file(path: &Path, task: Task) -> Result<(), TrainError> {
+    let mesh = read_mesh(path)?;
+    if task == Task::Segmentation {
+        read_labels(path, &mesh)?;
+    }
+    Ok(())
 }
 
 /// Whether a file name is a mesh this crate reads.
@@ -101,6 +147,46 @@ impl Dataset {
     /// [`TrainError::NoClasses`], [`TrainError::MissingSplit`], [`TrainError::EmptyClass`],
     /// [`TrainError::Read`].
     pub fn scan(root: &Path, max_per_class: usize) -> Result<Self, TrainError> {
+        Self::scan_checked(root, max_per_class, None)
+    }
+
+    /// The dataset of a training run: [`Dataset::scan`] of `data.root`, and with
+    /// `data.skip_bad` every mesh read first (in parallel) and the bad ones left out, each
+    /// reported on stderr as one line, followed by a count. `max_per_class` applies to the
+    /// good meshes.
+    ///
+    /// # Errors
+    /// The errors of [`Dataset::scan`]; with `skip_bad`, [`TrainError::NoGoodMeshes`] when
+    /// every mesh of a class's split is bad.
+    pub fn load(data: &DataConfig, task: Task) -> Result<Self, TrainError> {
+        let ds = Self::scan_checked(
+            &data.root,
+            data.max_per_class,
+            data.skip_bad.then_some(task),
+        )?;
+        if !ds.skipped.is_empty() {
+            for s in &ds.skipped {
+                eprintln!("{s}");
+            }
+            eprintln!(
+                "skipped {} bad mesh file{} (data.skip_bad); training on {} train and {} test meshes",
+                ds.skipped.len(),
+                if ds.skipped.len() == 1 { "" } else { "s" },
+                ds.train.len(),
+                ds.test.len()
+            );
+        }
+        Ok(ds)
+    }
+
+    /// [`Dataset::scan`]; with `check = Some(task)` every mesh is loaded first and the ones
+    /// that fail are left out and listed in [`Dataset::skipped`].
+    fn scan_checked(
+        root: &Path,
+        max_per_class: usize,
+        check: Option<Task>,
+    ) -> Result<Self, TrainError> {
+        let mut skipped = Vec::new();
         let mut classes = Vec::new();
         let mut train = Vec::new();
         let mut test = Vec::new();
@@ -129,7 +215,7 @@ impl Dataset {
                 }
                 let mut files: Vec<PathBuf> = sorted_entries(&sdir)?
                     .into_iter()
-                    .filter(|p| p.is_file() && is_mesh_file(p))
+                    .filter(|p| is_mesh_file(p))
                     .collect();
                 if files.is_empty() {
                     return Err(TrainError::EmptyClass {
@@ -137,6 +223,30 @@ impl Dataset {
                         class,
                         split,
                     });
+                }
+                if let Some(task) = check {
+                    let results: Vec<Result<(), TrainError>> =
+                        files.par_iter().map(|p| check_mesh_file(p, task)).collect();
+                    let before = skipped.len();
+                    let mut good = Vec::with_capacity(files.len());
+                    for (path, r) in files.into_iter().zip(results) {
+                        match r {
+                            Ok(()) => good.push(path),
+                            Err(e) => skipped.push(Skipped {
+                                path,
+                                problem: e.to_string(),
+                            }),
+                        }
+                    }
+                    if good.is_empty() {
+                        return Err(TrainError::NoGoodMeshes {
+                            path: sdir,
+                            class,
+                            split,
+                            skipped: skipped.len() - before,
+                        });
+                    }
+                    files = good;
                 }
                 if max_per_class > 0 {
                     files.truncate(max_per_class);
@@ -164,6 +274,7 @@ impl Dataset {
             classes,
             train,
             test,
+            skipped,
         })
     }
 

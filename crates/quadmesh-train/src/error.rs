@@ -81,6 +81,18 @@ pub enum TrainError {
         /// The split.
         split: Split,
     },
+    /// With `skip_bad`, every mesh of a class's split was bad.
+    #[error("{}: class `{class}` has no good {split} meshes (all {skipped} skipped as bad)", path.display())]
+    NoGoodMeshes {
+        /// The split folder.
+        path: PathBuf,
+        /// The class.
+        class: String,
+        /// The split.
+        split: Split,
+        /// Files skipped there.
+        skipped: usize,
+    },
     /// A segmentation mesh has no label file next to it.
     #[error("{}: no segmentation labels (expected {} or {})", mesh.display(), eseg.display(), fseg.display())]
     MissingLabels {

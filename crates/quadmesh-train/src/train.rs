@@ -65,18 +65,26 @@ pub struct RunSummary {
     pub parameters: usize,
     /// Seconds spent preprocessing (near zero with a warm cache).
     pub prep_seconds: f64,
+    /// Bad mesh files left out of the data (`data.skip_bad`; each reported on stderr).
+    pub skipped: usize,
 }
 
 impl RunSummary {
-    /// One line on the last epoch: `final epoch N: train accuracy X%, test accuracy Y%`.
+    /// One line on the last epoch: `final epoch N: train accuracy X%, test accuracy Y%`
+    /// (and `, N bad mesh files skipped` when `data.skip_bad` left files out).
     #[must_use]
     pub fn final_line(&self) -> Option<String> {
         let last = self.history.last()?;
         let test = last
             .test_acc
             .map_or_else(|| "-".to_string(), |a| format!("{:.1}%", 100.0 * a));
+        let skipped = match self.skipped {
+            0 => String::new(),
+            1 => ", 1 bad mesh file skipped".to_owned(),
+            n => format!(", {n} bad mesh files skipped"),
+        };
         Some(format!(
-            "final epoch {}: train accuracy {:.1}%, test accuracy {test}",
+            "final epoch {}: train accuracy {:.1}%, test accuracy {test}{skipped}",
             last.epoch,
             100.0 * last.train_acc
         ))
@@ -297,7 +305,7 @@ fn write_metrics(out: &Path, history: &[EpochMetrics]) -> Result<(), TrainError>
 
 /// Prepares the train and test splits of `config` (cached).
 fn prepare(config: &TrainConfig) -> Result<(Dataset, Vec<Prepared>, Vec<Prepared>), TrainError> {
-    let ds = Dataset::scan(&config.data.root, config.data.max_per_class)?;
+    let ds = Dataset::load(&config.data, config.task)?;
     let settings = PrepSettings {
         augment: config.augment.clone(),
         num_aug: config.augment.num_aug,
@@ -606,6 +614,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
         confusion: last_confusion,
         parameters,
         prep_seconds,
+        skipped: ds.skipped.len(),
     })
 }
 
