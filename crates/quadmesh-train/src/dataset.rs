@@ -33,7 +33,7 @@
 
 use std::path::{Path, PathBuf};
 
-use quadmesh_core::{Mesh, read_mesh};
+use quadmesh_core::{Mesh, MeshError, read_mesh};
 use rayon::prelude::*;
 
 use crate::config::{DataConfig, Task};
@@ -223,6 +223,11 @@ impl Dataset {
                         class,
                         split,
                     });
+                }
+                if check.is_none()
+                    && let Some(dir) = files.iter().find(|p| p.is_dir())
+                {
+                    return Err(MeshError::IsDirectory { path: dir.clone() }.into());
                 }
                 if let Some(task) = check {
                     let results: Vec<Result<(), TrainError>> =

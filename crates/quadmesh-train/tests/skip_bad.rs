@@ -35,12 +35,19 @@ fn dataset_with_bad_files(name: &str) -> (std::path::PathBuf, Vec<std::path::Pat
 #[test]
 fn without_the_flag_every_file_is_listed_and_with_it_bad_ones_are_skipped() {
     let (root, bad) = dataset_with_bad_files("skip");
-    // Without skip_bad the scan lists the bad files (loading them fails later,
-    // naming them); a folder with a mesh name is listed too.
+    // Without skip_bad a folder with a mesh name is an error naming it; the
+    // other bad files are listed (loading them fails later, naming them).
+    let err = Dataset::load(&data(&root, false, 0), Task::Classification).expect_err("folder");
+    assert_eq!(
+        err.to_string(),
+        format!("{}: is a directory, not a mesh file", bad[1].display())
+    );
+    std::fs::remove_dir(&bad[1]).expect("rmdir");
     let ds = Dataset::load(&data(&root, false, 0), Task::Classification).expect("scan");
-    assert_eq!((ds.train.len(), ds.test.len()), (10, 5));
+    assert_eq!((ds.train.len(), ds.test.len()), (9, 5));
     assert!(ds.skipped.is_empty());
-    assert!(ds.train.iter().any(|e| e.path == bad[1]));
+    assert!(ds.train.iter().any(|e| e.path == bad[0]));
+    std::fs::create_dir_all(&bad[1]).expect("mkdir");
 
     let ds = Dataset::load(&data(&root, true, 0), Task::Classification).expect("load");
     assert_eq!((ds.train.len(), ds.test.len()), (8, 4));
