@@ -55,6 +55,11 @@ fn train(args: &[String]) -> ExitCode {
         eprintln!("error: cannot enter the workspace root: {e}");
         return ExitCode::FAILURE;
     }
+    // A read-only or full output folder is reported before preprocessing.
+    if let Err(e) = parsed.check_output() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     let device = quadmesh_train::default_device();
     match quadmesh_train::train(&parsed, &device) {
         Ok(summary) => {

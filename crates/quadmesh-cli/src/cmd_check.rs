@@ -1,15 +1,18 @@
 //! `quadmesh check FILE...`: validate mesh files and print their topology.
 //!
-//! One line per file, in the order given:
+//! One line per file, in the order given; a folder stands for the mesh files under it
+//! (recursively, sorted by path):
 //!
 //! ```text
 //! PATH: ok  V=8 E=12 F=6  boundary_edges=0 genus=0 components=1
 //! PATH: ok  V=4 E=4 F=1  boundary_edges=4 genus=0 components=1  dropped_unused_vertices=2
 //! PATH: error: PATH:5: face 0 has 3 corners, expected a quad (4)
+//! FOLDER: error: no mesh files (.obj, .off, .obj.gz, .off.gz) in this folder
 //! ```
 //!
 //! The exit status is 0 when every file is a valid pure-quad mesh, 1 when any
-//! is not, and 2 when no file was given. Uses only quadmesh-core and std.
+//! is not (or a folder holds none), and 2 when no file was given. Uses only quadmesh-core
+//! and std.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -17,11 +20,13 @@ use std::process::ExitCode;
 
 use quadmesh_core::{BuildOptions, read_mesh_with};
 
+use crate::walk::{Input, expand};
+
 /// Check every file in `paths`, printing one line each to standard output.
 /// Returns exit status 1 if any file is invalid, 2 if `paths` is empty.
 pub fn run(paths: &[PathBuf]) -> ExitCode {
     if paths.is_empty() {
-        eprintln!("usage: quadmesh check FILE...");
+        eprintln!("usage: quadmesh check FILE|DIR...");
         return ExitCode::from(2);
     }
     let stdout = std::io::stdout();
@@ -55,7 +60,8 @@ pub fn check_line(path: &std::path::Path) -> (String, bool) {
     }
 }
 
-/// Check every file, writing one line each to `out`; returns the exit
+/// Check every file (folders: every mesh file under them), writing one line each to `out`;
+/// returns the exit
 /// status (0 all valid, 1 some invalid, 2 no paths). A closed output (for
 /// example `quadmesh check *.obj | head`) stops printing but not the status.
 pub fn check_to(paths: &[PathBuf], out: &mut impl Write) -> u8 {
@@ -64,8 +70,11 @@ pub fn check_to(paths: &[PathBuf], out: &mut impl Write) -> u8 {
     }
     let mut all_ok = true;
     let mut printing = true;
-    for p in paths {
-        let (line, ok) = check_line(p);
+    for input in expand(paths) {
+        let (line, ok) = match input {
+            Input::Mesh(p) => check_line(&p),
+            Input::Bad(p, problem) => (format!("{}: error: {problem}", p.display()), false),
+        };
         all_ok &= ok;
         if printing && writeln!(out, "{line}").is_err() {
             printing = false;

@@ -2,7 +2,8 @@
 //!
 //! For each file, prints its element counts, the number of boundary edges and
 //! the per-channel minimum, mean and maximum of the 7 edge features (before
-//! normalisation). A file that cannot be read is reported on stderr and the
+//! normalisation). A folder stands for the mesh files under it (recursively,
+//! sorted by path). A file that cannot be read is reported on stderr and the
 //! others are still shown; the exit status is then a failure.
 
 use std::path::PathBuf;
@@ -11,15 +12,25 @@ use std::process::ExitCode;
 use quadmesh_core::read_mesh;
 use quadmesh_features::{FEATURE_NAMES, compute};
 
+use crate::walk::{Input, expand};
+
 /// Run the `features` command on `paths`.
 pub fn run(paths: &[PathBuf]) -> ExitCode {
     if paths.is_empty() {
-        eprintln!("usage: quadmesh features FILE...");
+        eprintln!("usage: quadmesh features FILE|DIR...");
         return ExitCode::FAILURE;
     }
     let mut failed = false;
-    for (i, path) in paths.iter().enumerate() {
-        let mesh = match read_mesh(path) {
+    for (i, input) in expand(paths).into_iter().enumerate() {
+        let path = match input {
+            Input::Mesh(p) => p,
+            Input::Bad(p, problem) => {
+                eprintln!("error: {}: {problem}", p.display());
+                failed = true;
+                continue;
+            }
+        };
+        let mesh = match read_mesh(&path) {
             Ok(m) => m,
             Err(e) => {
                 eprintln!("error: {e}");

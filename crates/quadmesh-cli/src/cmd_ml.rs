@@ -16,6 +16,11 @@ pub fn run_train(args: &[String]) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // A read-only or full output folder is reported before preprocessing.
+    if let Err(e) = parsed.check_output() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     match train(&parsed, &default_device()) {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {

@@ -1,8 +1,8 @@
 //! `quadmesh`: the command-line tool.
 //!
 //! ```text
-//! quadmesh check FILE...          validate meshes, print V/E/F, boundary, genus, components
-//! quadmesh features FILE...       per-channel min/mean/max of the 7 edge features
+//! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
+//! quadmesh features FILE|DIR...   per-channel min/mean/max of the 7 edge features
 //! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
 //! quadmesh train [ARGS] | eval MODEL DATA | predict MODEL MESH...
 //! ```
@@ -14,13 +14,16 @@ mod cmd_check;
 mod cmd_convert;
 mod cmd_features;
 mod cmd_ml;
+mod walk;
 
 const USAGE: &str = "usage: quadmesh <command> [args]
 
 commands:
-  check FILE...      validate mesh files (.obj, .off, .obj.gz, .off.gz) and print
-                     V/E/F, boundary edges, genus and components; exit 1 if any is invalid
-  features FILE...   per-channel min/mean/max of the 7 edge features the network
+  check FILE|DIR...  validate mesh files (.obj, .off, .obj.gz, .off.gz; a folder: every
+                     mesh file under it) and print V/E/F, boundary edges, genus and
+                     components; exit 1 if any is invalid
+  features FILE|DIR...
+                     per-channel min/mean/max of the 7 edge features the network
                      sees, and the number of boundary edges
   convert IN OUT [--target-edges N] [--method split|pair]
                      triangle/polygon meshes (a file, or a <class>/... folder) to

@@ -1,12 +1,14 @@
 //! The `quadmesh` binary on a generated corpus of bad inputs: every error
 //! class of quadmesh-core, binary garbage, truncated files, huge indices,
 //! NaN / infinite / 1e30-scale coordinates, empty files, a directory, a
-//! path through a regular file, odd file names. For each file, and for a
-//! data set folder holding one such file next to a good mesh, `check`,
-//! `features` and `convert` must exit non-zero with exactly one line naming
-//! the file (and, where the class is known, the problem), and never panic.
-//! Unwritable outputs must be refused with a clear error before any
-//! conversion work is done.
+//! path through a regular file, odd file names, unreadable permissions
+//! (where the tests do not run as root). For each file, and for a folder or
+//! data set holding one such file next to good meshes, every subcommand
+//! (`check`, `features`, `convert`, `train`, `eval`, `predict`) must exit
+//! non-zero with exactly one line naming the file (and, where the class is
+//! known, the problem), and never panic; `train --skip-bad` must leave the
+//! file out, saying so in one line, and count it. Unwritable outputs must be
+//! refused with a clear error before any work is done.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -434,11 +436,64 @@ f 1 2 3 4\nf 3 5 6 7\n",
         .push((plain.join("x.obj"), bad("cannot read"), true));
     c.cases
         .push((c.dir.join("missing.off"), bad("cannot read"), true));
+    // unreadable permission bits (only where they bite: not as root)
+    if permissions_bite(&c.dir) {
+        let p = c.dir.join("unreadable.obj");
+        std::fs::write(&p, CUBE_OBJ).expect("write");
+        set_mode(&p, 0o000);
+        c.cases.push((p, bad("Permission denied"), true));
+    }
     c
+}
+
+#[cfg(unix)]
+fn set_mode(p: &Path, mode: u32) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).expect("chmod");
+}
+
+#[cfg(not(unix))]
+fn set_mode(_: &Path, _: u32) {}
+
+/// Whether permission bits stop this process (false as root, which ignores
+/// them): a 0o000 file must be unreadable.
+fn permissions_bite(dir: &Path) -> bool {
+    if !cfg!(unix) {
+        return false;
+    }
+    let probe = dir.join(".permission-probe");
+    std::fs::write(&probe, "x").expect("write probe");
+    set_mode(&probe, 0o000);
+    let bites = std::fs::read(&probe).is_err();
+    let _ = std::fs::remove_file(&probe);
+    bites
+}
+
+/// Puts a copy of corpus case `src` at `dst` (a folder stays a folder, an
+/// unreadable file stays unreadable).
+fn place(src: &Path, dst: &Path) {
+    std::fs::create_dir_all(dst.parent().expect("parent")).expect("mkdir");
+    if src.is_dir() {
+        std::fs::create_dir_all(dst).expect("mkdir");
+    } else if src.file_name().is_some_and(|n| n == "unreadable.obj") {
+        std::fs::write(dst, CUBE_OBJ).expect("write");
+        set_mode(dst, 0o000);
+    } else {
+        std::fs::copy(src, dst).expect("copy");
+    }
 }
 
 fn os(s: &Path) -> &std::ffi::OsStr {
     s.as_os_str()
+}
+
+/// `check` and `features` walk a folder: an empty one is reported as such.
+fn folder_problem(path: &Path, problem: Option<&'static str>) -> Option<&'static str> {
+    if path.is_dir() {
+        Some("no mesh files")
+    } else {
+        problem
+    }
 }
 
 #[test]
@@ -460,7 +515,7 @@ fn check_and_features_on_each_bad_file() {
                 assert_no_panic(&o, &what);
                 continue;
             }
-            check(&o, path, e.problem, &what);
+            check(&o, path, folder_problem(path, e.problem), &what);
         }
     }
     println!(
@@ -519,11 +574,7 @@ fn convert_a_folder_with_one_bad_file() {
         std::fs::create_dir_all(&split).expect("mkdir");
         std::fs::write(split.join("good.obj"), CUBE_OBJ).expect("write");
         let bad_path = split.join(name);
-        if path.is_dir() {
-            std::fs::create_dir_all(&bad_path).expect("mkdir");
-        } else {
-            std::fs::copy(path, &bad_path).expect("copy");
-        }
+        place(path, &bad_path);
         let out = c.dir.join(format!("out{k}"));
         let o = quadmesh(&["convert".as_ref(), os(&root), os(&out)]);
         runs += 1;
@@ -557,7 +608,7 @@ fn check_and_features_on_folders_and_mixed_lists() {
         for cmd in ["check", "features"] {
             let o = quadmesh(&[cmd.as_ref(), os(&good), os(path), os(&good)]);
             let what = format!("quadmesh {cmd} good {} good", path.display());
-            check(&o, path, e.problem, &what);
+            check(&o, path, folder_problem(path, e.problem), &what);
             let (out, _) = text(&o);
             assert_eq!(
                 out.lines()
@@ -568,10 +619,18 @@ fn check_and_features_on_folders_and_mixed_lists() {
             );
         }
     }
-    // a folder given where a file is expected
+    // a folder without mesh files
+    let empty = c.dir.join("empty_folder");
+    std::fs::create_dir_all(empty.join("sub")).expect("mkdir");
+    std::fs::write(empty.join("sub/readme.txt"), "no meshes").expect("write");
     for cmd in ["check", "features"] {
-        let o = quadmesh(&[cmd.as_ref(), os(&c.dir)]);
-        check(&o, &c.dir, None, &format!("quadmesh {cmd} FOLDER"));
+        let o = quadmesh(&[cmd.as_ref(), os(&empty)]);
+        check(
+            &o,
+            &empty,
+            Some("no mesh files"),
+            &format!("quadmesh {cmd} EMPTY_FOLDER"),
+        );
     }
 }
 
@@ -676,4 +735,430 @@ fn usage_errors_do_not_panic() {
         assert_no_panic(&o, "check with a non-UTF-8 name");
         assert!(!o.status.success());
     }
+}
+
+// ---------------------------------------------------------------------------
+// check and features on folders
+
+/// `check DIR` and `features DIR` walk the folder recursively: the bad file
+/// deep inside is named in one line, the good meshes beside it are still
+/// reported, the status is non-zero.
+#[test]
+fn check_and_features_walk_a_folder_to_the_bad_file() {
+    let c = corpus("walk");
+    let mut runs = 0;
+    for (k, (path, e, certain)) in c.cases.iter().enumerate() {
+        if e.quad_ok || !certain || !path.exists() || path.is_dir() {
+            continue;
+        }
+        let Some(name) = path.file_name() else {
+            continue;
+        };
+        let root = c.dir.join(format!("tree{k}"));
+        for good in ["a/good.obj", "b/c/good.off"] {
+            let p = root.join(good);
+            std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+            let text = if good.ends_with(".off") {
+                CUBE_OFF
+            } else {
+                CUBE_OBJ
+            };
+            std::fs::write(&p, text).expect("write");
+        }
+        let bad_path = root.join("b/c/d").join(name);
+        place(path, &bad_path);
+        for cmd in ["check", "features"] {
+            let o = quadmesh(&[cmd.as_ref(), os(&root)]);
+            runs += 1;
+            let what = format!(
+                "quadmesh {cmd} {} (holding {})",
+                root.display(),
+                name.display()
+            );
+            if e.problem == Some("unknown mesh format") {
+                // not a mesh file name: not part of the walk
+                assert_no_panic(&o, &what);
+                assert!(o.status.success(), "{what}: {:?}", text(&o));
+                continue;
+            }
+            check(&o, &bad_path, e.problem, &what);
+            let (out, _) = text(&o);
+            for good in ["a/good.obj", "b/c/good.off"] {
+                let name = format!("{}:", root.join(good).display());
+                assert!(
+                    out.lines().any(|l| l.starts_with(&name)),
+                    "{what}: {good} not reported\n{out}"
+                );
+            }
+        }
+    }
+    assert!(runs > 60, "only {runs} runs");
+    println!("check_and_features_walk_a_folder_to_the_bad_file: {runs} runs");
+}
+
+// ---------------------------------------------------------------------------
+// train, eval and predict
+
+/// A torus of `n x m` quads, radii `big` and `small`, as OBJ text.
+fn torus_obj(n: usize, m: usize, big: f64, small: f64) -> String {
+    let mut s = String::new();
+    for i in 0..n {
+        let u = std::f64::consts::TAU * i as f64 / n as f64;
+        for j in 0..m {
+            let v = std::f64::consts::TAU * j as f64 / m as f64;
+            let r = big + small * v.cos();
+            s += &format!("v {} {} {}\n", r * u.cos(), r * u.sin(), small * v.sin());
+        }
+    }
+    for i in 0..n {
+        for j in 0..m {
+            let id = |a: usize, b: usize| (a % n) * m + (b % m) + 1;
+            s += &format!(
+                "f {} {} {} {}\n",
+                id(i, j),
+                id(i + 1, j),
+                id(i + 1, j + 1),
+                id(i, j + 1)
+            );
+        }
+    }
+    s
+}
+
+/// A tiny two-class data set: fat and thin tori, 3 train and 1 test each.
+fn tiny_dataset(root: &Path) {
+    for (class, small) in [("fat", 0.8), ("thin", 0.2)] {
+        for (split, n) in [("train", 3), ("test", 1)] {
+            let dir = root.join(class).join(split);
+            std::fs::create_dir_all(&dir).expect("mkdir");
+            for k in 0..n {
+                let big = 2.0 + 0.1 * k as f64 + if split == "test" { 0.05 } else { 0.0 };
+                std::fs::write(
+                    dir.join(format!("m{k}.obj")),
+                    torus_obj(8 + k, 5, big, small),
+                )
+                .expect("write");
+            }
+        }
+    }
+}
+
+/// A tiny training config (1 epoch, 2 levels of 8 channels, no
+/// augmentation) with its cache under `dir`.
+fn tiny_config(dir: &Path) -> PathBuf {
+    let text = format!(
+        "seed = 1\nepochs = 1\n\n[data]\ncache_dir = {:?}\n\n[augment]\nnum_aug = 1\n\n\
+         [model]\nchannels = [8, 8]\npool_targets = [40, 30]\nfc_hidden = 8\nnorm_groups = 4\n\n\
+         [optim]\nbatch_size = 4\n\n[run]\nprogress = false\nverbose = false\nexport_pooled = 0\n",
+        dir.join("cache").display().to_string()
+    );
+    let path = dir.join("tiny.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+/// Trains the tiny model once with the binary; returns its run folder.
+fn tiny_model(dir: &Path) -> PathBuf {
+    let data = dir.join("tiny-data");
+    tiny_dataset(&data);
+    let config = tiny_config(dir);
+    let out = dir.join("tiny-model");
+    let o = quadmesh(&[
+        "train".as_ref(),
+        "--config".as_ref(),
+        os(&config),
+        "--data".as_ref(),
+        os(&data),
+        "--out".as_ref(),
+        os(&out),
+    ]);
+    assert_no_panic(&o, "train the tiny model");
+    assert!(o.status.success(), "train the tiny model: {:?}", text(&o));
+    out
+}
+
+#[test]
+fn predict_each_bad_file() {
+    let c = corpus("predict");
+    let model = tiny_model(&c.dir);
+    let mut runs = 0;
+    for (path, e, certain) in &c.cases {
+        let o = quadmesh(&["predict".as_ref(), os(&model), os(path)]);
+        runs += 1;
+        let what = format!("quadmesh predict MODEL {}", path.display());
+        if e.quad_ok || (!certain && o.status.success()) {
+            assert_no_panic(&o, &what);
+            let (out, err) = text(&o);
+            assert!(o.status.success(), "{what}: failed\n{out}\n{err}");
+            assert!(
+                out.starts_with(&format!("{}: ", path.display())),
+                "{what}: {out}"
+            );
+            continue;
+        }
+        check(&o, path, e.problem, &what);
+    }
+    // bad models: a missing folder, a mesh file, a folder of corrupt files
+    let good = c.dir.join("cube.obj");
+    let mut bad_models: Vec<(PathBuf, PathBuf, &str)> = vec![
+        (
+            c.dir.join("no-model"),
+            c.dir.join("no-model"),
+            "not a model folder",
+        ),
+        (good.clone(), good.clone(), "not a model folder"),
+    ];
+    let last = model.join("last");
+    let bpk = std::fs::read(last.join("model.bpk")).expect("model.bpk");
+    let json = std::fs::read(last.join("model.json")).expect("model.json");
+    let variants: [(&str, Vec<u8>, Vec<u8>); 5] = [
+        ("empty-bpk", Vec::new(), json.clone()),
+        ("half-bpk", bpk[..bpk.len() / 2].to_vec(), json.clone()),
+        ("garbage-bpk", bytes(7, bpk.len()), json.clone()),
+        ("empty-json", bpk.clone(), Vec::new()),
+        (
+            "wrong-json",
+            bpk.clone(),
+            String::from_utf8_lossy(&json)
+                .replace("\"classification\"", "\"painting\"")
+                .into_bytes(),
+        ),
+    ];
+    for (name, b, j) in variants {
+        let d = c.dir.join(name);
+        std::fs::create_dir_all(&d).expect("mkdir");
+        std::fs::write(d.join("model.bpk"), b).expect("write");
+        std::fs::write(d.join("model.json"), j).expect("write");
+        let culprit = if name.ends_with("bpk") {
+            d.join("model.bpk")
+        } else {
+            d.join("model.json")
+        };
+        bad_models.push((d, culprit, ""));
+    }
+    for (m, culprit, problem) in &bad_models {
+        let o = quadmesh(&["predict".as_ref(), os(m), os(&good)]);
+        runs += 1;
+        let what = format!("quadmesh predict {} cube.obj", m.display());
+        check(
+            &o,
+            culprit,
+            (!problem.is_empty()).then_some(*problem),
+            &what,
+        );
+        let o = quadmesh(&["eval".as_ref(), os(m), os(&c.dir.join("tiny-data"))]);
+        runs += 1;
+        check(
+            &o,
+            culprit,
+            None,
+            &format!("quadmesh eval {} DATA", m.display()),
+        );
+    }
+    println!(
+        "predict_each_bad_file: {} files + {} bad models, {runs} runs",
+        c.cases.len(),
+        bad_models.len()
+    );
+}
+
+/// The tiny data set plus corpus case `path` as `<class>/<split>/NAME`.
+fn dataset_with(c: &Corpus, tag: &str, path: &Path, split: &str) -> (PathBuf, PathBuf) {
+    let root = c.dir.join(tag);
+    tiny_dataset(&root);
+    let bad_path = root
+        .join("fat")
+        .join(split)
+        .join(path.file_name().expect("name"));
+    place(path, &bad_path);
+    (root, bad_path)
+}
+
+/// `train` on a data set holding one bad training file, with and without
+/// `--skip-bad`, and `eval` on one holding a bad test file.
+#[test]
+fn train_and_eval_on_a_dataset_with_each_bad_file() {
+    let c = corpus("train");
+    let model = tiny_model(&c.dir);
+    let config = tiny_config(&c.dir);
+    let (mut runs, mut skipped) = (0, 0);
+    for (k, (path, e, certain)) in c.cases.iter().enumerate() {
+        if !path.exists() {
+            continue;
+        }
+        let (root, bad_path) = dataset_with(&c, &format!("ds{k}"), path, "train");
+        let not_a_mesh_name = e.problem == Some("unknown mesh format");
+        for skip in [false, true] {
+            let out = c.dir.join(format!("run{k}-{skip}"));
+            let mut args = vec![
+                "train".as_ref(),
+                "--config".as_ref(),
+                os(&config),
+                "--data".as_ref(),
+                os(&root),
+                "--out".as_ref(),
+                os(&out),
+            ];
+            if skip {
+                args.push("--skip-bad".as_ref());
+            }
+            let o = quadmesh(&args);
+            runs += 1;
+            let what = format!(
+                "quadmesh train{} on {}",
+                if skip { " --skip-bad" } else { "" },
+                bad_path.display()
+            );
+            let (stdout, stderr) = text(&o);
+            if e.quad_ok || not_a_mesh_name || (!certain && o.status.success()) {
+                assert_no_panic(&o, &what);
+                assert!(o.status.success(), "{what}: failed\n{stdout}\n{stderr}");
+                if !stderr.contains("skipped bad mesh") {
+                    continue;
+                }
+            }
+            if !skip {
+                check(&o, &bad_path, e.problem, &what);
+                continue;
+            }
+            // --skip-bad: the run succeeds, one line names the file and the
+            // problem, the summary counts it
+            assert_no_panic(&o, &what);
+            assert!(o.status.success(), "{what}: failed\n{stdout}\n{stderr}");
+            let name = format!("skipped bad mesh {}: ", bad_path.display());
+            let lines: Vec<&str> = stderr.lines().filter(|l| l.contains(&name)).collect();
+            assert_eq!(lines.len(), 1, "{what}: one skip line expected\n{stderr}");
+            if let Some(p) = e.problem {
+                assert!(lines[0].contains(p), "{what}: `{p}` missing: {}", lines[0]);
+            }
+            assert!(
+                stderr.contains("skipped 1 bad mesh file (data.skip_bad)"),
+                "{what}: no count on stderr\n{stderr}"
+            );
+            assert!(
+                stdout.contains(", 1 bad mesh file skipped"),
+                "{what}: no count in the summary\n{stdout}"
+            );
+            skipped += 1;
+        }
+
+        // eval with the bad file among the test meshes
+        let (root, bad_path) = dataset_with(&c, &format!("test{k}"), path, "test");
+        let o = quadmesh(&["eval".as_ref(), os(&model), os(&root)]);
+        runs += 1;
+        let what = format!("quadmesh eval MODEL on {}", bad_path.display());
+        if e.quad_ok || not_a_mesh_name || (!certain && o.status.success()) {
+            assert_no_panic(&o, &what);
+            assert!(o.status.success(), "{what}: {:?}", text(&o));
+        } else {
+            check(&o, &bad_path, e.problem, &what);
+        }
+        let _ = std::fs::remove_dir_all(c.dir.join(format!("ds{k}")));
+        let _ = std::fs::remove_dir_all(c.dir.join(format!("test{k}")));
+    }
+    assert!(skipped > 40, "only {skipped} skip runs");
+    println!(
+        "train_and_eval_on_a_dataset_with_each_bad_file: {runs} runs, {skipped} files skipped"
+    );
+}
+
+/// `train` into an output folder it cannot write stops before any
+/// preprocessing (no cache entry is written) with one line naming it.
+#[test]
+fn train_refuses_an_unwritable_out_before_preprocessing() {
+    let c = corpus("train-out");
+    let data = c.dir.join("data");
+    tiny_dataset(&data);
+    let config = tiny_config(&c.dir);
+    let plain = c.dir.join("plain.txt");
+    let mut outs = vec![
+        (plain.join("run"), "cannot write"),
+        (plain.clone(), "cannot write"),
+    ];
+    let locked = c.dir.join("locked");
+    std::fs::create_dir_all(&locked).expect("mkdir");
+    set_mode(&locked, 0o500);
+    let blocked = std::fs::write(locked.join("x"), "x").is_err();
+    if blocked {
+        outs.push((locked.clone(), "Permission denied"));
+        outs.push((locked.join("run"), "Permission denied"));
+    } else {
+        println!("permission bits do not bite here (root?): 0o500 cases skipped");
+    }
+    for (out, problem) in &outs {
+        for resume in [false, true] {
+            let mut args = vec![
+                "train".as_ref(),
+                "--config".as_ref(),
+                os(&config),
+                "--data".as_ref(),
+                os(&data),
+                "--out".as_ref(),
+                os(out),
+            ];
+            if resume {
+                args = vec![
+                    "train".as_ref(),
+                    "--resume".as_ref(),
+                    "--out".as_ref(),
+                    os(out),
+                ];
+            }
+            let o = quadmesh(&args);
+            let what = format!(
+                "quadmesh train{} --out {}",
+                if resume { " --resume" } else { "" },
+                out.display()
+            );
+            assert_no_panic(&o, &what);
+            assert!(!o.status.success(), "{what}: succeeded");
+            let (stdout, stderr) = text(&o);
+            let all = format!("{stdout}{stderr}");
+            assert_eq!(all.lines().count(), 1, "{what}: one line expected\n{all}");
+            assert!(
+                all.contains("error") && all.contains(&out.display().to_string()),
+                "{what}: {all}"
+            );
+            if !resume {
+                assert!(all.contains(problem), "{what}: `{problem}` missing: {all}");
+            }
+            let cached = std::fs::read_dir(c.dir.join("cache")).map_or(0, |d| d.count());
+            assert_eq!(
+                cached, 0,
+                "{what}: preprocessing ran before the output was checked"
+            );
+        }
+    }
+    // a run folder that becomes unwritable before --resume
+    if blocked {
+        let out = c.dir.join("run");
+        let o = quadmesh(&[
+            "train".as_ref(),
+            "--config".as_ref(),
+            os(&config),
+            "--data".as_ref(),
+            os(&data),
+            "--out".as_ref(),
+            os(&out),
+        ]);
+        assert!(o.status.success(), "{:?}", text(&o));
+        std::fs::remove_dir_all(c.dir.join("cache")).expect("rm cache");
+        set_mode(&out, 0o500);
+        let o = quadmesh(&[
+            "train".as_ref(),
+            "--resume".as_ref(),
+            "--epochs".as_ref(),
+            "2".as_ref(),
+            "--out".as_ref(),
+            os(&out),
+        ]);
+        set_mode(&out, 0o755);
+        let what = "resume into a read-only run folder";
+        check(&o, &out, Some("Permission denied"), what);
+        assert!(
+            !c.dir.join("cache").exists(),
+            "{what}: preprocessing ran first"
+        );
+    }
+    set_mode(&locked, 0o755);
 }

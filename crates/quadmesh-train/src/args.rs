@@ -129,4 +129,38 @@ impl TrainArgs {
         c.validate()?;
         Ok(c)
     }
+
+    /// Checks before any work that the run folder can be written: creates it if missing
+    /// (except for `--resume`, which needs it to exist) and writes, syncs and removes a small
+    /// probe file in it, so that a read-only folder or a full disk is reported at once
+    /// rather than after preprocessing and the first epoch. Returns the run folder.
+    ///
+    /// # Errors
+    /// The errors of [`TrainArgs::resolve`]; [`TrainError::Write`] naming the folder.
+    pub fn check_output(&self) -> Result<PathBuf, TrainError> {
+        let out = self.resolve()?.run.out;
+        if self.resume && !out.is_dir() {
+            // `train` reports the missing run.
+            return Ok(out);
+        }
+        std::fs::create_dir_all(&out).map_err(|source| TrainError::Write {
+            path: out.clone(),
+            source,
+        })?;
+        let probe = out.join(format!(".quadmesh-write-probe{}", std::process::id()));
+        let write = || -> std::io::Result<()> {
+            use std::io::Write as _;
+            let mut f = std::fs::File::create(&probe)?;
+            f.write_all(&[0u8; 4096])?;
+            f.sync_all()
+        };
+        let result = write();
+        let _ = std::fs::remove_file(&probe);
+        // Name the folder: the probe file is an internal detail.
+        result.map_err(|source| TrainError::Write {
+            path: out.clone(),
+            source,
+        })?;
+        Ok(out)
+    }
 }
