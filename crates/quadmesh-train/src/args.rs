@@ -29,6 +29,10 @@ pub struct TrainArgs {
     pub overrides: Vec<(String, String)>,
 }
 
+/// Size of the probe file [`TrainArgs::check_output`] writes: about one checkpoint of the
+/// quick preset (its model, Adam state and metrics take about 1.4 MB).
+pub const PROBE_BYTES: usize = 1 << 20;
+
 /// Usage text of the train arguments.
 pub const TRAIN_USAGE: &str = "\
 train [--config FILE] [--data DIR] [--task classification|segmentation] [--epochs N]
@@ -131,9 +135,10 @@ impl TrainArgs {
     }
 
     /// Checks before any work that the run folder can be written: creates it if missing
-    /// (except for `--resume`, which needs it to exist) and writes, syncs and removes a small
-    /// probe file in it, so that a read-only folder or a full disk is reported at once
-    /// rather than after preprocessing and the first epoch. Returns the run folder.
+    /// (except for `--resume`, which needs it to exist) and writes, syncs and removes a
+    /// [`PROBE_BYTES`] probe file in it, so that a read-only folder or a (nearly) full disk
+    /// is reported at once rather than after preprocessing and the first epoch. Returns the
+    /// run folder.
     ///
     /// # Errors
     /// The errors of [`TrainArgs::resolve`]; [`TrainError::Write`] naming the folder.
@@ -151,7 +156,7 @@ impl TrainArgs {
         let write = || -> std::io::Result<()> {
             use std::io::Write as _;
             let mut f = std::fs::File::create(&probe)?;
-            f.write_all(&[0u8; 4096])?;
+            f.write_all(&vec![0u8; PROBE_BYTES])?;
             f.sync_all()
         };
         let result = write();
