@@ -1162,3 +1162,213 @@ fn train_refuses_an_unwritable_out_before_preprocessing() {
     }
     set_mode(&locked, 0o755);
 }
+
+/// Per-face labels for every mesh of the tiny data set (faces alternate
+/// between parts 0 and 1), and a segmentation config.
+fn label_tiny_dataset(root: &Path) {
+    for class in ["fat", "thin"] {
+        for split in ["train", "test"] {
+            let dir = root.join(class).join(split);
+            for entry in std::fs::read_dir(&dir).expect("read_dir") {
+                let p = entry.expect("entry").path();
+                if p.extension().is_some_and(|e| e == "obj") {
+                    let text = std::fs::read_to_string(&p).expect("read");
+                    let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+                    let labels: Vec<String> = (0..faces).map(|i| (i % 2).to_string()).collect();
+                    std::fs::write(p.with_extension("fseg"), labels.join("\n")).expect("write");
+                }
+            }
+        }
+    }
+}
+
+/// `train --task segmentation` on a data set with one bad label file: one
+/// line names the label file (or the mesh, when its labels are missing) and
+/// the problem; with `--skip-bad` the mesh is left out and said to be.
+#[test]
+fn segmentation_train_with_each_bad_label_file() {
+    let c = corpus("labels");
+    let config = tiny_config(&c.dir);
+    let faces = torus_obj(8, 5, 2.0, 0.8)
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .count();
+    let ones = |n: usize| vec!["1"; n].join("\n");
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("missing", Vec::new(), "no segmentation labels"),
+        ("word", b"x\n".to_vec(), "is not a label"),
+        ("negative", b"-1\n".to_vec(), "is not a label"),
+        ("fraction", b"1.5\n".to_vec(), "is not a label"),
+        ("1e20", b"1e20\n".to_vec(), "is not a label"),
+        ("nan", b"NaN\n".to_vec(), "is not a label"),
+        (
+            "u32 max",
+            format!("4294967295\n{}", ones(faces - 1)).into_bytes(),
+            "is too large",
+        ),
+        (
+            "1024",
+            format!("1024\n{}", ones(faces - 1)).into_bytes(),
+            "is too large",
+        ),
+        (
+            "too few",
+            ones(faces - 1).into_bytes(),
+            "labels, but the mesh has",
+        ),
+        (
+            "too many",
+            ones(faces + 1).into_bytes(),
+            "labels, but the mesh has",
+        ),
+        ("empty", Vec::new(), "0 labels, but the mesh has"),
+        ("binary", bytes(3, 64), "cannot read"),
+        ("folder", Vec::new(), "no segmentation labels"),
+    ];
+    let mut runs = 0;
+    for (k, (name, content, problem)) in cases.iter().enumerate() {
+        let root = c.dir.join(format!("seg{k}"));
+        tiny_dataset(&root);
+        label_tiny_dataset(&root);
+        let mesh = root.join("fat/train/m0.obj");
+        let labels = mesh.with_extension("fseg");
+        std::fs::remove_file(&labels).expect("rm");
+        let culprit = match *name {
+            "missing" => mesh.clone(),
+            "folder" => {
+                std::fs::create_dir_all(&labels).expect("mkdir");
+                mesh.clone()
+            }
+            _ => {
+                std::fs::write(&labels, content).expect("write");
+                labels.clone()
+            }
+        };
+        for skip in [false, true] {
+            let out = c.dir.join(format!("segrun{k}-{skip}"));
+            let mut args = vec![
+                "train".as_ref(),
+                "--config".as_ref(),
+                os(&config),
+                "--task".as_ref(),
+                "segmentation".as_ref(),
+                "--data".as_ref(),
+                os(&root),
+                "--out".as_ref(),
+                os(&out),
+            ];
+            if skip {
+                args.push("--skip-bad".as_ref());
+            }
+            let o = quadmesh(&args);
+            runs += 1;
+            let what = format!("quadmesh train --task segmentation, labels {name}, skip {skip}");
+            if !skip {
+                check(&o, &culprit, Some(problem), &what);
+                continue;
+            }
+            assert_no_panic(&o, &what);
+            let (stdout, stderr) = text(&o);
+            assert!(o.status.success(), "{what}: failed\n{stdout}\n{stderr}");
+            let lines: Vec<&str> = stderr
+                .lines()
+                .filter(|l| l.starts_with(&format!("skipped bad mesh {}: ", mesh.display())))
+                .collect();
+            assert_eq!(lines.len(), 1, "{what}: one skip line expected\n{stderr}");
+            assert!(lines[0].contains(problem), "{what}: {}", lines[0]);
+            assert!(
+                stdout.contains(", 1 bad mesh file skipped"),
+                "{what}: {stdout}"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    println!(
+        "segmentation_train_with_each_bad_label_file: {} label cases, {runs} runs",
+        cases.len()
+    );
+}
+
+/// Model metadata that parses but does not fit the weights or the features
+/// must be an error naming `model.json`, not a panic or NaN output.
+/// Ignored until `ModelMeta::load` validates its statistics (a 1-entry
+/// `stats.mean` panics in `FeatureStats::apply` with an index out of
+/// bounds; a zero `stats.std` gives NaN probabilities and exit status 0).
+#[test]
+#[ignore = "panics: ModelMeta::load (quadmesh-train model.rs) does not validate stats yet"]
+fn corrupt_model_metadata_is_an_error() {
+    let c = corpus("meta");
+    let model = tiny_model(&c.dir);
+    let last = model.join("last");
+    let json = std::fs::read_to_string(last.join("model.json")).expect("model.json");
+    let good = c.dir.join("cube.obj");
+    let one = |key: &str| -> String {
+        // replace the 7-entry array after `key` by a single 0.0
+        let start = json.find(key).expect("key") + key.len();
+        let open = start + json[start..].find('[').expect("[");
+        let close = open + json[open..].find(']').expect("]");
+        format!("{}[0.0]{}", &json[..open], &json[close + 1..])
+    };
+    let zeros = {
+        let start = json.find("\"std\"").expect("std");
+        let open = start + json[start..].find('[').expect("[");
+        let close = open + json[open..].find(']').expect("]");
+        format!("{}[0,0,0,0,0,0,0]{}", &json[..open], &json[close + 1..])
+    };
+    for (name, text) in [
+        ("short-mean", one("\"mean\"")),
+        ("short-std", one("\"std\"")),
+        ("zero-std", zeros),
+    ] {
+        let d = c.dir.join(name);
+        std::fs::create_dir_all(&d).expect("mkdir");
+        std::fs::copy(last.join("model.bpk"), d.join("model.bpk")).expect("copy");
+        std::fs::write(d.join("model.json"), text).expect("write");
+        let o = quadmesh(&["predict".as_ref(), os(&d), os(&good)]);
+        check(
+            &o,
+            &d.join("model.json"),
+            None,
+            &format!("predict with {name}"),
+        );
+    }
+}
+
+/// `eval` of a segmenter on data with a label it has no output for must be
+/// an error naming the label file. Ignored until `eval` (quadmesh-train
+/// train.rs) checks the labels against the model's parts: today the
+/// cross-entropy's gather panics (`index 7 out of bounds for dimension of
+/// size 2`).
+#[test]
+#[ignore = "panics: eval does not check labels against the model's parts yet"]
+fn eval_with_labels_beyond_the_model_is_an_error() {
+    let c = corpus("seg-eval");
+    let root = c.dir.join("data");
+    tiny_dataset(&root);
+    label_tiny_dataset(&root);
+    let config = tiny_config(&c.dir);
+    let model = c.dir.join("seg-model");
+    let o = quadmesh(&[
+        "train".as_ref(),
+        "--config".as_ref(),
+        os(&config),
+        "--task".as_ref(),
+        "segmentation".as_ref(),
+        "--data".as_ref(),
+        os(&root),
+        "--out".as_ref(),
+        os(&model),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let labels = root.join("fat/test/m0.fseg");
+    let mut text_labels = std::fs::read_to_string(&labels).expect("labels");
+    text_labels.replace_range(0..1, "7");
+    std::fs::write(&labels, text_labels).expect("write");
+    let o = quadmesh(&["eval".as_ref(), os(&model), os(&root)]);
+    check(
+        &o,
+        &labels,
+        Some("beyond the model"),
+        "eval with label 7 of 2 parts",
+    );
+}

@@ -25,8 +25,8 @@
 //!   appearance when walking the faces in file order and each face's corners in order
 //!   (corner `k` to `k + 1`).
 //!
-//! Labels are non-negative integers separated by whitespace (one per line by convention);
-//! `#` starts a comment. When both files exist `.fseg` wins, because face labels survive
+//! Labels are integers from 0 to [`MAX_LABEL`] separated by whitespace (one per line by
+//! convention); `#` starts a comment. When both files exist `.fseg` wins, because face labels survive
 //! edge rotation unambiguously. Per-face labels become per-edge labels by taking the label
 //! of the edge's first face (see [`edge_labels_from_faces`]). The number of parts is one
 //! more than the largest label over the dataset.
@@ -323,10 +323,16 @@ pub fn label_paths(mesh: &Path) -> (PathBuf, PathBuf) {
     )
 }
 
-/// Parses a label file's text: non-negative integers separated by whitespace, `#` comments.
+/// The largest segmentation label: a dataset has at most 1,024 parts. (The network has one
+/// output per part and the confusion matrix parts x parts entries, so a stray huge label
+/// would otherwise ask for gigabytes.)
+pub const MAX_LABEL: u32 = 1023;
+
+/// Parses a label file's text: integers from 0 to [`MAX_LABEL`] separated by whitespace,
+/// `#` comments.
 ///
 /// # Errors
-/// [`TrainError::BadLabel`] naming the file and line.
+/// [`TrainError::BadLabel`] and [`TrainError::LabelTooLarge`] naming the file and line.
 pub fn parse_labels(text: &str, path: &Path) -> Result<Vec<u32>, TrainError> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
@@ -348,6 +354,14 @@ pub fn parse_labels(text: &str, path: &Path) -> Result<Vec<u32>, TrainError> {
                     line: i + 1,
                     token: token.chars().take(40).collect(),
                 })?;
+            if value > MAX_LABEL {
+                return Err(TrainError::LabelTooLarge {
+                    path: path.to_owned(),
+                    line: i + 1,
+                    label: value,
+                    max: MAX_LABEL,
+                });
+            }
             out.push(value);
         }
     }

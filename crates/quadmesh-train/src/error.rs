@@ -113,6 +113,37 @@ pub enum TrainError {
         /// The token (at most 40 characters).
         token: String,
     },
+    /// A label above [`crate::dataset::MAX_LABEL`].
+    #[error("{}:{line}: label {label} is too large (labels are 0 to {max})", path.display())]
+    LabelTooLarge {
+        /// The label file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The label.
+        label: u32,
+        /// The largest label allowed.
+        max: u32,
+    },
+    /// A label of the data that the model has no output for (evaluating a segmenter on
+    /// data with more parts than it was trained on).
+    #[error("{}: label {label} is beyond the model's {parts} parts", path.display())]
+    LabelOutOfRange {
+        /// The label (or mesh) file.
+        path: PathBuf,
+        /// The label.
+        label: u32,
+        /// Parts the model predicts.
+        parts: usize,
+    },
+    /// A model or checkpoint file that parses but holds inconsistent values.
+    #[error("{}: {reason}", path.display())]
+    BadModel {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// A label file with the wrong number of labels.
     #[error("{}: {found} labels, but the mesh has {expected} {what}", path.display())]
     LabelCount {
