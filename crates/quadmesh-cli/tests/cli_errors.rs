@@ -1372,3 +1372,103 @@ fn eval_with_labels_beyond_the_model_is_an_error() {
         "eval with label 7 of 2 parts",
     );
 }
+
+/// A bad config file or override: one line naming the file (or the key),
+/// exit status non-zero, no panic, nothing trained.
+#[test]
+fn train_config_errors_are_one_line() {
+    let c = corpus("config");
+    let data = c.dir.join("data");
+    tiny_dataset(&data);
+    let files: &[(&str, &[u8], &str)] = &[
+        ("unclosed.toml", b"epochs = [\n", "unclosed array"),
+        (
+            "unknown.toml",
+            b"[optim]\nlearning_rate = 2\n",
+            "unknown field `learning_rate`",
+        ),
+        ("type.toml", b"epochs = \"many\"\n", "invalid type"),
+        ("negative.toml", b"seed = -1\n", "invalid value"),
+        ("skip.toml", b"[data]\nskip_bad = 3\n", "expected a boolean"),
+        (
+            "zero_batch.toml",
+            b"[optim]\nbatch_size = 0\n",
+            "batch_size",
+        ),
+        ("groups.toml", b"[model]\nnorm_groups = 5\n", "norm_groups"),
+        ("binary.toml", b"\x00\xff\xfe\x01", "cannot read"),
+        ("empty_table.toml", b"[]\n", "TOML parse error"),
+    ];
+    let mut runs = 0;
+    for (name, content, problem) in files {
+        let p = c.dir.join(name);
+        std::fs::write(&p, content).expect("write");
+        let o = quadmesh(&[
+            "train".as_ref(),
+            "--config".as_ref(),
+            os(&p),
+            "--data".as_ref(),
+            os(&data),
+            "--out".as_ref(),
+            os(&c.dir.join("never")),
+        ]);
+        runs += 1;
+        let what = format!("quadmesh train --config {name}");
+        if name.starts_with("zero_batch") || name.starts_with("groups") {
+            // a value out of range: the line names the key
+            assert_no_panic(&o, &what);
+            assert!(!o.status.success(), "{what}: succeeded");
+            let (stdout, stderr) = text(&o);
+            let all = format!("{stdout}{stderr}");
+            assert_eq!(all.lines().count(), 1, "{what}: one line expected\n{all}");
+            assert!(
+                all.starts_with("error: invalid config: ") && all.contains(problem),
+                "{what}: {all}"
+            );
+        } else {
+            check(&o, &p, Some(problem), &what);
+        }
+        assert!(!c.dir.join("never").exists(), "{what}: wrote a run folder");
+    }
+    for (name, problem) in [
+        ("folder.obj", "cannot read"),
+        ("missing.off", "cannot read"),
+    ] {
+        let p = c.dir.join(name);
+        let o = quadmesh(&["train".as_ref(), "--config".as_ref(), os(&p)]);
+        runs += 1;
+        check(
+            &o,
+            &p,
+            Some(problem),
+            &format!("quadmesh train --config {name}"),
+        );
+    }
+    for set in [
+        "optim.lr=fast",
+        "model.channels=[",
+        "optim.lr_typo=1",
+        "optim=1",
+        "epochs=-3",
+    ] {
+        let o = quadmesh(&[
+            "train".as_ref(),
+            "--data".as_ref(),
+            os(&data),
+            "--out".as_ref(),
+            os(&c.dir.join("never")),
+            "--set".as_ref(),
+            set.as_ref(),
+        ]);
+        runs += 1;
+        let what = format!("quadmesh train --set {set}");
+        assert_no_panic(&o, &what);
+        assert!(!o.status.success(), "{what}: succeeded");
+        let (stdout, stderr) = text(&o);
+        let all = format!("{stdout}{stderr}");
+        assert_eq!(all.lines().count(), 1, "{what}: one line expected\n{all}");
+        assert!(all.starts_with("error: "), "{what}: {all}");
+        assert!(!c.dir.join("never").exists(), "{what}: wrote a run folder");
+    }
+    println!("train_config_errors_are_one_line: {runs} runs");
+}

@@ -156,8 +156,9 @@ pub enum TrainError {
         /// Labels in the file.
         found: usize,
     },
-    /// The config file is not valid TOML or has unknown or ill-typed keys.
-    #[error("{}: {source}", path.display())]
+    /// The config file is not valid TOML or has unknown or ill-typed keys (one line: the
+    /// position and the parser's message, without its source excerpt).
+    #[error("{}: {}", path.display(), toml_one_line(source))]
     ConfigParse {
         /// The config file (or `<command line>`).
         path: PathBuf,
@@ -235,6 +236,19 @@ pub enum TrainError {
         /// The epoch (1-based).
         epoch: usize,
     },
+}
+
+/// A TOML error as one line: `TOML parse error at line L, column C: MESSAGE` (toml's own
+/// display adds the source line and a caret below).
+fn toml_one_line(e: &toml::de::Error) -> String {
+    let full = e.to_string();
+    let message = e.message().trim().replace('\n', "; ");
+    match full.lines().next() {
+        Some(first) if first.starts_with("TOML parse error") && first != message => {
+            format!("{first}: {message}")
+        }
+        _ => message,
+    }
 }
 
 impl TrainError {
