@@ -197,11 +197,10 @@ fn class_of(p: &Prepared) -> usize {
 
 /// Evaluates `net` on variant 0 of every prepared mesh.
 ///
-/// The network runs on the autodiff device without a backward pass, so its batch norms
-/// normalise with the statistics of the batch's edges (as in training) rather than with
-/// running statistics: on the zoo, running statistics collapsed test predictions to one
-/// class while batch statistics over a mesh's ~1,700 edges are well defined even for a
-/// single mesh.
+/// `net` must live on a plain (non-autodiff) device (`net.valid()` of the training model):
+/// its batch norms then normalise with their running statistics, so a mesh's prediction does
+/// not depend on which other meshes share its batch (measured on the zoo's test split:
+/// running statistics 65% against 40% with the statistics of each evaluation batch).
 /// Returns the report and the last pooled meshes of the meshes at indices `keep`.
 #[allow(clippy::too_many_arguments)]
 fn evaluate(
@@ -521,14 +520,14 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 Vec::new()
             };
             let (report, pooled) = evaluate(
-                &net,
+                &net.valid(),
                 &test_data,
                 config.task,
                 &state.stats,
                 &classes,
                 bs,
                 &keep,
-                &ad,
+                device,
             )?;
             m.eval_seconds = t.elapsed().as_secs_f64();
             let acc = report.confusion.accuracy();
@@ -585,14 +584,14 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
     // Final outputs (also when resuming a finished run: evaluate the last model again).
     if last_confusion.total() == 0 {
         let (report, pooled) = evaluate(
-            &net,
+            &net.valid(),
             &test_data,
             config.task,
             &state.stats,
             &classes,
             bs,
             &export_indices(&test_data, config.run.export_pooled),
-            &ad,
+            device,
         )?;
         last_confusion = report.confusion;
         last_pooled = pooled;
@@ -701,7 +700,6 @@ fn export_pooled(
 /// # Errors
 /// The errors of [`load_model`], [`Dataset::scan`] and preprocessing.
 pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport, TrainError> {
-    let device = &device.clone().autodiff();
     let (net, meta) = load_model(model_dir, device)?;
     let ds = Dataset::scan(data, 0)?;
     let settings = PrepSettings {
@@ -748,7 +746,6 @@ pub fn predict(
     meshes: &[PathBuf],
     device: &Device,
 ) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
-    let device = &device.clone().autodiff();
     let (net, meta) = load_model(model_dir, device)?;
     let mut out = Vec::with_capacity(meshes.len());
     for path in meshes {
