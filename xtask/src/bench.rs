@@ -15,7 +15,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 /// Crates whose criterion benches are run, in order.
-const BENCH_CRATES: [&str; 3] = ["quadmesh-ops", "quadmesh-features", "quadmesh-nn"];
+const BENCH_CRATES: [&str; 4] = [
+    "quadmesh-ops",
+    "quadmesh-features",
+    "quadmesh-nn",
+    "quadmesh-train",
+];
 
 /// One criterion result.
 #[derive(Debug, Clone)]
@@ -493,7 +498,7 @@ impl<'a> Report<'a> {
         Some((r.elements? / r.median_ns, r))
     }
 
-    /// Criterion's training-step bench (quadmesh-train `benches/step.rs`,
+    /// Criterion's training-step bench (quadmesh-train `benches/train_step.rs`,
     /// ids `train_step/...`, per batch of 8), when it exists.
     fn step(&self) -> Option<&BenchResult> {
         self.find_prefix("train_step/")
