@@ -113,6 +113,7 @@ fn assert_no_panic(o: &Output, what: &str) {
         );
     }
     assert!(o.status.code().is_some(), "{what}: killed by a signal");
+    assert_ne!(o.status.code(), Some(101), "{what}: exit status of a panic");
 }
 
 /// The one helper: `o` failed, and exactly one line of its output names
