@@ -122,11 +122,15 @@ impl ParallelPoolScratch {
     }
 }
 
+/// One examined window entry: the pivot (if accepted), its region range and
+/// its ring range in the chunk's buffers.
+type Examined = (Option<VertexId>, (u32, u32), (u32, u32));
+
 /// The result of examining one window entry on the round's starting mesh.
 #[derive(Clone, Debug, Default)]
 struct Chunk {
     /// Per entry: pivot (if accepted), region range, ring range.
-    entries: Vec<(Option<VertexId>, (u32, u32), (u32, u32))>,
+    entries: Vec<Examined>,
     regions: Vec<u32>,
     rings: Vec<HalfedgeId>,
 }

@@ -3,11 +3,16 @@
 //!
 //! Candidates are edge collapses (one per interior edge) and diagonal
 //! collapses (one per quad: its cheaper diagonal), costed by a [`Priority`].
-//! They live in a binary min-heap; each element has a stamp, bumped whenever
-//! its cost is recomputed, and heap entries whose stamp is old are skipped
-//! when popped (vcglib's scheme). After each operation the doublets it
-//! created are cleaned, and the costs of every face around the merged vertex
-//! (and of those faces' edges) are recomputed and pushed again.
+//! They live in a binary min-heap of 16-byte packed keys; each element has a
+//! stamp, bumped whenever a new entry is pushed for it, and heap entries
+//! whose stamp is old are skipped when popped (vcglib's scheme). After each
+//! operation the doublets it created are cleaned, and the costs of every
+//! face around the merged vertex (and of those faces' edges) are recomputed;
+//! a cost that changed (or whose element has no queued entry) is pushed
+//! again, an unchanged one keeps its queued entry, which pops exactly where
+//! a new one would (the far edges of those faces, half of all
+//! recomputations, keep their lengths). This keeps the heap, the largest and
+//! most randomly accessed structure of a large run, small.
 //!
 //! A candidate that fails its checks is dropped until its neighbourhood is
 //! touched again; when the heap runs dry before the target, all candidates
@@ -176,43 +181,72 @@ pub enum SimplifyError {
     },
 }
 
-#[derive(Copy, Clone, Debug)]
-struct Entry {
-    cost: f64,
-    id: u32,
-    /// 0: edge; 1, 2: face diagonal through corner 0 / corner 1
-    tag: u8,
-    stamp: u32,
+/// Bits of an entry's stamp kept in its heap key (stamps compare modulo
+/// `2^STAMP_BITS`: an element would need 2^30 recomputations while one of
+/// its old entries is still queued to be mistaken for current).
+const STAMP_BITS: u32 = 30;
+const STAMP_MASK: u32 = (1 << STAMP_BITS) - 1;
+
+/// Order-preserving map of an `f64` to `u64` (the order of `f64::total_cmp`).
+#[inline]
+fn ordered_f64(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 { !b } else { b | 1 << 63 }
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
+/// A heap entry packed into one `u128`, compared as `(cost, tag, id, stamp)`
+/// (cheapest first; ties by kind, then element index, as before packing):
+/// `[cost: 64][tag: 2][id: 32][stamp: 30]`. 16 bytes instead of a 24-byte
+/// struct: the heap is the largest and most randomly accessed structure of a
+/// run, so its footprint is what cache misses scale with. Entries that tie
+/// on `(cost, tag, id)` differ only in the stamp and at most one of them is
+/// current, so the stamp's place in the order never changes a result.
+#[inline]
+fn pack(cost: f64, tag: u8, id: u32, stamp: u32) -> u128 {
+    (u128::from(ordered_f64(cost)) << 64)
+        | (u128::from(tag) << 62)
+        | (u128::from(id) << STAMP_BITS)
+        | u128::from(stamp & STAMP_MASK)
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
+
+/// `(tag, id, stamp)` of a packed entry.
+#[inline]
+fn unpack(key: u128) -> (u8, u32, u32) {
+    let low = key as u64;
+    (
+        ((low >> 62) & 3) as u8,
+        (low >> STAMP_BITS) as u32,
+        (low as u32) & STAMP_MASK,
+    )
 }
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // reversed: BinaryHeap is a max-heap, we pop the cheapest
-        other
-            .cost
-            .total_cmp(&self.cost)
-            .then_with(|| other.tag.cmp(&self.tag))
-            .then_with(|| other.id.cmp(&self.id))
-    }
+
+/// What [`State::pop`] took off the heap.
+enum Popped {
+    /// Nothing: the heap is empty.
+    Empty,
+    /// An entry older than its element's stamp.
+    Stale,
+    /// The element's current entry (the element may have been deleted since).
+    Current {
+        /// 0: edge; 1, 2: face diagonal through corner 0 / corner 1.
+        tag: u8,
+        /// Edge or face slot.
+        id: usize,
+    },
 }
 
 struct State<'p, P: Priority> {
     prio: &'p mut P,
     opts: SimplifyOptions,
-    heap: BinaryHeap<Entry>,
+    /// Min-heap of packed entries, stored inverted in std's max-heap.
+    heap: BinaryHeap<u128>,
     edge_stamp: Vec<u32>,
     face_stamp: Vec<u32>,
+    /// Whether the element's current entry (the one with its stamp) is in
+    /// the heap: a recomputation that finds the same key then pushes
+    /// nothing (the queued entry already sits where a new one would go).
+    edge_queued: Vec<bool>,
+    face_queued: Vec<bool>,
     /// key of the current entry (NaN: none)
     edge_key: Vec<f64>,
     face_key: Vec<(f64, u8)>,
@@ -224,20 +258,22 @@ struct State<'p, P: Priority> {
 impl<P: Priority> State<'_, P> {
     fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
         let i = e.index();
-        self.edge_stamp[i] = self.edge_stamp[i].wrapping_add(1);
         let cost = if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
             self.prio.edge_cost(mesh, e)
         } else {
             None
         };
+        if let Some(c) = cost
+            && self.edge_queued[i]
+            && c.to_bits() == self.edge_key[i].to_bits()
+        {
+            return;
+        }
+        self.edge_stamp[i] = self.edge_stamp[i].wrapping_add(1);
         self.edge_key[i] = cost.unwrap_or(f64::NAN);
+        self.edge_queued[i] = cost.is_some();
         if let Some(cost) = cost {
-            self.heap.push(Entry {
-                cost,
-                id: i as u32,
-                tag: 0,
-                stamp: self.edge_stamp[i],
-            });
+            self.heap.push(!pack(cost, 0, i as u32, self.edge_stamp[i]));
         }
     }
 
@@ -262,21 +298,27 @@ impl<P: Priority> State<'_, P> {
 
     fn push_face(&mut self, mesh: &Mesh, f: FaceId) {
         let i = f.index();
-        self.face_stamp[i] = self.face_stamp[i].wrapping_add(1);
         let cost = self.face_cost(mesh, f);
+        if let Some((c, tag)) = cost
+            && self.face_queued[i]
+            && c.to_bits() == self.face_key[i].0.to_bits()
+            && tag == self.face_key[i].1
+        {
+            return;
+        }
+        self.face_stamp[i] = self.face_stamp[i].wrapping_add(1);
         self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
+        self.face_queued[i] = cost.is_some();
         if let Some((cost, tag)) = cost {
-            self.heap.push(Entry {
-                cost,
-                id: i as u32,
-                tag,
-                stamp: self.face_stamp[i],
-            });
+            self.heap
+                .push(!pack(cost, tag, i as u32, self.face_stamp[i]));
         }
     }
 
     fn push_all(&mut self, mesh: &Mesh) {
         self.heap.clear();
+        self.edge_queued.fill(false);
+        self.face_queued.fill(false);
         let edges: Vec<EdgeId> = mesh.edges().collect();
         for e in edges {
             self.push_edge(mesh, e);
@@ -326,15 +368,51 @@ impl<P: Priority> State<'_, P> {
         }
     }
 
+    /// Drop stale entries and those of deleted elements.
     fn prune(&mut self, mesh: &Mesh) {
         let (es, fs) = (&self.edge_stamp, &self.face_stamp);
-        self.heap.retain(|x| {
-            if x.tag == 0 {
-                mesh.edge(x.id as usize).is_some() && es[x.id as usize] == x.stamp
+        let (eq, fq) = (&mut self.edge_queued, &mut self.face_queued);
+        self.heap.retain(|&x| {
+            let (tag, id, stamp) = unpack(!x);
+            let i = id as usize;
+            let (live, current, queued) = if tag == 0 {
+                (
+                    mesh.edge(i).is_some(),
+                    es[i] & STAMP_MASK == stamp,
+                    &mut eq[i],
+                )
             } else {
-                mesh.face(x.id as usize).is_some() && fs[x.id as usize] == x.stamp
+                (
+                    mesh.face(i).is_some(),
+                    fs[i] & STAMP_MASK == stamp,
+                    &mut fq[i],
+                )
+            };
+            if current && !live {
+                *queued = false;
             }
+            current && live
         });
+    }
+
+    /// Takes the cheapest entry off the heap.
+    fn pop(&mut self) -> Popped {
+        let Some(key) = self.heap.pop() else {
+            return Popped::Empty;
+        };
+        let key = !key;
+        let (tag, id, stamp) = unpack(key);
+        let i = id as usize;
+        let (stamps, queued) = if tag == 0 {
+            (&self.edge_stamp, &mut self.edge_queued)
+        } else {
+            (&self.face_stamp, &mut self.face_queued)
+        };
+        if stamps[i] & STAMP_MASK != stamp {
+            return Popped::Stale;
+        }
+        queued[i] = false;
+        Popped::Current { tag, id: i }
     }
 
     fn verify_keys(&mut self, mesh: &Mesh, step: usize) -> Result<(), SimplifyError> {
@@ -409,6 +487,8 @@ pub fn simplify(
         heap: BinaryHeap::new(),
         edge_stamp: vec![0; mesh.edge_capacity()],
         face_stamp: vec![0; mesh.face_capacity()],
+        edge_queued: vec![false; mesh.edge_capacity()],
+        face_queued: vec![false; mesh.face_capacity()],
         edge_key: vec![f64::NAN; mesh.edge_capacity()],
         face_key: vec![(f64::NAN, 0); mesh.face_capacity()],
         edge_seen: vec![0; mesh.edge_capacity()],
@@ -432,37 +512,34 @@ pub fn simplify(
         st.verify_keys(mesh, step)?;
     }
     while allow(mesh) {
-        let Some(top) = st.heap.pop() else {
-            if progress_since_round == 0 || rounds >= 64 {
-                break;
+        let (tag, id) = match st.pop() {
+            Popped::Empty => {
+                if progress_since_round == 0 || rounds >= 64 {
+                    break;
+                }
+                rounds += 1;
+                progress_since_round = 0;
+                st.push_all(mesh);
+                continue;
             }
-            rounds += 1;
-            progress_since_round = 0;
-            st.push_all(mesh);
-            continue;
+            Popped::Stale => continue,
+            Popped::Current { tag, id } => (tag, id),
         };
-        // stale?
-        let ok = if top.tag == 0 {
-            let Some(e) = mesh.edge(top.id as usize) else {
+        let ok = if tag == 0 {
+            let Some(e) = mesh.edge(id) else {
                 continue;
             };
-            if st.edge_stamp[e.index()] != top.stamp {
-                continue;
-            }
             try_edge(mesh, e, &mut rec)
         } else {
-            let Some(f) = mesh.face(top.id as usize) else {
+            let Some(f) = mesh.face(id) else {
                 continue;
             };
-            if st.face_stamp[f.index()] != top.stamp {
-                continue;
-            }
-            try_diagonal(mesh, f, top.tag, &mut rec)
+            try_diagonal(mesh, f, tag, &mut rec)
         };
         if !ok {
             continue;
         }
-        if top.tag == 0 {
+        if tag == 0 {
             n_edge += 1;
         } else {
             n_diag += 1;
