@@ -7,8 +7,10 @@
 //! the default `--warm-up-time 1 --measurement-time 3`):
 //! - `--collect-only`: run nothing, re-read `target/criterion` and
 //!   `target/scaling.jsonl`;
-//! - `--no-scaling` / `--no-criterion`: skip one half;
-//! - `--sizes 2000,20000,...`: edge counts of the scaling runs.
+//! - `--no-scaling` / `--no-criterion` / `--no-epoch`: skip a part;
+//! - `--sizes 2000,20000,...`: edge counts of the scaling runs;
+//! - `--epochs N`: epochs of the psb-quad timing (default 2; it runs only
+//!   when `../shared/datasets/psb-quad` exists).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -42,6 +44,10 @@ const DEFAULT_SIZES: [usize; 4] = [2_000, 20_000, 100_000, 200_000];
 /// The real mesh converted for the scaling table when `../shared` exists
 /// (the largest psb-tri mesh, 55,644 triangles).
 const PSB_LARGE: &str = "../shared/datasets/psb-tri/Bust/305.off.gz";
+/// The data set of the end-to-end epoch timing, when `../shared` exists.
+const PSB_QUAD: &str = "../shared/datasets/psb-quad";
+/// Epochs of the end-to-end timing unless `--epochs N` says otherwise.
+const DEFAULT_EPOCHS: usize = 2;
 /// Criterion arguments unless the caller gives their own after `--`.
 const DEFAULT_CRITERION: [&str; 4] = ["--warm-up-time", "1", "--measurement-time", "3"];
 
@@ -55,6 +61,14 @@ pub fn run(args: &[String]) -> ExitCode {
     let skip_run = flag("--collect-only");
     let run_criterion = !skip_run && !flag("--no-criterion");
     let run_scaling = !skip_run && !flag("--no-scaling");
+    let run_epoch = !skip_run && !flag("--no-epoch");
+    let epochs: usize = own
+        .iter()
+        .position(|a| a == "--epochs")
+        .and_then(|i| own.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(DEFAULT_EPOCHS)
+        .max(1);
     let sizes: Vec<usize> = own
         .iter()
         .position(|a| a == "--sizes")
@@ -77,14 +91,28 @@ pub fn run(args: &[String]) -> ExitCode {
     for a in &crit_args {
         write!(command_line, " {a}").ok();
     }
+    let mut build_s = 0.0;
     if run_criterion {
-        let mut cmd = Command::new(&cargo);
-        cmd.current_dir(&root).args(["bench", "--benches"]);
-        for c in BENCH_CRATES {
-            cmd.args(["-p", c]);
+        // build first (timed apart: from a fresh clone it is most of the run)
+        let bench_cmd = |extra: &[&str]| {
+            let mut cmd = Command::new(&cargo);
+            cmd.current_dir(&root).args(["bench", "--benches"]);
+            for c in BENCH_CRATES {
+                cmd.args(["-p", c]);
+            }
+            cmd.args(extra);
+            cmd
+        };
+        let t = std::time::Instant::now();
+        eprintln!("xtask bench: build the benches (--no-run)");
+        if let Err(e) = status_ok(&mut bench_cmd(&["--no-run"]), "cargo bench --no-run") {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
         }
-        cmd.arg("--").args(&crit_args);
+        build_s = t.elapsed().as_secs_f64();
         eprintln!("xtask bench: {command_line}");
+        let mut cmd = bench_cmd(&["--"]);
+        cmd.args(&crit_args);
         if let Err(e) = status_ok(&mut cmd, &command_line) {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
@@ -116,6 +144,25 @@ pub fn run(args: &[String]) -> ExitCode {
             }
         }
     }
+    let epoch_path = target_dir.join("epoch.json");
+    if run_epoch && root.join(PSB_QUAD).is_dir() {
+        match run_epoch_timing(&root, &cargo, &target_dir, epochs) {
+            Ok(v) => {
+                let text = serde_json::to_string_pretty(&v).unwrap_or_default();
+                if let Err(e) = write_atomic(&epoch_path, text.as_bytes()) {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let epoch: Option<serde_json::Value> = std::fs::read_to_string(&epoch_path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
     let scaling: Vec<serde_json::Value> = std::fs::read_to_string(&scaling_path)
         .unwrap_or_default()
         .lines()
@@ -134,14 +181,14 @@ pub fn run(args: &[String]) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let total_s = started.elapsed().as_secs_f64();
-    let report = Report::new(&results, &scaling);
+    let report = Report::new(&results, &scaling, epoch);
     let docs = root.join("docs");
     let json = to_json_full(
         &results,
         &command_line,
         &scaling_cmd,
         &report,
-        (criterion_s, total_s),
+        (build_s, criterion_s, total_s),
     );
     if let Err(e) = write_atomic(&docs.join("benchmarks.json"), json.as_bytes()) {
         eprintln!("error: {e}");
@@ -150,13 +197,14 @@ pub fn run(args: &[String]) -> ExitCode {
     let mut tables = String::new();
     writeln!(
         tables,
-        "Run: {} (criterion part {:.0} s, whole run {:.0} s{}).\n",
+        "Run: {} (criterion part {:.0} s of which building the benches {:.0} s, whole run {:.0} s{}).\n",
         if skip_run {
             "collected only"
         } else {
             "measured"
         },
         criterion_s,
+        build_s,
         total_s,
         if skip_run {
             ", timings of an earlier run"
@@ -260,6 +308,117 @@ fn run_scaling_sizes(root: &Path, cargo: &str, sizes: &[usize]) -> Result<Vec<St
         lines.push(line);
     }
     Ok(lines)
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// CPU seconds (user + system) of this process's waited-for children
+/// (`/proc/self/stat` fields `cutime`, `cstime`; `None` off Linux).
+fn children_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // after the command: state is field 3, cutime 16 and cstime 17 (1-based)
+    let ticks = f.get(13)?.parse::<f64>().ok()? + f.get(14)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Build the release `quadmesh` binary and train the paper network
+/// (`configs/paper.toml`) on psb-quad for `epochs` epochs in a fresh run
+/// folder; the epoch and evaluation seconds come from its `metrics.csv`,
+/// preprocessing from its log (the preprocessing cache under `target/` is
+/// used when warm).
+fn run_epoch_timing(
+    root: &Path,
+    cargo: &str,
+    target_dir: &Path,
+    epochs: usize,
+) -> Result<serde_json::Value, String> {
+    let build = "cargo build --release -p quadmesh-cli";
+    eprintln!("xtask bench: {build}");
+    status_ok(
+        Command::new(cargo)
+            .current_dir(root)
+            .args(["build", "--release", "-p", "quadmesh-cli"]),
+        build,
+    )?;
+    let exe = target_dir.join("release").join("quadmesh");
+    let out = target_dir.join("bench-epoch");
+    let _ = std::fs::remove_dir_all(&out);
+    let out_s = out.display().to_string();
+    let epochs_s = epochs.to_string();
+    let args = [
+        "train",
+        "--config",
+        "configs/paper.toml",
+        "--data",
+        PSB_QUAD,
+        "--epochs",
+        &epochs_s,
+        "--out",
+        &out_s,
+    ];
+    let command = format!("quadmesh {}", args.join(" ")).replace(&out_s, "target/bench-epoch");
+    eprintln!("xtask bench: {command}");
+    let cpu0 = children_cpu_seconds();
+    let t = std::time::Instant::now();
+    let run = Command::new(&exe)
+        .current_dir(root)
+        .args(args)
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+    let wall = t.elapsed().as_secs_f64();
+    let cpu = children_cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
+    let log = String::from_utf8_lossy(&run.stderr).to_string();
+    if !run.status.success() {
+        return Err(format!("`{command}` failed ({}): {log}", run.status));
+    }
+    // "data: 19 classes, 304 train meshes x 30 variants, ...; prep 25.5 s"
+    let data_line = log.lines().find(|l| l.starts_with("data: ")).unwrap_or("");
+    let prep = data_line
+        .rsplit("prep ")
+        .next()
+        .and_then(|x| x.trim_end_matches(" s").trim().parse::<f64>().ok());
+    let train_meshes = data_line
+        .split(", ")
+        .find(|p| p.contains("train meshes"))
+        .and_then(|p| p.split_whitespace().next())
+        .and_then(|n| n.parse::<usize>().ok());
+    let csv = std::fs::read_to_string(out.join("metrics.csv"))
+        .map_err(|e| format!("{}: {e}", out.join("metrics.csv").display()))?;
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(ct), Some(ce)) = (col("train_seconds"), col("eval_seconds")) else {
+        return Err(format!(
+            "{}: no train_seconds/eval_seconds column",
+            out.display()
+        ));
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let get = |r: &Vec<&str>, c: usize| r.get(c).and_then(|x| x.parse::<f64>().ok());
+    let train: Vec<f64> = rows.iter().filter_map(|r| get(r, ct)).collect();
+    let eval: Vec<f64> = rows.iter().filter_map(|r| get(r, ce)).collect();
+    Ok(serde_json::json!({
+        "command": command,
+        "data": PSB_QUAD,
+        "epochs": epochs,
+        "train_meshes": train_meshes,
+        "data_line": data_line,
+        "train_seconds": train,
+        "eval_seconds": median(&eval),
+        "prep_seconds": prep,
+        "wall_seconds": wall,
+        "cpu_seconds": cpu,
+    }))
 }
 
 fn target_dir(root: &Path) -> PathBuf {
@@ -375,7 +534,7 @@ fn to_json_full(
     command: &str,
     scaling_command: &str,
     report: &Report,
-    (criterion_s, total_s): (f64, f64),
+    (build_s, criterion_s, total_s): (f64, f64, f64),
 ) -> String {
     let items: Vec<serde_json::Value> = results
         .iter()
@@ -394,10 +553,11 @@ fn to_json_full(
         "criterion_command": command,
         "scaling_command": scaling_command,
         "cores": cores(),
-        "seconds": {"criterion": criterion_s, "total": total_s},
+        "seconds": {"criterion_build": build_s, "criterion": criterion_s, "total": total_s},
         "results": items,
         "targets": report.targets_json(),
         "roofline": report.roofline_json(),
+        "epoch": report.epoch,
         "scaling": {"runs": report.scaling, "fits": report.fits_json()},
     });
     serde_json::to_string_pretty(&v).unwrap_or_default()
@@ -445,6 +605,7 @@ pub fn network_forward_flops(classes: usize) -> f64 {
 pub struct Report<'a> {
     results: &'a [BenchResult],
     scaling: Vec<serde_json::Value>,
+    epoch: Option<serde_json::Value>,
 }
 
 fn ms(ns: f64) -> f64 {
@@ -476,11 +637,19 @@ fn elog_exponent(e0: f64, e1: f64) -> f64 {
 
 const PHASES: [&str; 3] = ["features", "pool_half", "simplify_2k"];
 
+/// A fitted phase: name, time exponent on thread CPU, on wall, memory exponent.
+type Fit = (String, Option<f64>, Option<f64>, Option<f64>);
+
 impl<'a> Report<'a> {
-    pub fn new(results: &'a [BenchResult], scaling: &[serde_json::Value]) -> Self {
+    pub fn new(
+        results: &'a [BenchResult],
+        scaling: &[serde_json::Value],
+        epoch: Option<serde_json::Value>,
+    ) -> Self {
         Self {
             results,
             scaling: scaling.to_vec(),
+            epoch,
         }
     }
 
@@ -529,7 +698,7 @@ impl<'a> Report<'a> {
             })
     }
 
-    fn fits(&self) -> Vec<(String, Option<f64>, Option<f64>, Option<f64>)> {
+    fn fits(&self) -> Vec<Fit> {
         // (phase, time exponent on thread CPU, on wall, peak-memory exponent)
         let g = self.generated();
         let mut out = Vec::new();
@@ -712,13 +881,42 @@ impl<'a> Report<'a> {
                 "-".into(),
             ),
         });
-        t.push((
-            "One epoch of psb-quad (304 training meshes) < 2 min".into(),
-            "not measured by this run (needs the training loop; see the roofline's 40% estimate)"
-                .into(),
-            "pending".into(),
-            "-".into(),
-        ));
+        t.push(match &self.epoch {
+            Some(e) => {
+                let secs: Vec<f64> = e["train_seconds"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect())
+                    .unwrap_or_default();
+                let med = median(&secs);
+                let (lo, hi) = (
+                    secs.iter().copied().fold(f64::INFINITY, f64::min),
+                    secs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                );
+                (
+                    format!(
+                        "One epoch of psb-quad ({} training meshes), paper network: < 2 min",
+                        e["train_meshes"]
+                    ),
+                    format!(
+                        "{med:.1} s per epoch (median of {} epochs, {lo:.1}-{hi:.1} s; {:.0} ms per mesh); test evaluation {:.1} s; preprocessing {:.1} s, not in the epoch; whole process {:.0} s wall, {:.0} s CPU",
+                        secs.len(),
+                        1e3 * med / e["train_meshes"].as_f64().unwrap_or(f64::NAN),
+                        e["eval_seconds"].as_f64().unwrap_or(f64::NAN),
+                        e["prep_seconds"].as_f64().unwrap_or(f64::NAN),
+                        e["wall_seconds"].as_f64().unwrap_or(f64::NAN),
+                        e["cpu_seconds"].as_f64().unwrap_or(f64::NAN),
+                    ),
+                    status(med < 120.0),
+                    format!("`{}`", e["command"].as_str().unwrap_or("?")),
+                )
+            }
+            None => (
+                "One epoch of psb-quad (304 training meshes) < 2 min".into(),
+                format!("not measured: needs `{PSB_QUAD}` (see the roofline's 40% estimate)"),
+                "pending".into(),
+                "-".into(),
+            ),
+        });
         let big = self.find("large/simplify/torus_100352_to_2000");
         let gen100 = self.generated_at(100_000.0);
         t.push(match (big, gen100) {
