@@ -1292,11 +1292,10 @@ fn segmentation_train_with_each_bad_label_file() {
 
 /// Model metadata that parses but does not fit the weights or the features
 /// must be an error naming `model.json`, not a panic or NaN output.
-/// Ignored until `ModelMeta::load` validates its statistics (a 1-entry
-/// `stats.mean` panics in `FeatureStats::apply` with an index out of
-/// bounds; a zero `stats.std` gives NaN probabilities and exit status 0).
+/// (The statistics are a `NormStats`, validated when `model.json` is read: a
+/// 1-entry `stats.mean` once panicked with an index out of bounds and a zero
+/// `stats.std` gave NaN probabilities with exit status 0.)
 #[test]
-#[ignore = "panics: ModelMeta::load (quadmesh-train model.rs) does not validate stats yet"]
 fn corrupt_model_metadata_is_an_error() {
     let c = corpus("meta");
     let model = tiny_model(&c.dir);
@@ -1336,12 +1335,9 @@ fn corrupt_model_metadata_is_an_error() {
 }
 
 /// `eval` of a segmenter on data with a label it has no output for must be
-/// an error naming the label file. Ignored until `eval` (quadmesh-train
-/// train.rs) checks the labels against the model's parts: today the
-/// cross-entropy's gather panics (`index 7 out of bounds for dimension of
-/// size 2`).
+/// an error naming the label file (the cross-entropy's gather once panicked:
+/// `index 7 out of bounds for dimension of size 2`).
 #[test]
-#[ignore = "panics: eval does not check labels against the model's parts yet"]
 fn eval_with_labels_beyond_the_model_is_an_error() {
     let c = corpus("seg-eval");
     let root = c.dir.join("data");

@@ -251,7 +251,13 @@ impl NormAccumulator {
 }
 
 /// Per-channel normalisation `(x - mean) / std` of the 7 edge features.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// With serde it (de)serialises as the same object [`NormStats::to_json`] writes, and
+/// deserialising validates it as [`NormStats::from_json`] does (7 finite entries, each std at
+/// least [`STD_FLOOR`]), so statistics embedded in another file (a model's metadata) are
+/// checked on reading too.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "StatsFile", into = "StatsFile")]
 pub struct NormStats {
     /// Mean of each channel over the training edges.
     pub mean: [f32; NUM_FEATURES],
@@ -261,7 +267,7 @@ pub struct NormStats {
     pub count: u64,
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 struct StatsFile {
     format: String,
     version: u32,
@@ -269,6 +275,27 @@ struct StatsFile {
     count: u64,
     mean: Vec<f32>,
     std: Vec<f32>,
+}
+
+impl From<NormStats> for StatsFile {
+    fn from(stats: NormStats) -> Self {
+        StatsFile {
+            format: STATS_FORMAT_NAME.to_owned(),
+            version: STATS_FORMAT_VERSION,
+            channels: FEATURE_NAMES.iter().map(|s| (*s).to_owned()).collect(),
+            count: stats.count,
+            mean: stats.mean.to_vec(),
+            std: stats.std.to_vec(),
+        }
+    }
+}
+
+impl TryFrom<StatsFile> for NormStats {
+    type Error = StatsProblem;
+
+    fn try_from(file: StatsFile) -> Result<Self, StatsProblem> {
+        Self::validate(file)
+    }
 }
 
 impl NormStats {
@@ -323,14 +350,7 @@ impl NormStats {
     /// The statistics as pretty JSON (format `quadmesh-norm-stats`, version
     /// [`STATS_FORMAT_VERSION`], channel names for readers).
     pub fn to_json(&self) -> String {
-        let file = StatsFile {
-            format: STATS_FORMAT_NAME.to_owned(),
-            version: STATS_FORMAT_VERSION,
-            channels: FEATURE_NAMES.iter().map(|s| (*s).to_owned()).collect(),
-            count: self.count,
-            mean: self.mean.to_vec(),
-            std: self.std.to_vec(),
-        };
+        let file = StatsFile::from(self.clone());
         // Serialising plain numbers and strings into a String cannot fail;
         // non-finite floats would become `null` and be refused on reading.
         serde_json::to_string_pretty(&file).unwrap_or_default()

@@ -23,7 +23,7 @@ use quadmesh_nn::MeshTopology;
 use quadmesh_train::config::{ModelConfig, OptimConfig};
 use quadmesh_train::dataset::Dataset;
 use quadmesh_train::model::make_batch;
-use quadmesh_train::prep::{FeatureStats, Prepared, make_variants};
+use quadmesh_train::prep::{Prepared, feature_stats, make_variants};
 use quadmesh_train::{Net, Task, default_device};
 
 /// Meshes per batch (paper: 8).
@@ -59,7 +59,7 @@ fn bench_step(c: &mut Criterion) {
     let data = zoo_batch();
     let edges: usize = data.iter().map(|p| p.variants[0].num_edges()).sum();
     let classes = 5;
-    let stats = FeatureStats::compute(&data);
+    let stats = feature_stats(&data).expect("stats");
     let ad = default_device().autodiff();
     ad.seed(0);
     let net = Net::init(Task::Classification, &ModelConfig::default(), classes, &ad)

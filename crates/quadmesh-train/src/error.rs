@@ -187,6 +187,9 @@ pub enum TrainError {
         /// Why.
         reason: &'static str,
     },
+    /// Feature statistics could not be computed or applied (no edges, a non-finite feature).
+    #[error("feature statistics: {0}")]
+    Stats(#[from] quadmesh_features::NormError),
     /// Building or running the network failed.
     #[error(transparent)]
     Nn(#[from] NnError),

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ModelConfig, Task};
 use crate::error::TrainError;
-use crate::prep::{FEATURES, FeatureStats, Variant};
+use crate::prep::{FEATURES, NormStats, Variant};
 
 /// Everything needed to rebuild and use a trained model (`model.json` next to `model.bpk`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,7 +26,7 @@ pub struct ModelMeta {
     /// Network shape.
     pub model: ModelConfig,
     /// Feature normalisation of the training set.
-    pub stats: FeatureStats,
+    pub stats: NormStats,
     /// Epoch (1-based) these weights come from.
     pub epoch: usize,
     /// Test accuracy at that epoch, if evaluated.
@@ -168,7 +168,7 @@ pub struct Batch {
 pub fn make_batch(
     items: &[(&Variant, usize)],
     task: Task,
-    stats: &FeatureStats,
+    stats: &NormStats,
     device: &Device,
 ) -> Result<Batch, TrainError> {
     let mut x = Vec::new();
@@ -176,7 +176,9 @@ pub fn make_batch(
     let mut stencils = Vec::with_capacity(items.len());
     let mut meshes = Vec::with_capacity(items.len());
     for (v, class) in items {
-        x.extend(stats.apply(&v.features));
+        let start = x.len();
+        x.extend_from_slice(&v.features);
+        stats.apply(&mut x[start..])?;
         stencils.push(v.stencil.as_slice());
         meshes.push(v.mesh.clone());
         match task {

@@ -37,6 +37,9 @@ pub const CACHE_VERSION: u32 = 2;
 /// Edge features per edge.
 pub const FEATURES: usize = quadmesh_features::NUM_FEATURES;
 
+use quadmesh_features::NormAccumulator;
+pub use quadmesh_features::NormStats;
+
 /// Neighbours per edge in a stencil.
 pub const STENCIL: usize = quadmesh_features::STENCIL_WIDTH;
 
@@ -430,55 +433,18 @@ fn decode(bytes: &[u8]) -> Option<Vec<Variant>> {
     r.0.is_empty().then_some(out)
 }
 
-/// Per-channel mean and standard deviation of edge features over a set of variants (no
-/// padding is counted: every row is a real edge).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FeatureStats {
-    /// Mean per channel.
-    pub mean: Vec<f32>,
-    /// Standard deviation per channel (at least 1e-6).
-    pub std: Vec<f32>,
-}
-
-impl FeatureStats {
-    /// Statistics over every edge of every variant of `data`.
-    #[must_use]
-    pub fn compute(data: &[Prepared]) -> Self {
-        let mut sum = [0f64; FEATURES];
-        let mut sq = [0f64; FEATURES];
-        let mut n = 0usize;
-        for v in data.iter().flat_map(|p| &p.variants) {
-            for row in v.features.chunks_exact(FEATURES) {
-                for (k, &x) in row.iter().enumerate() {
-                    sum[k] += f64::from(x);
-                    sq[k] += f64::from(x) * f64::from(x);
-                }
-                n += 1;
-            }
-        }
-        let n = n.max(1) as f64;
-        let mean: Vec<f32> = sum.iter().map(|s| (s / n) as f32).collect();
-        let std = (0..FEATURES)
-            .map(|k| {
-                let m = sum[k] / n;
-                ((sq[k] / n - m * m).max(0.0).sqrt() as f32).max(1e-6)
-            })
-            .collect();
-        Self { mean, std }
+/// Per-channel mean and standard deviation of the edge features of every variant of `data`
+/// (every row is a real edge: nothing is padded), accumulated with
+/// [`quadmesh_features::NormAccumulator`]; the statistics a model is trained and saved with.
+///
+/// # Errors
+/// [`TrainError::Stats`] when `data` has no edges or a feature is not finite.
+pub fn feature_stats(data: &[Prepared]) -> Result<NormStats, TrainError> {
+    let mut acc = NormAccumulator::new();
+    for v in data.iter().flat_map(|p| &p.variants) {
+        acc.add_rows(&v.features)?;
     }
-
-    /// `(x - mean) / std` per channel.
-    #[must_use]
-    pub fn apply(&self, features: &[f32]) -> Vec<f32> {
-        features
-            .chunks_exact(FEATURES)
-            .flat_map(|row| {
-                row.iter()
-                    .enumerate()
-                    .map(|(k, &x)| (x - self.mean[k]) / self.std[k])
-            })
-            .collect()
-    }
+    Ok(acc.finish()?)
 }
 
 /// Helper for tests and tools: the raw feature row of edge `e`.

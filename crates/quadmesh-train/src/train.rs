@@ -42,7 +42,9 @@ use crate::error::TrainError;
 use crate::metrics::{Confusion, EpochMetrics};
 use crate::model::{ModelMeta, Net, make_batch};
 use crate::plot::{COLORS, Series, line_plot};
-use crate::prep::{FeatureStats, PrepSettings, Prepared, prepare_all, progress_bar, write_atomic};
+use crate::prep::{
+    NormStats, PrepSettings, Prepared, feature_stats, prepare_all, progress_bar, write_atomic,
+};
 use quadmesh_nn::MeshTopology as MeshPooler;
 
 /// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
@@ -97,7 +99,7 @@ struct TrainState {
     epoch: usize,
     history: Vec<EpochMetrics>,
     best: Option<(usize, f64)>,
-    stats: FeatureStats,
+    stats: NormStats,
     classes: Vec<String>,
 }
 
@@ -207,7 +209,7 @@ fn evaluate(
     net: &Net,
     data: &[Prepared],
     task: Task,
-    stats: &FeatureStats,
+    stats: &NormStats,
     classes: &[String],
     batch_size: usize,
     keep: &[usize],
@@ -427,7 +429,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                     epoch: 0,
                     history: Vec::new(),
                     best: None,
-                    stats: FeatureStats::compute(&train_data),
+                    stats: feature_stats(&train_data)?,
                     classes: classes.clone(),
                 },
             ),
@@ -711,6 +713,9 @@ pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport
         progress: true,
     };
     let test = prepare_all(&ds.test, &settings, "prep test")?;
+    if meta.task == Task::Segmentation {
+        check_labels_fit(&test, meta.classes.len())?;
+    }
     let (report, _) = evaluate(
         &net,
         &test,
@@ -722,6 +727,22 @@ pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport
         device,
     )?;
     Ok(report)
+}
+
+/// Refuses segmentation labels the model has no output for (data with more parts than the
+/// model was trained on), naming the label file.
+fn check_labels_fit(data: &[Prepared], parts: usize) -> Result<(), TrainError> {
+    for p in data {
+        let Some(&label) = p.variants[0].labels.iter().max() else {
+            continue;
+        };
+        if label as usize >= parts {
+            let (eseg, fseg) = crate::dataset::label_paths(&p.entry.path);
+            let path = if eseg.is_file() { eseg } else { fseg };
+            return Err(TrainError::LabelOutOfRange { path, label, parts });
+        }
+    }
+    Ok(())
 }
 
 /// The prediction for one mesh.

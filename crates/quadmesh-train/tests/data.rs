@@ -10,7 +10,7 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, scale_axes, slide_vertices};
 use quadmesh_train::config::AugmentConfig;
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
-use quadmesh_train::prep::{FeatureStats, PrepSettings, make_variants, prepare_all};
+use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -261,8 +261,27 @@ fn preprocessing_is_cached_and_survives_a_corrupt_entry() {
     let third = prepare_all(&ds.train, &settings, "t").expect("third");
     assert_eq!(third[0].variants[2].features, first[0].variants[2].features);
     // Normalisation statistics.
-    let stats = FeatureStats::compute(&first);
-    let z = stats.apply(&first[0].variants[0].features);
+    let stats = feature_stats(&first).expect("stats");
+    let mut z = first[0].variants[0].features.clone();
+    stats.apply(&mut z).expect("7 channels");
     assert!(z.iter().all(|x| x.is_finite()));
+    // The statistics are those of every edge of every variant: standardised, they have mean 0.
+    let mut all: Vec<f32> = first
+        .iter()
+        .flat_map(|p| &p.variants)
+        .flat_map(|v| v.features.iter().copied())
+        .collect();
+    stats.apply(&mut all).expect("7 channels");
+    let rows = (all.len() / 7) as f64;
+    for k in 0..7 {
+        let mean: f64 = all
+            .iter()
+            .skip(k)
+            .step_by(7)
+            .map(|&x| f64::from(x))
+            .sum::<f64>()
+            / rows;
+        assert!(mean.abs() < 1e-3, "channel {k}: mean {mean}");
+    }
     let _unused: Option<Mesh> = None;
 }
