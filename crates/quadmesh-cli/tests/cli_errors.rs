@@ -1334,6 +1334,98 @@ fn corrupt_model_metadata_is_an_error() {
     }
 }
 
+/// `predict` with a segmenter writes `<mesh>.seg.ply`: the mesh's vertices and
+/// faces, then every edge of the mesh once, coloured by its label, with the
+/// per-label counts that the printed line reports.
+#[test]
+fn predict_with_a_segmenter_writes_a_coloured_ply() {
+    let c = corpus("seg-ply");
+    let root = c.dir.join("data");
+    tiny_dataset(&root);
+    label_tiny_dataset(&root);
+    let config = tiny_config(&c.dir);
+    let model = c.dir.join("seg-model");
+    let o = quadmesh(&[
+        "train".as_ref(),
+        "--config".as_ref(),
+        os(&config),
+        "--task".as_ref(),
+        "segmentation".as_ref(),
+        "--data".as_ref(),
+        os(&root),
+        "--out".as_ref(),
+        os(&model),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let mesh_path = root.join("fat/test/m0.obj");
+    let o = quadmesh(&["predict".as_ref(), os(&model), os(&mesh_path)]);
+    assert_no_panic(&o, "predict with a segmenter");
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stderr}");
+    // `<mesh>: <E> edges labelled [n0, n1] -> <ply>`
+    let counts: Vec<usize> = stdout
+        .split_once('[')
+        .and_then(|(_, r)| r.split_once(']'))
+        .map(|(inside, _)| {
+            inside
+                .split(',')
+                .map(|t| t.trim().parse().expect("count"))
+                .collect()
+        })
+        .expect("label counts in the output");
+    let mesh = quadmesh_core::read_mesh(&mesh_path).expect("mesh");
+    let ply = std::fs::read_to_string(root.join("fat/test/m0.obj.seg.ply")).expect("ply");
+    let (header, body) = ply.split_once("end_header\n").expect("header");
+    let count = |element: &str| -> usize {
+        header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("element {element} ")))
+            .and_then(|n| n.parse().ok())
+            .expect("element count")
+    };
+    let (nv, nf, ne) = (count("vertex"), count("face"), count("edge"));
+    assert_eq!(
+        (nv, nf, ne),
+        (mesh.num_vertices(), mesh.num_faces(), mesh.num_edges())
+    );
+    let lines: Vec<&str> = body.lines().collect();
+    assert_eq!(lines.len(), nv + nf + ne, "one line per element");
+    let mut mesh_edges = std::collections::BTreeSet::new();
+    for face in &lines[nv..nv + nf] {
+        let idx: Vec<usize> = face
+            .split_whitespace()
+            .map(|t| t.parse().expect("index"))
+            .collect();
+        assert_eq!(idx[0], 4, "quads");
+        assert_eq!(idx.len(), 5);
+        for k in 0..4 {
+            let (a, b) = (idx[1 + k], idx[1 + (k + 1) % 4]);
+            assert!(a < nv && b < nv);
+            mesh_edges.insert((a.min(b), a.max(b)));
+        }
+    }
+    assert_eq!(mesh_edges.len(), ne, "faces describe the mesh's edges");
+    let palette = [[228, 26, 28], [55, 126, 184]];
+    let mut seen = std::collections::BTreeSet::new();
+    let mut per_label = vec![0usize; palette.len()];
+    for edge in &lines[nv + nf..] {
+        let t: Vec<usize> = edge
+            .split_whitespace()
+            .map(|t| t.parse().expect("number"))
+            .collect();
+        assert_eq!(t.len(), 5, "vertex1 vertex2 red green blue");
+        let key = (t[0].min(t[1]), t[0].max(t[1]));
+        assert!(mesh_edges.contains(&key), "edge {key:?} is a mesh edge");
+        assert!(seen.insert(key), "edge {key:?} listed once");
+        let label = palette
+            .iter()
+            .position(|c| c[..] == t[2..])
+            .expect("a label colour");
+        per_label[label] += 1;
+    }
+    assert_eq!(per_label, counts, "colours match the printed label counts");
+}
+
 /// `eval` of a segmenter on data with a label it has no output for must be
 /// an error naming the label file (the cross-entropy's gather once panicked:
 /// `index 7 out of bounds for dimension of size 2`).
