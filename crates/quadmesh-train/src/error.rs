@@ -136,14 +136,6 @@ pub enum TrainError {
         /// Parts the model predicts.
         parts: usize,
     },
-    /// A model or checkpoint file that parses but holds inconsistent values.
-    #[error("{}: {reason}", path.display())]
-    BadModel {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: &'static str,
-    },
     /// A label file with the wrong number of labels.
     #[error("{}: {found} labels, but the mesh has {expected} {what}", path.display())]
     LabelCount {
