@@ -78,7 +78,7 @@ pub fn run(args: &[String]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let started = std::time::Instant::now();
 
-    let mut command_line = String::from("cargo bench --benches");
+    let mut command_line = String::from("cargo bench --bench '*'");
     for c in BENCH_CRATES {
         write!(command_line, " -p {c}").ok();
     }
@@ -95,8 +95,10 @@ pub fn run(args: &[String]) -> ExitCode {
     if run_criterion {
         // build first (timed apart: from a fresh clone it is most of the run)
         let bench_cmd = |extra: &[&str]| {
+            // `--bench '*'`: the criterion targets only (`--benches` also runs
+            // the libraries' libtest harnesses, which reject criterion's options)
             let mut cmd = Command::new(&cargo);
-            cmd.current_dir(&root).args(["bench", "--benches"]);
+            cmd.current_dir(&root).args(["bench", "--bench", "*"]);
             for c in BENCH_CRATES {
                 cmd.args(["-p", c]);
             }
