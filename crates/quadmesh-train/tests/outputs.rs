@@ -23,6 +23,16 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     assert_eq!(paper, want);
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
+    // The psb-quad accuracy config (docs/RESULTS.md): the quick network and schedule on the
+    // shared data, without augmentation.
+    let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
+    let mut want = TrainConfig::quick();
+    want.data.root = "../shared/datasets/psb-quad".into();
+    want.augment.num_aug = 1;
+    (want.augment.scale, want.augment.slide, want.augment.rotate) = (false, false, false);
+    want.run.out = "runs/psb-quad".into();
+    want.run.progress = false;
+    assert_eq!(psb, want);
     // The whole config survives a TOML round trip.
     let text = quick.to_toml();
     assert_eq!(
