@@ -9,12 +9,17 @@
 //!   `target/scaling.jsonl`;
 //! - `--no-scaling` / `--no-criterion` / `--no-epoch`: skip a part;
 //! - `--sizes 2000,20000,...`: edge counts of the scaling runs;
-//! - `--epochs N`: epochs of the psb-quad timing (default 2; it runs only
+//! - `--epochs N`: epochs of the psb-quad timing (default 1; it runs only
 //!   when `../shared/datasets/psb-quad` exists).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+
+/// Packages built with the benches (no benches of its own): the `quadmesh`
+/// binary of the epoch timing is built in the same dependency resolution,
+/// so it reuses the benches' Burn build instead of compiling Burn again.
+const WITH_BENCHES: &str = "quadmesh-cli";
 
 /// Crates whose criterion benches are run, in order.
 const BENCH_CRATES: [&str; 4] = [
@@ -47,7 +52,7 @@ const PSB_LARGE: &str = "../shared/datasets/psb-tri/Bust/305.off.gz";
 /// The data set of the end-to-end epoch timing, when `../shared` exists.
 const PSB_QUAD: &str = "../shared/datasets/psb-quad";
 /// Epochs of the end-to-end timing unless `--epochs N` says otherwise.
-const DEFAULT_EPOCHS: usize = 2;
+const DEFAULT_EPOCHS: usize = 1;
 /// Criterion arguments unless the caller gives their own after `--`.
 const DEFAULT_CRITERION: [&str; 4] = ["--warm-up-time", "1", "--measurement-time", "3"];
 
@@ -82,6 +87,7 @@ pub fn run(args: &[String]) -> ExitCode {
     for c in BENCH_CRATES {
         write!(command_line, " -p {c}").ok();
     }
+    write!(command_line, " -p {WITH_BENCHES}").ok();
     let crit_args: Vec<String> = if passed.is_empty() {
         DEFAULT_CRITERION.iter().map(|s| s.to_string()).collect()
     } else {
@@ -102,6 +108,7 @@ pub fn run(args: &[String]) -> ExitCode {
             for c in BENCH_CRATES {
                 cmd.args(["-p", c]);
             }
+            cmd.args(["-p", WITH_BENCHES]);
             cmd.args(extra);
             cmd
         };
@@ -344,14 +351,23 @@ fn run_epoch_timing(
     target_dir: &Path,
     epochs: usize,
 ) -> Result<serde_json::Value, String> {
-    let build = "cargo build --release -p quadmesh-cli";
+    let build = "cargo build --profile bench --bench '*' --bin quadmesh (the benches' packages)";
     eprintln!("xtask bench: {build}");
-    status_ok(
-        Command::new(cargo)
-            .current_dir(root)
-            .args(["build", "--release", "-p", "quadmesh-cli"]),
-        build,
-    )?;
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root).args([
+        "build",
+        "--profile",
+        "bench",
+        "--bench",
+        "*",
+        "--bin",
+        "quadmesh",
+    ]);
+    for c in BENCH_CRATES {
+        cmd.args(["-p", c]);
+    }
+    cmd.args(["-p", WITH_BENCHES]);
+    status_ok(&mut cmd, build)?;
     let exe = target_dir.join("release").join("quadmesh");
     let out = target_dir.join("bench-epoch");
     let _ = std::fs::remove_dir_all(&out);
