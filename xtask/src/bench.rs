@@ -916,8 +916,11 @@ impl<'a> Report<'a> {
                         e["train_meshes"]
                     ),
                     format!(
-                        "{med:.1} s per epoch (median of {} epochs, {lo:.1}-{hi:.1} s; {:.0} ms per mesh); test evaluation {:.1} s; preprocessing {:.1} s, not in the epoch; whole process {:.0} s wall, {:.0} s CPU",
-                        secs.len(),
+                        "{med:.1} s per epoch ({}, {lo:.1}-{hi:.1} s; {:.0} ms per mesh); test evaluation {:.1} s; preprocessing {:.1} s, not in the epoch; whole process {:.0} s wall, {:.0} s CPU",
+                        match secs.len() {
+                            1 => "one epoch of 38 steps".to_string(),
+                            n => format!("median of {n} epochs"),
+                        },
                         1e3 * med / e["train_meshes"].as_f64().unwrap_or(f64::NAN),
                         e["eval_seconds"].as_f64().unwrap_or(f64::NAN),
                         e["prep_seconds"].as_f64().unwrap_or(f64::NAN),
