@@ -56,6 +56,14 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let rest = &args[1..];
+    // `quadmesh COMMAND --help`: the command's usage (the whole list for all but train).
+    if matches!(rest.first().map(String::as_str), Some("--help" | "-h")) {
+        match cmd.as_str() {
+            "train" => println!("usage: quadmesh {}", quadmesh_train::TRAIN_USAGE),
+            _ => println!("{USAGE}"),
+        }
+        return ExitCode::SUCCESS;
+    }
     let paths = || rest.iter().map(PathBuf::from).collect::<Vec<_>>();
     match cmd.as_str() {
         "check" => cmd_check::run(&paths()),

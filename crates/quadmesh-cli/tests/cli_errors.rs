@@ -736,6 +736,20 @@ fn usage_errors_do_not_panic() {
         assert_no_panic(&o, "check with a non-UTF-8 name");
         assert!(!o.status.success());
     }
+    // `COMMAND --help` prints a usage and succeeds (train: its own flags).
+    for cmd in ["check", "features", "convert", "train", "eval", "predict"] {
+        let o = quadmesh(&[cmd.as_ref(), "--help".as_ref()]);
+        assert_no_panic(&o, &format!("{cmd} --help"));
+        let (out, _) = text(&o);
+        assert!(o.status.success(), "{cmd} --help: status");
+        assert!(out.starts_with("usage: quadmesh"), "{cmd} --help: {out}");
+        if cmd == "train" {
+            assert!(
+                out.contains("--skip-bad"),
+                "train --help lists its flags: {out}"
+            );
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------

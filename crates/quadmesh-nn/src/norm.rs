@@ -29,7 +29,7 @@ impl MeshGroupNormConfig {
     /// # Errors
     /// [`NnError::Groups`] if the channels are not divisible into the groups.
     pub fn init(&self, device: &Device) -> Result<MeshGroupNorm, NnError> {
-        if self.num_groups == 0 || self.num_channels % self.num_groups != 0 {
+        if self.num_groups == 0 || !self.num_channels.is_multiple_of(self.num_groups) {
             return Err(NnError::Groups {
                 channels: self.num_channels,
                 groups: self.num_groups,
