@@ -1348,17 +1348,14 @@ fn corrupt_model_metadata_is_an_error() {
     }
 }
 
-/// `predict` with a segmenter writes `<mesh>.seg.ply`: the mesh's vertices and
-/// faces, then every edge of the mesh once, coloured by its label, with the
-/// per-label counts that the printed line reports.
-#[test]
-fn predict_with_a_segmenter_writes_a_coloured_ply() {
-    let c = corpus("seg-ply");
-    let root = c.dir.join("data");
+/// A labelled tiny data set under `dir/data` and a segmenter trained on it
+/// (`dir/seg-model`), for the tests of segmentation outputs.
+fn tiny_segmenter(dir: &Path) -> (PathBuf, PathBuf) {
+    let root = dir.join("data");
     tiny_dataset(&root);
     label_tiny_dataset(&root);
-    let config = tiny_config(&c.dir);
-    let model = c.dir.join("seg-model");
+    let config = tiny_config(&dir);
+    let model = dir.join("seg-model");
     let o = quadmesh(&[
         "train".as_ref(),
         "--config".as_ref(),
@@ -1371,6 +1368,16 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
         os(&model),
     ]);
     assert!(o.status.success(), "{:?}", text(&o));
+    (root, model)
+}
+
+/// `predict` with a segmenter writes `<mesh>.seg.ply`: the mesh's vertices and
+/// faces, then every edge of the mesh once, coloured by its label, with the
+/// per-label counts that the printed line reports.
+#[test]
+fn predict_with_a_segmenter_writes_a_coloured_ply() {
+    let c = corpus("seg-ply");
+    let (root, model) = tiny_segmenter(&c.dir);
     let mesh_path = root.join("fat/test/m0.obj");
     let o = quadmesh(&["predict".as_ref(), os(&model), os(&mesh_path)]);
     assert_no_panic(&o, "predict with a segmenter");
@@ -1446,23 +1453,7 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
 #[test]
 fn eval_with_labels_beyond_the_model_is_an_error() {
     let c = corpus("seg-eval");
-    let root = c.dir.join("data");
-    tiny_dataset(&root);
-    label_tiny_dataset(&root);
-    let config = tiny_config(&c.dir);
-    let model = c.dir.join("seg-model");
-    let o = quadmesh(&[
-        "train".as_ref(),
-        "--config".as_ref(),
-        os(&config),
-        "--task".as_ref(),
-        "segmentation".as_ref(),
-        "--data".as_ref(),
-        os(&root),
-        "--out".as_ref(),
-        os(&model),
-    ]);
-    assert!(o.status.success(), "{:?}", text(&o));
+    let (root, model) = tiny_segmenter(&c.dir);
     let labels = root.join("fat/test/m0.fseg");
     let mut text_labels = std::fs::read_to_string(&labels).expect("labels");
     text_labels.replace_range(0..1, "7");
