@@ -702,6 +702,14 @@ impl<'a> Report<'a> {
             .collect()
     }
 
+    /// Smallest and largest edge count of the generated scaling runs (`(inf, 0)` if none).
+    fn generated_edge_range(&self) -> (f64, f64) {
+        self.generated()
+            .iter()
+            .filter_map(|r| r["edges"].as_f64())
+            .fold((f64::INFINITY, 0.0), |(lo, hi), e| (lo.min(e), hi.max(e)))
+    }
+
     fn generated_at(&self, edges: f64) -> Option<&serde_json::Value> {
         self.generated()
             .into_iter()
@@ -773,15 +781,7 @@ impl<'a> Report<'a> {
     }
 
     fn fits_json(&self) -> serde_json::Value {
-        let g = self.generated();
-        let (lo, hi) = (
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(f64::INFINITY, f64::min),
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(0.0, f64::max),
-        );
+        let (lo, hi) = self.generated_edge_range();
         serde_json::json!({
             "method": "least-squares slope of log(time or memory) on log(edges) over the generated sizes (simplify: sizes >= 10,000 edges); memory = phase peak VmHWM - VmRSS at process start",
             "elog_e_exponent": if hi > lo { Some(elog_exponent(lo, hi)) } else { None },
@@ -973,15 +973,7 @@ impl<'a> Report<'a> {
             _ => missing("Simplifier 100k -> 2k < 1 s"),
         });
         let fits = self.fits();
-        let g = self.generated();
-        let (lo, hi) = (
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(f64::INFINITY, f64::min),
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(0.0, f64::max),
-        );
+        let (lo, hi) = self.generated_edge_range();
         if hi > lo {
             let bound = elog_exponent(lo, hi);
             let worst_t = fits
@@ -1074,15 +1066,7 @@ impl<'a> Report<'a> {
             let f = |x: Option<f64>| x.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
             writeln!(s, "| {p} | {} | {} | {} |", f(c), f(w), f(m)).ok();
         }
-        let g = self.generated();
-        let (lo, hi) = (
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(f64::INFINITY, f64::min),
-            g.iter()
-                .filter_map(|r| r["edges"].as_f64())
-                .fold(0.0, f64::max),
-        );
+        let (lo, hi) = self.generated_edge_range();
         if hi > lo {
             writeln!(
                 s,
