@@ -8,9 +8,15 @@
 //! - **Edge rotation**: about `rotate_fraction` of the edges rotated with
 //!   `quadmesh_ops` (an operator that refuses leaves the mesh unchanged and the edge is
 //!   skipped).
+//! - **Re-tessellation** (ours, not in the paper): the mesh is replaced by another quad
+//!   tessellation of the same surface ([`retessellate`]): split every quad into four, then
+//!   simplify back to about the same number of edges. Features 2-7 describe the shape of the
+//!   quads, which depends on the mesher; this variant shows the network other quads on the same
+//!   shape (docs/RESULTS.md, "Tessellation robustness").
 //!
 //! Scaling and sliding move vertices only, so the connectivity is untouched; rotation keeps
-//! the counts of vertices, edges and faces and every face a quad. Every variant therefore
+//! the counts of vertices, edges and faces and every face a quad; re-tessellation changes the
+//! counts but keeps genus, components and boundary loops. Every variant therefore
 //! stays a valid pure-quad mesh, which the property tests check with
 //! [`Mesh::check_invariants`].
 
@@ -30,6 +36,9 @@ pub struct AugmentReport {
     pub slid: usize,
     /// Edges rotated.
     pub rotated: usize,
+    /// Whether the mesh was re-tessellated (false also when the re-tessellation failed and
+    /// the mesh was kept as it was).
+    pub retessellated: bool,
 }
 
 /// A standard normal sample (Box-Muller).
@@ -39,13 +48,29 @@ pub(crate) fn normal(rng: &mut dyn RngCore) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
-/// Applies the enabled augmentations of `config` to `mesh` in place (rotation, then slide,
-/// then scaling), drawing from `rng`.
+/// Applies the enabled augmentations of `config` to `mesh` in place (re-tessellation, then
+/// rotation, then slide, then scaling), drawing from `rng`.
 pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -> AugmentReport {
     let mut report = AugmentReport {
         scale: [1.0; 3],
         ..AugmentReport::default()
     };
+    if config.retess {
+        // Both draws are always made, so the stream does not depend on the outcome.
+        let pick = rng.random::<f64>() < config.retess_prob;
+        let frac = if config.retess_max > config.retess_min {
+            rng.random_range(config.retess_min..config.retess_max)
+        } else {
+            config.retess_min
+        };
+        if pick {
+            let target = (frac * mesh.num_edges() as f64).round() as usize;
+            if let Some(m) = retessellate(mesh, target) {
+                *mesh = m;
+                report.retessellated = true;
+            }
+        }
+    }
     if config.rotate && config.rotate_fraction > 0.0 {
         report.rotated = rotate_edges(mesh, config.rotate_fraction, rng);
     }
@@ -65,6 +90,21 @@ pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -
         report.scale = s;
     }
     report
+}
+
+/// Another pure-quad tessellation of `mesh`'s surface with about `target_edges` edges: every
+/// quad split into four through its edge midpoints and centre (4x the edges), then simplified
+/// with quadmesh-ops' geometric priority down to `target_edges` (`quadmesh convert --method
+/// split --target-edges N`). Genus, components and boundary loops are kept. `None` when the
+/// conversion refuses (then the caller keeps the mesh as it was).
+#[must_use]
+pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
+    let opts = quadmesh_ops::quadrangulate::ConvertOptions {
+        method: quadmesh_ops::quadrangulate::Method::Split,
+        target_edges: Some(target_edges),
+    };
+    let (m, _) = quadmesh_ops::quadrangulate::convert(mesh, &opts).ok()?;
+    (m.is_pure_quad() && m.num_edges() > 0).then_some(m)
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

@@ -102,6 +102,18 @@ pub struct AugmentConfig {
     pub rotate: bool,
     /// Fraction of edges rotated.
     pub rotate_fraction: f64,
+    /// Re-tessellation (not in the paper; classification only): with probability
+    /// `retess_prob` a variant is replaced by a new tessellation of the same surface: every
+    /// quad split into four through its edge midpoints and centre, then simplified back with
+    /// quadmesh-ops' geometric priority to `U[retess_min, retess_max]` times the mesh's edge
+    /// count. It trains a network to read the shape, not one mesher's edge pattern.
+    pub retess: bool,
+    /// Probability that a variant is re-tessellated.
+    pub retess_prob: f64,
+    /// Smallest target edge count, as a fraction of the mesh's edges.
+    pub retess_min: f64,
+    /// Largest target edge count, as a fraction of the mesh's edges.
+    pub retess_max: f64,
 }
 
 /// Network shape (paper table 2 for classification).
@@ -200,6 +212,10 @@ impl Default for AugmentConfig {
             slide_min_dihedral: 2.65,
             rotate: true,
             rotate_fraction: 0.1,
+            retess: false,
+            retess_prob: 0.5,
+            retess_min: 0.8,
+            retess_max: 1.2,
         }
     }
 }
@@ -397,6 +413,21 @@ impl TrainConfig {
         }
         if !(0.0 <= a.slide_min && a.slide_min <= a.slide_max && a.slide_max < 1.0) {
             return bad("augment.slide_min", "need 0 <= slide_min <= slide_max < 1");
+        }
+        if !(0.0..=1.0).contains(&a.retess_prob) {
+            return bad("augment.retess_prob", "must lie in 0..=1");
+        }
+        if !(0.1 <= a.retess_min && a.retess_min <= a.retess_max && a.retess_max <= 4.0) {
+            return bad(
+                "augment.retess_min",
+                "need 0.1 <= retess_min <= retess_max <= 4",
+            );
+        }
+        if a.retess && self.task == Task::Segmentation {
+            return bad(
+                "augment.retess",
+                "re-tessellation replaces the labelled edges, so it is for classification only",
+            );
         }
         if !(a.scale_sigma.is_finite() && a.scale_sigma >= 0.0) {
             return bad("augment.scale_sigma", "must be a non-negative number");

@@ -7,8 +7,8 @@ use std::path::Path;
 use proptest::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
-use quadmesh_train::augment::{augment, scale_axes, slide_vertices};
-use quadmesh_train::config::AugmentConfig;
+use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
+use quadmesh_train::config::{AugmentConfig, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
 use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
@@ -225,6 +225,118 @@ fn each_augmentation_does_what_it_says() {
     let b = make_variants(&mesh, None, Some(&all_on()), 2, 9).expect("b");
     assert_eq!(a[1].features, b[1].features);
     assert_ne!(a[0].features, a[1].features);
+}
+
+fn retess_only() -> AugmentConfig {
+    AugmentConfig {
+        scale: false,
+        slide: false,
+        rotate: false,
+        retess: true,
+        retess_prob: 1.0,
+        ..AugmentConfig::default()
+    }
+}
+
+#[test]
+fn retessellation_is_a_new_quad_mesh_of_the_same_surface() {
+    let mesh = cube_sphere(10, true).mesh();
+    let e = mesh.num_edges();
+    let m = retessellate(&mesh, e).expect("retessellated");
+    m.check_invariants().expect("valid");
+    assert!(m.is_pure_quad());
+    assert_eq!(m.genus(), mesh.genus());
+    // Simplification stops at the target or one above it.
+    assert!(
+        m.num_edges() <= e + 1 && m.num_edges() + 50 >= e,
+        "{} vs {e}",
+        m.num_edges()
+    );
+    // Same surface: the bounding box barely moves; different tessellation: other features.
+    let (lo, hi) = m.bounding_box().expect("box");
+    let (lo0, hi0) = mesh.bounding_box().expect("box");
+    assert!((hi - lo - (hi0 - lo0)).abs().max_element() < 0.05 * (hi0 - lo0).max_element());
+    assert_ne!(
+        quadmesh_features::compute(&m).features,
+        quadmesh_features::compute(&mesh).features
+    );
+    // Through `augment`: probability 1 always, probability 0 never; the target follows the
+    // configured fraction of the edges.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut a = mesh.clone();
+    let cfg = AugmentConfig {
+        retess_min: 0.5,
+        retess_max: 0.5,
+        ..retess_only()
+    };
+    assert!(augment(&mut a, &cfg, &mut rng).retessellated);
+    assert!(a.num_edges() <= e / 2 + 1, "{}", a.num_edges());
+    let mut b = mesh.clone();
+    let never = AugmentConfig {
+        retess_prob: 0.0,
+        ..retess_only()
+    };
+    assert!(!augment(&mut b, &never, &mut rng).retessellated);
+    assert_eq!(b.positions(), mesh.positions());
+    // Deterministic for a seed; variants differ.
+    let v1 = make_variants(&mesh, None, Some(&retess_only()), 3, 4).expect("variants");
+    let v2 = make_variants(&mesh, None, Some(&retess_only()), 3, 4).expect("variants");
+    for (x, y) in v1.iter().zip(&v2) {
+        assert_eq!(x.features, y.features);
+    }
+    assert_ne!(v1[0].features, v1[1].features);
+}
+
+#[test]
+fn retessellation_is_refused_for_segmentation_and_out_of_range_values() {
+    let base = Config::quick();
+    let with = |f: &dyn Fn(&mut Config)| {
+        let mut c = base.clone();
+        c.augment.retess = true;
+        f(&mut c);
+        c.validate()
+    };
+    assert!(with(&|_| {}).is_ok());
+    for (name, f) in [
+        (
+            "augment.retess",
+            &(|c: &mut Config| c.task = Task::Segmentation) as &dyn Fn(&mut Config),
+        ),
+        ("augment.retess_prob", &|c: &mut Config| {
+            c.augment.retess_prob = 1.5
+        }),
+        ("augment.retess_min", &|c: &mut Config| {
+            c.augment.retess_min = 1.3
+        }),
+        ("augment.retess_min", &|c: &mut Config| {
+            c.augment.retess_min = 0.0
+        }),
+    ] {
+        match with(f) {
+            Err(TrainError::InvalidConfig { field, .. }) => assert_eq!(field, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// A re-tessellated variant is a valid pure-quad mesh of the same genus, or the mesh is
+    /// kept unchanged when the conversion refuses.
+    #[test]
+    fn retessellated_variants_stay_valid(spec in arb_quad_mesh(), seed in any::<u64>()) {
+        let mesh = spec.mesh();
+        let mut m = mesh.clone();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let r = augment(&mut m, &retess_only(), &mut rng);
+        prop_assert!(m.check_invariants().is_ok());
+        prop_assert!(m.is_pure_quad());
+        prop_assert_eq!(m.genus(), mesh.genus());
+        if !r.retessellated {
+            prop_assert_eq!(m.positions(), mesh.positions());
+        }
+    }
 }
 
 #[test]
