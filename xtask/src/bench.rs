@@ -679,9 +679,12 @@ impl<'a> Report<'a> {
         self.results.iter().find(|r| r.id.starts_with(prefix))
     }
 
-    /// Matrix-product ceiling, GFLOP/s (nn bench, same run).
+    /// Matrix-product ceiling, GFLOP/s: the one the step bench measures in its own process
+    /// seconds before the step, else the nn bench's (same product, same run).
     fn ceiling(&self) -> Option<(f64, &BenchResult)> {
-        let r = self.find("mesh_conv_8x2000_64to128/matmul_ceiling")?;
+        let r = self
+            .find_prefix("train_step_ceiling/")
+            .or_else(|| self.find("mesh_conv_8x2000_64to128/matmul_ceiling"))?;
         Some((r.elements? / r.median_ns, r))
     }
 
@@ -795,7 +798,7 @@ impl<'a> Report<'a> {
         let fwd = network_forward_flops(19);
         serde_json::json!({
             "ceiling_gflops": self.ceiling().map(|c| c.0),
-            "ceiling_bench": "mesh_conv_8x2000_64to128/matmul_ceiling ([16000 x 448] x [448 x 128], flex, all cores)",
+            "ceiling_bench": self.ceiling().map(|c| format!("{} ([16000 x 448] x [448 x 128], flex, all cores)", c.1.id)),
             "forward_flops_per_mesh": fwd,
             "train_step_flops_per_mesh": 3.0 * fwd,
             "train_step_ms_per_mesh": self.step().map(|s| ms(s.median_ns) / 8.0),
@@ -817,6 +820,23 @@ impl<'a> Report<'a> {
             None => writeln!(s, "| matrix-product ceiling | not measured (nn bench missing) |"),
         }
         .ok();
+        // The same product in the nn bench, minutes earlier: how much the machine drifted.
+        if let (Some((_, used)), Some(nn)) = (
+            self.ceiling(),
+            self.find("mesh_conv_8x2000_64to128/matmul_ceiling"),
+        ) && used.id != nn.id
+            && let Some(e) = nn.elements
+        {
+            writeln!(
+                s,
+                "| the same product in the nn bench, earlier in the run (`{}`) | {:.1} GFLOP/s (median {}, MAD {}) |",
+                nn.id,
+                e / nn.median_ns,
+                human(nn.median_ns),
+                human(nn.mad_ns)
+            )
+            .ok();
+        }
         writeln!(
             s,
             "| network forward FLOPs per 2,000-edge mesh (analytic, matrix products) | {:.3} GFLOP |",

@@ -13,6 +13,11 @@
 //! loss and the predictions back, backward, `GradientsParams` and the Adam step. The id
 //! starts with `train_step/`; `cargo xtask bench` divides its median by 8 for ms per mesh and
 //! compares it with the measured matrix-product ceiling.
+//!
+//! `train_step_ceiling/matmul_16000x448x128` is that ceiling measured in this process just
+//! before the step (the same product as quadmesh-nn's `matmul_ceiling`, on the plain device):
+//! this machine's throughput drifts by a quarter between minutes (84 to 112 GFLOP/s for the
+//! same product on an idle machine), so the ratio is taken between figures seconds apart.
 
 use std::path::Path;
 
@@ -53,6 +58,28 @@ fn zoo_batch() -> Vec<Prepared> {
     });
     prepared.truncate(BATCH);
     prepared
+}
+
+/// Rows, inner and output size of the ceiling product: `[16000 x 448] x [448 x 128]`, one
+/// first-level MeshConv product of 8 x 2,000 edges at 64 -> 128 channels.
+const CEILING: [usize; 3] = [16_000, 448, 128];
+
+fn bench_ceiling(c: &mut Criterion) {
+    let device = default_device();
+    let [n, k, m] = CEILING;
+    let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
+    let a = burn::Tensor::<2>::random([n, k], normal, &device);
+    let w = burn::Tensor::<2>::random([k, m], normal, &device);
+    let mut group = c.benchmark_group("train_step_ceiling");
+    group.throughput(Throughput::Elements((2 * n * k * m) as u64));
+    group.bench_function(format!("matmul_{n}x{k}x{m}"), |b| {
+        b.iter(|| {
+            let y = a.clone().matmul(w.clone());
+            device.sync().expect("sync");
+            y
+        })
+    });
+    group.finish();
 }
 
 fn bench_step(c: &mut Criterion) {
@@ -101,5 +128,5 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step);
+criterion_group!(benches, bench_ceiling, bench_step);
 criterion_main!(benches);
