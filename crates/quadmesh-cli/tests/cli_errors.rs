@@ -1354,7 +1354,7 @@ fn tiny_segmenter(dir: &Path) -> (PathBuf, PathBuf) {
     let root = dir.join("data");
     tiny_dataset(&root);
     label_tiny_dataset(&root);
-    let config = tiny_config(&dir);
+    let config = tiny_config(dir);
     let model = dir.join("seg-model");
     let o = quadmesh(&[
         "train".as_ref(),
