@@ -23,8 +23,8 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     assert_eq!(paper, want);
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
-    // The psb-quad accuracy config (docs/RESULTS.md): the quick network and schedule on the
-    // shared data, with re-tessellation as the only augmentation.
+    // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
+    // 150 epochs, with re-tessellation as the only augmentation.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
     want.data.root = "../shared/datasets/psb-quad".into();
@@ -33,6 +33,8 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.augment.retess = true;
     (want.augment.retess_prob, want.augment.retess_min) = (0.5, 0.8);
     want.augment.retess_max = 1.2;
+    want.epochs = 150;
+    (want.optim.niter, want.optim.niter_decay) = (75, 75);
     want.run.out = "runs/psb-quad".into();
     want.run.progress = false;
     assert_eq!(psb, want);
