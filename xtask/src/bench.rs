@@ -21,6 +21,10 @@ use std::process::{Command, ExitCode};
 /// so it reuses the benches' Burn build instead of compiling Burn again.
 const WITH_BENCHES: &str = "quadmesh-cli";
 
+/// The nn bench's matrix-product ceiling (the step bench measures the same product as
+/// `train_step_ceiling/...`, which is preferred).
+const NN_CEILING: &str = "mesh_conv_8x2000_64to128/matmul_ceiling";
+
 /// Crates whose criterion benches are run, in order.
 const BENCH_CRATES: [&str; 4] = [
     "quadmesh-ops",
@@ -684,7 +688,7 @@ impl<'a> Report<'a> {
     fn ceiling(&self) -> Option<(f64, &BenchResult)> {
         let r = self
             .find_prefix("train_step_ceiling/")
-            .or_else(|| self.find("mesh_conv_8x2000_64to128/matmul_ceiling"))?;
+            .or_else(|| self.find(NN_CEILING))?;
         Some((r.elements? / r.median_ns, r))
     }
 
@@ -821,10 +825,8 @@ impl<'a> Report<'a> {
         }
         .ok();
         // The same product in the nn bench, minutes earlier: how much the machine drifted.
-        if let (Some((_, used)), Some(nn)) = (
-            self.ceiling(),
-            self.find("mesh_conv_8x2000_64to128/matmul_ceiling"),
-        ) && used.id != nn.id
+        if let (Some((_, used)), Some(nn)) = (self.ceiling(), self.find(NN_CEILING))
+            && used.id != nn.id
             && let Some(e) = nn.elements
         {
             writeln!(
@@ -938,7 +940,10 @@ impl<'a> Report<'a> {
                     format!(
                         "{med:.1} s per epoch ({}, {lo:.1}-{hi:.1} s; {:.0} ms per mesh); test evaluation {:.1} s; preprocessing {:.1} s, not in the epoch; whole process {:.0} s wall, {:.0} s CPU",
                         match secs.len() {
-                            1 => "one epoch of 38 steps".to_string(),
+                            1 => format!(
+                                "one epoch of {} steps",
+                                e["train_meshes"].as_f64().map_or(0.0, |m| (m / 8.0).ceil())
+                            ),
                             n => format!("median of {n} epochs"),
                         },
                         1e3 * med / e["train_meshes"].as_f64().unwrap_or(f64::NAN),

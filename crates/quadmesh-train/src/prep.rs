@@ -177,6 +177,19 @@ pub fn make_variants(
     } else {
         1
     };
+    // Labels belong to the original edges and faces: never re-tessellate a labelled mesh
+    // (the configuration refuses re-tessellation for segmentation).
+    let kept;
+    let augment_cfg = match augment_cfg {
+        Some(cfg) if labels.is_some() && cfg.retess => {
+            kept = AugmentConfig {
+                retess: false,
+                ..cfg.clone()
+            };
+            Some(&kept)
+        }
+        other => other,
+    };
     (0..count)
         .map(|k| {
             let mut m = mesh.clone();
@@ -188,17 +201,7 @@ pub fn make_variants(
                 let mut rng = ChaCha8Rng::seed_from_u64(
                     seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
                 );
-                if labels.is_some() && cfg.retess {
-                    // Labels belong to the original edges and faces: never re-tessellate a
-                    // labelled mesh (the configuration refuses it for segmentation).
-                    let kept = AugmentConfig {
-                        retess: false,
-                        ..cfg.clone()
-                    };
-                    augment(&mut m, &kept, &mut rng);
-                } else {
-                    augment(&mut m, cfg, &mut rng);
-                }
+                augment(&mut m, cfg, &mut rng);
             }
             let (m, mut edge) = canonical(&m, edge_labels.as_deref().filter(|l| !l.is_empty()))?;
             if let Some(SegLabels::Faces(f)) = labels {
