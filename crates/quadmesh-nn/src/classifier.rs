@@ -2,6 +2,7 @@
 
 use burn::nn::{Initializer, Linear, LinearConfig};
 use burn::prelude::*;
+use burn::tensor::TensorData;
 use burn::tensor::activation::relu;
 
 use crate::block::{ResidualConv, ResidualConvConfig};
@@ -30,6 +31,10 @@ pub struct MeshClassifierConfig {
     /// Groups of the per-level group norm.
     #[config(default = 16)]
     pub norm_groups: usize,
+    /// Dropout probability on the head's two inputs (the pooled features and the hidden
+    /// layer) while training; 0 (the paper's network) leaves the head as it is.
+    #[config(default = 0.0)]
+    pub dropout: f64,
     /// Initialiser of every weight (reference: `N(0, 0.02)`; biases start at 0).
     #[config(default = "Initializer::Normal { mean: 0.0, std: 0.02 }")]
     pub initializer: Initializer,
@@ -43,6 +48,9 @@ impl MeshClassifierConfig {
     /// per level, [`NnError::Groups`] if a level's channels are not divisible by
     /// `norm_groups`.
     pub fn init(&self, device: &Device) -> Result<MeshClassifier, NnError> {
+        if !(0.0..1.0).contains(&self.dropout) {
+            return Err(NnError::Config("classifier dropout must be in [0, 1)"));
+        }
         if self.channels.is_empty() {
             return Err(NnError::Config("classifier needs at least one level"));
         }
@@ -73,6 +81,7 @@ impl MeshClassifierConfig {
             norms,
             fc1: linear(cin, self.fc_hidden),
             fc2: linear(self.fc_hidden, self.num_classes),
+            dropout: self.dropout,
             pool_targets: self.pool_targets.clone(),
             input_channels: self.input_channels,
         })
@@ -80,7 +89,8 @@ impl MeshClassifierConfig {
 }
 
 /// MeshCNN classifier for quad meshes: per level a [`ResidualConv`], a per-mesh group norm,
-/// ReLU and a [`MeshPool`]; then a per-mesh global average over live edges, `FC + ReLU`, `FC`.
+/// ReLU and a [`MeshPool`]; then a per-mesh global average over live edges, `FC + ReLU`, `FC`
+/// (with optional dropout before each `FC` in [`MeshClassifier::forward_train`]).
 #[derive(Module, Debug)]
 pub struct MeshClassifier {
     /// Residual convolution blocks, one per level.
@@ -91,6 +101,9 @@ pub struct MeshClassifier {
     pub fc1: Linear,
     /// Output layer.
     pub fc2: Linear,
+    /// Dropout probability on the inputs of `fc1` and `fc2` in [`Self::forward_train`].
+    #[module(skip)]
+    pub dropout: f64,
     /// Pool targets, one per level.
     #[module(skip)]
     pub pool_targets: Vec<usize>,
@@ -117,6 +130,33 @@ impl MeshClassifier {
         stencils: &StencilBatch,
         topology: &mut dyn PoolTopology,
     ) -> Result<Tensor<2>, NnError> {
+        self.forward_inner(x, stencils, topology, None)
+    }
+
+    /// [`Self::forward`] for a training step: with `dropout > 0` each input of `fc1` and
+    /// `fc2` is zeroed with that probability and the rest scaled by `1 / (1 - dropout)`.
+    /// The masks come from `seed` alone (not from the backend's process-wide generator), so
+    /// a step is reproducible, also when several trainings share a process or a run resumes.
+    ///
+    /// # Errors
+    /// As [`Self::forward`].
+    pub fn forward_train(
+        &self,
+        x: Tensor<2>,
+        stencils: &StencilBatch,
+        topology: &mut dyn PoolTopology,
+        seed: u64,
+    ) -> Result<Tensor<2>, NnError> {
+        self.forward_inner(x, stencils, topology, Some(seed))
+    }
+
+    fn forward_inner(
+        &self,
+        x: Tensor<2>,
+        stencils: &StencilBatch,
+        topology: &mut dyn PoolTopology,
+        seed: Option<u64>,
+    ) -> Result<Tensor<2>, NnError> {
         check_input(&x, stencils, self.input_channels)?;
         let mut x = x;
         let mut st = stencils.clone();
@@ -134,7 +174,55 @@ impl MeshClassifier {
             st = out.stencils;
         }
         let pooled = st.segments().mean(x);
-        Ok(self.fc2.forward(relu(self.fc1.forward(pooled))))
+        let mut masks = seed
+            .filter(|_| self.dropout > 0.0)
+            .map(|s| DropoutMasks::new(s, self.dropout));
+        let mut drop = |t: Tensor<2>| match masks.as_mut() {
+            Some(m) => m.apply(t),
+            None => t,
+        };
+        let hidden = relu(self.fc1.forward(drop(pooled)));
+        Ok(self.fc2.forward(drop(hidden)))
+    }
+}
+
+/// Inverted-dropout masks drawn from a seed (SplitMix64).
+struct DropoutMasks {
+    state: u64,
+    keep: f64,
+}
+
+impl DropoutMasks {
+    fn new(seed: u64, p: f64) -> Self {
+        Self {
+            state: seed,
+            keep: 1.0 - p,
+        }
+    }
+
+    fn next_unit(&mut self) -> f64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn apply(&mut self, t: Tensor<2>) -> Tensor<2> {
+        let [rows, cols] = t.dims();
+        let scale = (1.0 / self.keep) as f32;
+        let mask: Vec<f32> = (0..rows * cols)
+            .map(|_| {
+                if self.next_unit() < self.keep {
+                    scale
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mask = Tensor::<2>::from_data(TensorData::new(mask, [rows, cols]), &t.device());
+        t * mask
     }
 }
 

@@ -148,6 +148,43 @@ fn configs_and_inputs_are_validated() {
     ));
 }
 
+/// Dropout leaves `forward` (evaluation) alone; `forward_train` drops with masks fixed by
+/// its seed: the same seed gives the same logits, another seed others, and with dropout 0 it
+/// is `forward`. An out-of-range probability is refused.
+#[test]
+fn dropout_acts_only_while_training_and_follows_its_seed() {
+    let device = test_device();
+    let mut rng = Rng::new(33);
+    let m = meshes(&mut rng, &[40, 26]);
+    let batch = StencilBatch::from_vecs(&m.stencils, &device).expect("valid");
+    let x = || tensor2(m.features.concat(), 66, 7, &device);
+    let provider = || PairMerge::new(m.stencils.clone(), false);
+    let plain = small_classifier(3).init(&device).expect("config");
+    let mut dropped = plain.clone();
+    dropped.dropout = 0.5;
+    let eval = |net: &quadmesh_nn::MeshClassifier| {
+        values(net.forward(x(), &batch, &mut provider()).expect("forward"))
+    };
+    let step = |net: &quadmesh_nn::MeshClassifier, seed| {
+        values(
+            net.forward_train(x(), &batch, &mut provider(), seed)
+                .expect("forward"),
+        )
+    };
+    assert_eq!(eval(&plain), eval(&dropped));
+    assert_eq!(step(&plain, 1), eval(&plain));
+    assert_ne!(step(&dropped, 1), eval(&dropped));
+    assert_eq!(step(&dropped, 1), step(&dropped, 1));
+    assert_ne!(step(&dropped, 1), step(&dropped, 2));
+
+    for p in [1.0, -0.5] {
+        assert!(matches!(
+            small_classifier(3).with_dropout(p).init(&device),
+            Err(NnError::Config(_))
+        ));
+    }
+}
+
 /// Eight synthetic meshes of two classes that differ in the mean of feature 0 (by 0.6
 /// against unit noise); a small classifier must fit them exactly, with mean cross-entropy
 /// below 0.05, within a bounded number of Adam steps.

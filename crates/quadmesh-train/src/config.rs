@@ -131,6 +131,9 @@ pub struct ModelConfig {
     pub norm_groups: usize,
     /// Standard deviation of the normal weight initialisation.
     pub init_std: f64,
+    /// Classification: dropout probability on the head's two fully connected inputs while
+    /// training (0: none, the paper's network).
+    pub dropout: f64,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -151,6 +154,11 @@ pub struct OptimConfig {
     pub niter: usize,
     /// Epochs of linear decay to zero after `niter` (paper: 700).
     pub niter_decay: usize,
+    /// Decoupled weight decay (AdamW) per unit learning rate; 0 (the paper) is plain Adam.
+    pub weight_decay: f64,
+    /// Average the weights of the last this-many epochs (their running mean is the model
+    /// evaluated and saved from the first of them on); 0 (the paper) keeps the raw weights.
+    pub average_last: usize,
 }
 
 /// Run folder and what it holds.
@@ -228,6 +236,7 @@ impl Default for ModelConfig {
             fc_hidden: 100,
             norm_groups: 16,
             init_std: 0.02,
+            dropout: 0.0,
         }
     }
 }
@@ -242,6 +251,8 @@ impl Default for OptimConfig {
             batch_size: 8,
             niter: 350,
             niter_decay: 700,
+            weight_decay: 0.0,
+            average_last: 0,
         }
     }
 }
@@ -380,6 +391,21 @@ impl TrainConfig {
         }
         if self.augment.num_aug == 0 {
             return bad("augment.num_aug", "must be at least 1");
+        }
+        if !(0.0..1.0).contains(&self.model.dropout) {
+            return bad("model.dropout", "must lie in 0..1");
+        }
+        if self.model.dropout > 0.0 && self.task == Task::Segmentation {
+            return bad(
+                "model.dropout",
+                "dropout is on the classifier's head; the segmenter has none",
+            );
+        }
+        if !(self.optim.weight_decay.is_finite() && self.optim.weight_decay >= 0.0) {
+            return bad("optim.weight_decay", "must be a non-negative number");
+        }
+        if self.optim.average_last > self.epochs {
+            return bad("optim.average_last", "must not exceed epochs");
         }
         if self.model.channels.is_empty() {
             return bad("model.channels", "needs at least one level");

@@ -19,6 +19,7 @@
 
 pub mod args;
 pub mod augment;
+pub mod average;
 pub mod config;
 pub mod dataset;
 mod error;

@@ -80,6 +80,7 @@ impl Net {
                     .with_pool_targets(model.pool_targets.clone())
                     .with_fc_hidden(model.fc_hidden)
                     .with_norm_groups(model.norm_groups)
+                    .with_dropout(model.dropout)
                     .with_initializer(init)
                     .init(device)?,
             ),
@@ -110,6 +111,24 @@ impl Net {
     ) -> Result<Tensor<2>, NnError> {
         match self {
             Net::Classifier(m) => m.forward(x, stencils, topology),
+            Net::Segmenter(m) => m.forward(x, stencils, topology),
+        }
+    }
+
+    /// [`Net::forward`] for a training step: the classifier's dropout (`model.dropout`)
+    /// draws its masks from `seed`; the segmenter has none.
+    ///
+    /// # Errors
+    /// The network's [`NnError`].
+    pub fn forward_train(
+        &self,
+        x: Tensor<2>,
+        stencils: &StencilBatch,
+        topology: &mut dyn PoolTopology,
+        seed: u64,
+    ) -> Result<Tensor<2>, NnError> {
+        match self {
+            Net::Classifier(m) => m.forward_train(x, stencils, topology, seed),
             Net::Segmenter(m) => m.forward(x, stencils, topology),
         }
     }

@@ -26,7 +26,7 @@ use std::time::Instant;
 
 use burn::module::Module;
 use burn::nn::loss::CrossEntropyLossConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::{AdamConfig, AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 use quadmesh_core::{Mesh, write_mesh};
@@ -36,6 +36,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::args::TrainArgs;
+use crate::average::WeightAverage;
 use crate::config::{Task, TrainConfig};
 use crate::dataset::{Dataset, mesh_stem};
 use crate::error::TrainError;
@@ -101,6 +102,9 @@ struct TrainState {
     best: Option<(usize, f64)>,
     stats: NormStats,
     classes: Vec<String>,
+    /// Epochs in the weight average (`optim.average_last`); its mean is `average.bpk`.
+    #[serde(default)]
+    averaged: usize,
 }
 
 /// An evaluation result.
@@ -409,6 +413,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
     }
 
     let ad = device.clone().autodiff();
+    let mut average = WeightAverage::new();
     let (mut net, mut optim, mut state) = {
         let _guard = INIT_LOCK
             .lock()
@@ -416,11 +421,20 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
         ad.seed(config.seed);
         let net = Net::init(config.task, &config.model, classes.len(), &ad)?;
         net.materialize_params();
-        let optim = AdamConfig::new()
-            .with_beta_1(config.optim.beta1)
-            .with_beta_2(config.optim.beta2)
-            .with_epsilon(config.optim.epsilon)
-            .init();
+        let optim = if config.optim.weight_decay > 0.0 {
+            AdamWConfig::new()
+                .with_beta_1(config.optim.beta1)
+                .with_beta_2(config.optim.beta2)
+                .with_epsilon(config.optim.epsilon)
+                .with_weight_decay(config.optim.weight_decay as f32)
+                .init()
+        } else {
+            AdamConfig::new()
+                .with_beta_1(config.optim.beta1)
+                .with_beta_2(config.optim.beta2)
+                .with_epsilon(config.optim.epsilon)
+                .init()
+        };
         match &resume_from {
             None => (
                 net,
@@ -431,6 +445,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                     best: None,
                     stats: feature_stats(&train_data)?,
                     classes: classes.clone(),
+                    averaged: 0,
                 },
             ),
             Some(dir) => {
@@ -438,7 +453,19 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 let net = net.try_load_file(&bpk).map_err(record_err(&bpk))?;
                 let opk = dir.join("optim.bpk");
                 let optim = optim.load(&opk).map_err(record_err(&opk))?;
-                let state: TrainState = read_json(&dir.join("state.json"))?;
+                let mut state: TrainState = read_json(&dir.join("state.json"))?;
+                // The saved mean is kept only if all its epochs lie in this run's window
+                // (raising `epochs` on resume moves the window later).
+                let first_averaged = (state.epoch + 1).saturating_sub(state.averaged);
+                let window_start = (config.epochs + 1).saturating_sub(config.optim.average_last);
+                if first_averaged < window_start {
+                    state.averaged = 0;
+                }
+                if state.averaged > 0 {
+                    let apk = dir.join("average.bpk");
+                    let mean = net.valid().try_load_file(&apk).map_err(record_err(&apk))?;
+                    average = WeightAverage::from_net(&mean, state.averaged);
+                }
                 (net, optim, state)
             }
         }
@@ -472,7 +499,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
         );
         let t = Instant::now();
         let (mut loss_sum, mut right, mut count) = (0.0f64, 0usize, 0usize);
-        for (idx, pick) in order.chunks(bs).zip(picks.chunks(bs)) {
+        for (step, (idx, pick)) in order.chunks(bs).zip(picks.chunks(bs)).enumerate() {
             let items: Vec<_> = idx
                 .iter()
                 .zip(pick)
@@ -480,7 +507,8 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 .collect();
             let batch = make_batch(&items, config.task, &state.stats, &ad)?;
             let mut pooler = MeshPooler::new(batch.meshes);
-            let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+            let dropout_seed = mix(mix(config.seed, epoch as u64 + 1), step as u64 + 1);
+            let logits = net.forward_train(batch.x, &batch.stencils, &mut pooler, dropout_seed)?;
             let loss = ce.forward(logits.clone(), batch.targets);
             let value: f32 = loss.clone().into_scalar();
             if !value.is_finite() {
@@ -503,6 +531,17 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
         let train_seconds = t.elapsed().as_secs_f64();
         state.epoch += 1;
         let last_epoch = state.epoch == config.epochs;
+        // From the first epoch of the averaging window on, the model of an epoch (evaluated,
+        // saved as best/last) is the running mean of the window's weights so far.
+        // A resumed run whose epochs were raised may hold a mean begun before the new window:
+        // outside the window the mean is dropped, so the window's mean starts afresh.
+        if state.epoch + config.optim.average_last > config.epochs {
+            average.add(&net.valid());
+        } else {
+            average = WeightAverage::new();
+        }
+        state.averaged = average.count();
+        let model = average.apply(net.valid());
         let mut m = EpochMetrics {
             epoch: state.epoch,
             lr,
@@ -522,7 +561,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 Vec::new()
             };
             let (report, pooled) = evaluate(
-                &net.valid(),
+                &model,
                 &test_data,
                 config.task,
                 &state.stats,
@@ -574,19 +613,27 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             test_acc: m.test_acc,
         };
         if improved {
-            save_model_dir(&net, &meta, &out.join("best"))?;
+            save_model_dir(&model, &meta, &out.join("best"))?;
         }
         write_metrics(&out, &state.history)?;
         if state.epoch.is_multiple_of(config.run.checkpoint_every) || last_epoch {
-            checkpoint(&out, &net, &optim, &state, config.run.keep_checkpoints)?;
-            save_model_dir(&net, &meta, &out.join("last"))?;
+            let mean = (average.count() > 0).then_some(&model);
+            checkpoint(
+                &out,
+                &net,
+                mean,
+                &optim,
+                &state,
+                config.run.keep_checkpoints,
+            )?;
+            save_model_dir(&model, &meta, &out.join("last"))?;
         }
     }
 
     // Final outputs (also when resuming a finished run: evaluate the last model again).
     if last_confusion.total() == 0 {
         let (report, pooled) = evaluate(
-            &net.valid(),
+            &average.apply(net.valid()),
             &test_data,
             config.task,
             &state.stats,
@@ -622,6 +669,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
 fn checkpoint(
     out: &Path,
     net: &Net,
+    average: Option<&Net>,
     optim: &burn::optim::ModuleOptimizer,
     state: &TrainState,
     keep: usize,
@@ -635,6 +683,10 @@ fn checkpoint(
     net.valid().save_file(&bpk).map_err(record_err(&bpk))?;
     let opk = tmp.join("optim.bpk");
     optim.save(&opk).map_err(record_err(&opk))?;
+    if let Some(mean) = average {
+        let apk = tmp.join("average.bpk");
+        mean.clone().save_file(&apk).map_err(record_err(&apk))?;
+    }
     write_json(&tmp.join("state.json"), state)?;
     replace_dir(&tmp, &dir.join(&name))?;
     write_text(&dir.join("latest"), &name)?;

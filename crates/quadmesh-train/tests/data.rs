@@ -319,6 +319,52 @@ fn retessellation_is_refused_for_segmentation_and_out_of_range_values() {
     }
 }
 
+#[test]
+fn regularisation_keys_are_validated() {
+    let with = |f: &dyn Fn(&mut Config)| {
+        let mut c = Config::quick();
+        c.model.dropout = 0.3;
+        c.optim.weight_decay = 0.1;
+        c.optim.average_last = 20;
+        f(&mut c);
+        c.validate()
+    };
+    assert!(with(&|_| {}).is_ok());
+    for (name, f) in [
+        (
+            "model.dropout",
+            &(|c: &mut Config| c.model.dropout = 1.0) as &dyn Fn(&mut Config),
+        ),
+        ("model.dropout", &|c: &mut Config| c.model.dropout = -0.1),
+        ("model.dropout", &|c: &mut Config| {
+            c.task = Task::Segmentation;
+        }),
+        ("optim.weight_decay", &|c: &mut Config| {
+            c.optim.weight_decay = f64::NAN
+        }),
+        ("optim.weight_decay", &|c: &mut Config| {
+            c.optim.weight_decay = -1.0
+        }),
+        ("optim.average_last", &|c: &mut Config| {
+            c.optim.average_last = c.epochs + 1
+        }),
+    ] {
+        match with(f) {
+            Err(TrainError::InvalidConfig { field, .. }) => assert_eq!(field, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    // The keys can be set from the command line.
+    let mut c = Config::quick();
+    c.set("optim.average_last", "5").expect("set");
+    c.set("model.dropout", "0.25").expect("set");
+    c.set("optim.weight_decay", "0.05").expect("set");
+    assert_eq!(
+        (c.optim.average_last, c.model.dropout, c.optim.weight_decay),
+        (5, 0.25, 0.05)
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 

@@ -4,13 +4,25 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use burn::module::Module;
 use quadmesh_train::{
-    EpochMetrics, Task, TrainArgs, TrainConfig, TrainError, default_device, eval, load_model,
+    EpochMetrics, Net, Task, TrainArgs, TrainConfig, TrainError, default_device, eval, load_model,
     predict, train,
 };
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
 fn tiny_args(root: &Path, out: &Path, task: Task, epochs: usize) -> TrainArgs {
+    tiny_args_with(root, out, task, epochs, |_| {})
+}
+
+/// [`tiny_args`] with `edit` applied to the config before it is written.
+fn tiny_args_with(
+    root: &Path,
+    out: &Path,
+    task: Task,
+    epochs: usize,
+    edit: impl FnOnce(&mut TrainConfig),
+) -> TrainArgs {
     let dir = out.parent().expect("parent");
     let config = dir.join(format!(
         "{}.toml",
@@ -32,6 +44,7 @@ fn tiny_args(root: &Path, out: &Path, task: Task, epochs: usize) -> TrainArgs {
     c.run.progress = false;
     c.run.verbose = false;
     c.run.export_pooled = 2;
+    edit(&mut c);
     std::fs::write(&config, c.to_toml()).expect("write config");
     TrainArgs {
         config: Some(config),
@@ -162,4 +175,85 @@ fn segmentation_run_trains_per_edge() {
     let (_, preds) = predict(&out, std::slice::from_ref(&mesh), &device).expect("predict");
     let m = quadmesh_core::read_mesh(&mesh).expect("mesh");
     assert_eq!(preds[0].edge_labels.len(), m.num_edges());
+}
+
+/// The raw (unaveraged) weights of a checkpoint folder.
+fn checkpoint_weights(run: &Path, epoch: usize, file: &str) -> Vec<f32> {
+    let config = TrainConfig::load(&run.join("config.toml")).expect("config");
+    let device = default_device();
+    let net = Net::init(config.task, &config.model, 2, &device).expect("net");
+    let path = run.join(format!("checkpoints/epoch-{epoch:05}/{file}"));
+    net.try_load_file(&path)
+        .expect("checkpoint weights load")
+        .parameter_values()
+}
+
+#[test]
+fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
+    let dir = common::temp_dir("e2e-average");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let device = default_device();
+    let regularised = |c: &mut TrainConfig| {
+        c.optim.average_last = 2;
+        c.optim.weight_decay = 0.1;
+        c.model.dropout = 0.2;
+    };
+    let run = dir.join("avg");
+    let args = tiny_args_with(&root, &run, Task::Classification, 4, regularised);
+    train(&args, &device).expect("train");
+
+    // The saved model is the mean of the raw weights after epochs 3 and 4; the mean after
+    // epoch 3 alone is epoch 3's weights.
+    let (w3, w4) = (
+        checkpoint_weights(&run, 3, "model.bpk"),
+        checkpoint_weights(&run, 4, "model.bpk"),
+    );
+    assert_eq!(checkpoint_weights(&run, 3, "average.bpk"), w3);
+    assert_ne!(w3, w4, "the weights moved in epoch 4");
+    let (last, _) = load_model(&run.join("last"), &device).expect("last");
+    let last = last.parameter_values();
+    assert_eq!(last.len(), w3.len());
+    for (i, ((m, a), b)) in last.iter().zip(&w3).zip(&w4).enumerate() {
+        let want = 0.5 * (a + b);
+        assert!(
+            (m - want).abs() <= 1e-6 * (1.0 + want.abs()),
+            "parameter {i}: {m} is not the mean {want} of {a} and {b}"
+        );
+    }
+
+    // Resuming from the checkpoint inside the window (epoch 3) gives the same model.
+    let metrics = read_metrics(&run);
+    std::fs::remove_dir_all(run.join("checkpoints/epoch-00004")).expect("drop epoch 4");
+    std::fs::write(run.join("checkpoints/latest"), "epoch-00003").expect("latest");
+    let resume = TrainArgs {
+        out: Some(run.clone()),
+        resume: true,
+        ..TrainArgs::default()
+    };
+    train(&resume, &device).expect("resume");
+    let (again, _) = load_model(&run.join("last"), &device).expect("last again");
+    let again = again.parameter_values();
+    assert!(
+        again
+            .iter()
+            .zip(&last)
+            .all(|(x, y)| x.to_bits() == y.to_bits()),
+        "resumed average differs"
+    );
+    assert_eq!(without_times(read_metrics(&run)), without_times(metrics));
+
+    // Without averaging the last model is the raw weights of the last epoch.
+    let raw = dir.join("raw");
+    let args = tiny_args_with(&root, &raw, Task::Classification, 2, |c| {
+        c.optim.weight_decay = 0.1;
+        c.model.dropout = 0.2;
+    });
+    train(&args, &device).expect("train raw");
+    let (last, _) = load_model(&raw.join("last"), &device).expect("raw last");
+    assert_eq!(
+        last.parameter_values(),
+        checkpoint_weights(&raw, 2, "model.bpk")
+    );
+    assert!(!raw.join("checkpoints/epoch-00002/average.bpk").exists());
 }
