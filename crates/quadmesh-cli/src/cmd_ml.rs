@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use quadmesh_core::{Mesh, read_mesh};
-use quadmesh_train::{TRAIN_USAGE, default_device, eval, parse_train_args, predict, train};
+use quadmesh_train::{
+    EvalOptions, TRAIN_USAGE, default_device, eval_with, parse_train_args, predict, train,
+};
 
 /// `quadmesh train [ARGS]` (see `TRAIN_USAGE`).
 pub fn run_train(args: &[String]) -> ExitCode {
@@ -36,13 +38,49 @@ pub fn run_train(args: &[String]) -> ExitCode {
     }
 }
 
-/// `quadmesh eval MODEL DATA`: loss and confusion matrix on a data folder.
+/// `quadmesh eval MODEL DATA [--tta K] [--tta-seed S]`: loss and confusion matrix on a data
+/// folder; with `--tta K` each test mesh's prediction is the mean over it and K
+/// re-tessellations of it.
 pub fn run_eval(args: &[String]) -> ExitCode {
-    let [model, data] = args else {
-        eprintln!("usage: quadmesh eval MODEL_OR_RUN_DIR DATA_DIR");
+    const USAGE: &str = "usage: quadmesh eval MODEL_OR_RUN_DIR DATA_DIR [--tta K] [--tta-seed S]";
+    let mut positional = Vec::new();
+    let mut options = EvalOptions::default();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
+            _ => (arg.as_str(), None),
+        };
+        let slot = match flag {
+            "--tta" => Some(&mut options.tta as &mut dyn SetFrom),
+            "--tta-seed" => Some(&mut options.seed as &mut dyn SetFrom),
+            f if f.starts_with("--") => {
+                eprintln!("error: unknown flag `{f}`\n{USAGE}");
+                return ExitCode::from(2);
+            }
+            _ => None,
+        };
+        match slot {
+            Some(slot) => {
+                let value = inline.or_else(|| it.next().cloned());
+                if !value.as_deref().is_some_and(|v| slot.set_from(v)) {
+                    eprintln!("error: `{flag}` needs a non-negative integer\n{USAGE}");
+                    return ExitCode::from(2);
+                }
+            }
+            None => positional.push(arg.clone()),
+        }
+    }
+    let [model, data] = positional.as_slice() else {
+        eprintln!("{USAGE}");
         return ExitCode::from(2);
     };
-    match eval(Path::new(model), Path::new(data), &default_device()) {
+    match eval_with(
+        Path::new(model),
+        Path::new(data),
+        &options,
+        &default_device(),
+    ) {
         Ok(report) => {
             println!("{}", report.confusion.to_table());
             println!("loss {:.4}", report.loss);
@@ -52,6 +90,23 @@ pub fn run_eval(args: &[String]) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// An integer option slot of `eval`.
+trait SetFrom {
+    fn set_from(&mut self, text: &str) -> bool;
+}
+
+impl SetFrom for usize {
+    fn set_from(&mut self, text: &str) -> bool {
+        text.parse().map(|v| *self = v).is_ok()
+    }
+}
+
+impl SetFrom for u64 {
+    fn set_from(&mut self, text: &str) -> bool {
+        text.parse().map(|v| *self = v).is_ok()
     }
 }
 

@@ -30,7 +30,9 @@ commands:
                      pure-quad meshes simplified to about N edges
   train [ARGS]       train a classifier or segmenter (cargo xtask train uses the same code;
                      see `quadmesh train --help`)
-  eval MODEL DATA    loss and confusion matrix of a trained model on a data folder
+  eval MODEL DATA [--tta K] [--tta-seed S]
+                     loss and confusion matrix of a trained model on a data folder; --tta K
+                     averages each test mesh's prediction over it and K re-tessellations
   predict MODEL MESH...
                      class and probabilities per mesh; a segmenter writes MESH.seg.ply
   help               this text";

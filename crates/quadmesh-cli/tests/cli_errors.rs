@@ -712,6 +712,12 @@ fn usage_errors_do_not_panic() {
         &["check", ""],
         &["features", ""],
         &["convert", "", ""],
+        &["eval", "model"],
+        &["eval", "model", "data", "--tta"],
+        &["eval", "model", "data", "--tta", "-2"],
+        &["eval", "model", "data", "--tta=x"],
+        &["eval", "model", "data", "--tta-seed", "1.5"],
+        &["eval", "model", "data", "--bogus"],
     ];
     for args in cases {
         let os_args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_ref()).collect();

@@ -34,7 +34,9 @@ pub use config::{Task, TrainConfig};
 pub use error::{Split, TrainError};
 pub use metrics::{Confusion, EpochMetrics};
 pub use model::{ModelMeta, Net};
-pub use train::{EvalReport, Prediction, RunSummary, eval, load_model, predict, train};
+pub use train::{
+    EvalOptions, EvalReport, Prediction, RunSummary, eval, eval_with, load_model, predict, train,
+};
 
 pub use burn::tensor::Device;
 

@@ -44,7 +44,8 @@ use crate::metrics::{Confusion, EpochMetrics};
 use crate::model::{ModelMeta, Net, make_batch};
 use crate::plot::{COLORS, Series, line_plot};
 use crate::prep::{
-    NormStats, PrepSettings, Prepared, feature_stats, prepare_all, progress_bar, write_atomic,
+    NormStats, PrepSettings, Prepared, feature_stats, make_variants, prepare_all, progress_bar,
+    write_atomic,
 };
 use quadmesh_nn::MeshTopology as MeshPooler;
 
@@ -749,12 +750,49 @@ fn export_pooled(
     Ok(())
 }
 
+/// How [`eval_with`] evaluates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalOptions {
+    /// Test-time re-tessellations per test mesh (classification only): the prediction is the
+    /// mean of the class probabilities over the mesh and `tta` re-tessellations of it (the
+    /// `augment.retess` operation, each drawn to `U[0.8, 1.2]` x its edges). 0: the mesh alone.
+    pub tta: usize,
+    /// Seed of the test-time re-tessellations.
+    pub seed: u64,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self { tta: 0, seed: 0 }
+    }
+}
+
 /// Evaluates a trained model (model or run folder) on the test split of `data`.
 ///
 /// # Errors
 /// The errors of [`load_model`], [`Dataset::scan`] and preprocessing.
 pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport, TrainError> {
+    eval_with(model_dir, data, &EvalOptions::default(), device)
+}
+
+/// [`eval`] with options (test-time re-tessellation).
+///
+/// # Errors
+/// As [`eval`]; [`TrainError::InvalidConfig`] (`tta`) for test-time re-tessellation of a
+/// segmenter (its labels belong to the original edges).
+pub fn eval_with(
+    model_dir: &Path,
+    data: &Path,
+    options: &EvalOptions,
+    device: &Device,
+) -> Result<EvalReport, TrainError> {
     let (net, meta) = load_model(model_dir, device)?;
+    if options.tta > 0 && meta.task == Task::Segmentation {
+        return Err(TrainError::InvalidConfig {
+            field: "tta",
+            reason: "test-time re-tessellation replaces the labelled edges, so it is for classification only",
+        });
+    }
     let ds = Dataset::scan(data, 0)?;
     let settings = PrepSettings {
         augment: crate::config::AugmentConfig::default(),
@@ -764,9 +802,13 @@ pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport
         cache_dir: None,
         progress: true,
     };
-    let test = prepare_all(&ds.test, &settings, "prep test")?;
+    let mut test = prepare_all(&ds.test, &settings, "prep test")?;
     if meta.task == Task::Segmentation {
         check_labels_fit(&test, meta.classes.len())?;
+    }
+    if options.tta > 0 {
+        add_retessellations(&mut test, options.tta, options.seed)?;
+        return evaluate_mean(&net, &test, &meta.stats, &meta.classes, 8, device);
     }
     let (report, _) = evaluate(
         &net,
@@ -779,6 +821,74 @@ pub fn eval(model_dir: &Path, data: &Path, device: &Device) -> Result<EvalReport
         device,
     )?;
     Ok(report)
+}
+
+/// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
+/// from its own seed, so the result does not depend on the thread count).
+fn add_retessellations(data: &mut [Prepared], k: usize, seed: u64) -> Result<(), TrainError> {
+    use rayon::prelude::*;
+    let cfg = crate::config::AugmentConfig {
+        scale: false,
+        slide: false,
+        rotate: false,
+        retess: true,
+        retess_prob: 1.0,
+        ..crate::config::AugmentConfig::default()
+    };
+    data.par_iter_mut().enumerate().try_for_each(|(i, p)| {
+        let s = mix(seed, i as u64 + 1);
+        let extra = make_variants(&p.variants[0].mesh, None, Some(&cfg), k, s)?;
+        p.variants.extend(extra);
+        Ok(())
+    })
+}
+
+/// Classification accuracy and loss of the mean class probabilities over every variant of
+/// each prepared mesh (all meshes have the same number of variants).
+fn evaluate_mean(
+    net: &Net,
+    data: &[Prepared],
+    stats: &NormStats,
+    classes: &[String],
+    batch_size: usize,
+    device: &Device,
+) -> Result<EvalReport, TrainError> {
+    let nc = classes.len();
+    let variants = data.iter().map(|p| p.variants.len()).min().unwrap_or(0);
+    let mut probs = vec![0.0f64; data.len() * nc];
+    for v in 0..variants {
+        for (c, chunk) in data.chunks(batch_size).enumerate() {
+            let items: Vec<_> = chunk
+                .iter()
+                .map(|p| (&p.variants[v], class_of(p)))
+                .collect();
+            let batch = make_batch(&items, Task::Classification, stats, device)?;
+            let mut pooler = MeshPooler::new(batch.meshes.clone());
+            let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+            let p: Vec<f32> = softmax(logits, 1).into_data().iter::<f32>().collect();
+            let base = c * batch_size * nc;
+            for (dst, src) in probs[base..base + p.len()].iter_mut().zip(&p) {
+                *dst += f64::from(*src) / variants as f64;
+            }
+        }
+    }
+    let mut confusion = Confusion::new(classes.to_vec());
+    let mut loss = 0.0;
+    for (i, p) in data.iter().enumerate() {
+        let row = &probs[i * nc..(i + 1) * nc];
+        let pred = row
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(k, _)| k);
+        let t = class_of(p);
+        confusion.add(t, pred);
+        loss -= row[t].max(1e-12).ln();
+    }
+    Ok(EvalReport {
+        loss: loss / data.len().max(1) as f64,
+        confusion,
+    })
 }
 
 /// Refuses segmentation labels the model has no output for (data with more parts than the

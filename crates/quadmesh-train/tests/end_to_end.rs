@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use quadmesh_train::{
-    EpochMetrics, Net, Task, TrainArgs, TrainConfig, TrainError, default_device, eval, load_model,
-    predict, train,
+    EpochMetrics, EvalOptions, Net, Task, TrainArgs, TrainConfig, TrainError, default_device, eval,
+    eval_with, load_model, predict, train,
 };
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
@@ -151,6 +151,16 @@ fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
     // Evaluate and predict with the trained model.
     let report = eval(&full, &root, &device).expect("eval");
     assert_eq!(report.confusion.total(), 4);
+    // Test-time re-tessellation: still one prediction per test mesh, the same for a seed;
+    // with 0 re-tessellations it is the plain evaluation.
+    let tta =
+        |tta, seed| eval_with(&full, &root, &EvalOptions { tta, seed }, &device).expect("eval tta");
+    let (a, b) = (tta(3, 1), tta(3, 1));
+    assert_eq!(a.confusion.total(), 4);
+    assert_eq!(a, b);
+    assert!(a.loss.is_finite() && a.loss > 0.0);
+    assert_ne!(a.loss, report.loss, "the re-tessellations change the mean");
+    assert_eq!(tta(0, 1), report);
     let mesh = root.join("ring/test/m0.obj");
     let (meta, preds) = predict(&full, &[mesh], &device).expect("predict");
     assert_eq!(meta.classes, ["ball", "ring"]);
@@ -175,6 +185,11 @@ fn segmentation_run_trains_per_edge() {
     let (_, preds) = predict(&out, std::slice::from_ref(&mesh), &device).expect("predict");
     let m = quadmesh_core::read_mesh(&mesh).expect("mesh");
     assert_eq!(preds[0].edge_labels.len(), m.num_edges());
+    // Test-time re-tessellation would replace the labelled edges: refused.
+    assert!(matches!(
+        eval_with(&out, &root, &EvalOptions { tta: 2, seed: 0 }, &device),
+        Err(TrainError::InvalidConfig { field: "tta", .. })
+    ));
 }
 
 /// The raw (unaveraged) weights of a checkpoint folder.
