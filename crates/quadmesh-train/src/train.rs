@@ -751,7 +751,7 @@ fn export_pooled(
 }
 
 /// How [`eval_with`] evaluates.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct EvalOptions {
     /// Test-time re-tessellations per test mesh (classification only): the prediction is the
     /// mean of the class probabilities over the mesh and `tta` re-tessellations of it (the
@@ -759,12 +759,6 @@ pub struct EvalOptions {
     pub tta: usize,
     /// Seed of the test-time re-tessellations.
     pub seed: u64,
-}
-
-impl Default for EvalOptions {
-    fn default() -> Self {
-        Self { tta: 0, seed: 0 }
-    }
 }
 
 /// Evaluates a trained model (model or run folder) on the test split of `data`.
