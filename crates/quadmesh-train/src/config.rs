@@ -173,6 +173,10 @@ pub struct RunConfig {
     pub keep_checkpoints: usize,
     /// Evaluate on the test split every this many epochs (and always after the last).
     pub eval_every: usize,
+    /// Classification: after the last epoch, also evaluate the final model with this many
+    /// test-time re-tessellations per test mesh (`quadmesh eval --tta`; seeded by `seed`),
+    /// written to `confusion-tta.txt`; 0: not done.
+    pub final_tta: usize,
     /// Test meshes whose last pooling layer is written as OBJ (paper figure 23).
     pub export_pooled: usize,
     /// Show progress bars (they hide themselves when stderr is not a terminal).
@@ -264,6 +268,7 @@ impl Default for RunConfig {
             checkpoint_every: 1,
             keep_checkpoints: 2,
             eval_every: 1,
+            final_tta: 0,
             export_pooled: 4,
             progress: true,
             verbose: true,
@@ -460,6 +465,12 @@ impl TrainConfig {
         }
         if self.run.checkpoint_every == 0 || self.run.eval_every == 0 {
             return bad("run", "checkpoint_every and eval_every must be at least 1");
+        }
+        if self.run.final_tta > 0 && self.task == Task::Segmentation {
+            return bad(
+                "run.final_tta",
+                "test-time re-tessellation replaces the labelled edges, so it is for classification only",
+            );
         }
         if self.run.keep_checkpoints == 0 {
             return bad("run.keep_checkpoints", "must be at least 1");

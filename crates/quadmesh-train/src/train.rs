@@ -71,6 +71,9 @@ pub struct RunSummary {
     pub prep_seconds: f64,
     /// Bad mesh files left out of the data (`data.skip_bad`; each reported on stderr).
     pub skipped: usize,
+    /// `run.final_tta > 0`: the re-tessellations per test mesh and the final model's test
+    /// accuracy with them.
+    pub tta: Option<(usize, f64)>,
 }
 
 impl RunSummary {
@@ -87,8 +90,11 @@ impl RunSummary {
             1 => ", 1 bad mesh file skipped".to_owned(),
             n => format!(", {n} bad mesh files skipped"),
         };
+        let tta = self.tta.map_or_else(String::new, |(k, a)| {
+            format!(" ({:.1}% with {k} test-time re-tessellations)", 100.0 * a)
+        });
         Some(format!(
-            "final epoch {}: train accuracy {:.1}%, test accuracy {test}{skipped}",
+            "final epoch {}: train accuracy {:.1}%, test accuracy {test}{tta}{skipped}",
             last.epoch,
             100.0 * last.train_acc
         ))
@@ -655,7 +661,33 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
         );
     }
     export_pooled(&out, &test_data, &ds.classes, &last_pooled)?;
+    let tta = if config.run.final_tta > 0 && config.task == Task::Classification {
+        let mut data = test_data.clone();
+        add_retessellations(&mut data, config.run.final_tta, config.seed)?;
+        let report = evaluate_mean(
+            &average.apply(net.valid()),
+            &data,
+            &state.stats,
+            &classes,
+            bs,
+            device,
+        )?;
+        let acc = report.confusion.accuracy();
+        write_text(&out.join("confusion-tta.txt"), &report.confusion.to_table())?;
+        if verbose {
+            eprintln!(
+                "with {} test-time re-tessellations per test mesh: test accuracy {:.2}%, loss {:.4}",
+                config.run.final_tta,
+                100.0 * acc,
+                report.loss
+            );
+        }
+        Some((config.run.final_tta, acc))
+    } else {
+        None
+    };
     Ok(RunSummary {
+        tta,
         out,
         classes,
         history: state.history,

@@ -348,6 +348,9 @@ fn regularisation_keys_are_validated() {
         ("optim.average_last", &|c: &mut Config| {
             c.optim.average_last = c.epochs + 1
         }),
+        ("run.final_tta", &|c: &mut Config| {
+            (c.task, c.model.dropout, c.run.final_tta) = (Task::Segmentation, 0.0, 2);
+        }),
     ] {
         match with(f) {
             Err(TrainError::InvalidConfig { field, .. }) => assert_eq!(field, name),

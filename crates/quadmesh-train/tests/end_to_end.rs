@@ -213,10 +213,28 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
         c.optim.average_last = 2;
         c.optim.weight_decay = 0.1;
         c.model.dropout = 0.2;
+        c.run.final_tta = 2;
     };
     let run = dir.join("avg");
     let args = tiny_args_with(&root, &run, Task::Classification, 4, regularised);
-    train(&args, &device).expect("train");
+    let summary = train(&args, &device).expect("train");
+
+    // The final test-time re-tessellation figure is `eval --tta 2` of the last model.
+    let again = eval_with(
+        &run.join("last"),
+        &root,
+        &EvalOptions { tta: 2, seed: 0 },
+        &device,
+    )
+    .expect("eval tta");
+    assert_eq!(summary.tta, Some((2, again.confusion.accuracy())));
+    assert!(run.join("confusion-tta.txt").is_file());
+    assert!(
+        summary
+            .final_line()
+            .expect("line")
+            .contains("with 2 test-time re-tessellations")
+    );
 
     // The saved model is the mean of the raw weights after epochs 3 and 4; the mean after
     // epoch 3 alone is epoch 3's weights.
