@@ -24,7 +24,8 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
     // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
-    // 150 epochs, with re-tessellation as the only augmentation.
+    // 250 epochs, with re-tessellation as the only augmentation, scored also with 32
+    // test-time re-tessellations.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
     want.data.root = "../shared/datasets/psb-quad".into();
@@ -33,9 +34,10 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.augment.retess = true;
     (want.augment.retess_prob, want.augment.retess_min) = (0.5, 0.8);
     want.augment.retess_max = 1.2;
-    want.epochs = 150;
-    (want.optim.niter, want.optim.niter_decay) = (75, 75);
+    want.epochs = 250;
+    (want.optim.niter, want.optim.niter_decay) = (125, 125);
     want.run.out = "runs/psb-quad".into();
+    want.run.final_tta = 32;
     want.run.progress = false;
     assert_eq!(psb, want);
     // The whole config survives a TOML round trip.
