@@ -29,10 +29,10 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
     want.data.root = "../shared/datasets/psb-quad".into();
-    want.augment.num_aug = 6;
+    want.augment.num_aug = 12;
     (want.augment.scale, want.augment.slide, want.augment.rotate) = (false, false, false);
     want.augment.retess = true;
-    (want.augment.retess_prob, want.augment.retess_min) = (0.5, 0.8);
+    (want.augment.retess_prob, want.augment.retess_min) = (0.75, 0.8);
     want.augment.retess_max = 1.2;
     want.epochs = 250;
     (want.optim.niter, want.optim.niter_decay) = (125, 125);
