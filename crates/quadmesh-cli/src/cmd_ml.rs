@@ -51,24 +51,25 @@ pub fn run_eval(args: &[String]) -> ExitCode {
             Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
             _ => (arg.as_str(), None),
         };
-        let slot = match flag {
-            "--tta" => Some(&mut options.tta as &mut dyn SetFrom),
-            "--tta-seed" => Some(&mut options.seed as &mut dyn SetFrom),
-            f if f.starts_with("--") => {
-                eprintln!("error: unknown flag `{f}`\n{USAGE}");
-                return ExitCode::from(2);
-            }
-            _ => None,
+        if !flag.starts_with("--") {
+            positional.push(arg.clone());
+            continue;
+        }
+        if flag != "--tta" && flag != "--tta-seed" {
+            eprintln!("error: unknown flag `{flag}`\n{USAGE}");
+            return ExitCode::from(2);
+        }
+        let Some(value) = inline
+            .or_else(|| it.next().cloned())
+            .and_then(|v| v.parse::<u64>().ok())
+        else {
+            eprintln!("error: `{flag}` needs a non-negative integer\n{USAGE}");
+            return ExitCode::from(2);
         };
-        match slot {
-            Some(slot) => {
-                let value = inline.or_else(|| it.next().cloned());
-                if !value.as_deref().is_some_and(|v| slot.set_from(v)) {
-                    eprintln!("error: `{flag}` needs a non-negative integer\n{USAGE}");
-                    return ExitCode::from(2);
-                }
-            }
-            None => positional.push(arg.clone()),
+        if flag == "--tta" {
+            options.tta = usize::try_from(value).unwrap_or(usize::MAX);
+        } else {
+            options.seed = value;
         }
     }
     let [model, data] = positional.as_slice() else {
@@ -90,23 +91,6 @@ pub fn run_eval(args: &[String]) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
-    }
-}
-
-/// An integer option slot of `eval`.
-trait SetFrom {
-    fn set_from(&mut self, text: &str) -> bool;
-}
-
-impl SetFrom for usize {
-    fn set_from(&mut self, text: &str) -> bool {
-        text.parse().map(|v| *self = v).is_ok()
-    }
-}
-
-impl SetFrom for u64 {
-    fn set_from(&mut self, text: &str) -> bool {
-        text.parse().map(|v| *self = v).is_ok()
     }
 }
 
