@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use quadmesh_core::{Mesh, read_mesh};
 use quadmesh_train::{
-    EvalOptions, TRAIN_USAGE, default_device, eval_with, parse_train_args, predict, train,
+    EvalOptions, TRAIN_USAGE, default_device, eval_with, parse_train_args, predict_with, train,
 };
 
 /// `quadmesh train [ARGS]` (see `TRAIN_USAGE`).
@@ -43,35 +43,9 @@ pub fn run_train(args: &[String]) -> ExitCode {
 /// re-tessellations of it.
 pub fn run_eval(args: &[String]) -> ExitCode {
     const USAGE: &str = "usage: quadmesh eval MODEL_OR_RUN_DIR DATA_DIR [--tta K] [--tta-seed S]";
-    let mut positional = Vec::new();
-    let mut options = EvalOptions::default();
-    let mut it = args.iter();
-    while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
-            _ => (arg.as_str(), None),
-        };
-        if !flag.starts_with("--") {
-            positional.push(arg.clone());
-            continue;
-        }
-        if flag != "--tta" && flag != "--tta-seed" {
-            eprintln!("error: unknown flag `{flag}`\n{USAGE}");
-            return ExitCode::from(2);
-        }
-        let Some(value) = inline
-            .or_else(|| it.next().cloned())
-            .and_then(|v| v.parse::<u64>().ok())
-        else {
-            eprintln!("error: `{flag}` needs a non-negative integer\n{USAGE}");
-            return ExitCode::from(2);
-        };
-        if flag == "--tta" {
-            options.tta = usize::try_from(value).unwrap_or(usize::MAX);
-        } else {
-            options.seed = value;
-        }
-    }
+    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
+        return ExitCode::from(2);
+    };
     let [model, data] = positional.as_slice() else {
         eprintln!("{USAGE}");
         return ExitCode::from(2);
@@ -94,16 +68,22 @@ pub fn run_eval(args: &[String]) -> ExitCode {
     }
 }
 
-/// `quadmesh predict MODEL MESH...`: class and probabilities per mesh; for a
-/// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured
-/// edges next to each mesh.
+/// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S]`: class and probabilities per
+/// mesh (with `--tta K` the mean over the mesh and K re-tessellations of it); for a
+/// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured edges next to
+/// each mesh.
 pub fn run_predict(args: &[String]) -> ExitCode {
-    let Some((model, meshes)) = args.split_first().filter(|(_, m)| !m.is_empty()) else {
-        eprintln!("usage: quadmesh predict MODEL_OR_RUN_DIR MESH...");
+    const USAGE: &str = "usage: quadmesh predict MODEL_OR_RUN_DIR MESH... [--tta K] [--tta-seed S]";
+    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
+        return ExitCode::from(2);
+    };
+    let Some((model, meshes)) = positional.split_first().filter(|(_, m)| !m.is_empty()) else {
+        eprintln!("{USAGE}");
         return ExitCode::from(2);
     };
     let paths: Vec<PathBuf> = meshes.iter().map(PathBuf::from).collect();
-    let (meta, predictions) = match predict(Path::new(model), &paths, &default_device()) {
+    let device = default_device();
+    let (meta, predictions) = match predict_with(Path::new(model), &paths, &options, &device) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -149,6 +129,41 @@ pub fn run_predict(args: &[String]) -> ExitCode {
         }
     }
     status
+}
+
+/// Splits `--tta K` / `--tta-seed S` (also `--flag=V`) from the positional arguments; on a
+/// usage error prints it with `usage` and returns `None`.
+fn split_tta_flags(args: &[String], usage: &str) -> Option<(Vec<String>, EvalOptions)> {
+    let mut positional = Vec::new();
+    let mut options = EvalOptions::default();
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
+            _ => (arg.as_str(), None),
+        };
+        if !flag.starts_with("--") {
+            positional.push(arg.clone());
+            continue;
+        }
+        if flag != "--tta" && flag != "--tta-seed" {
+            eprintln!("error: unknown flag `{flag}`\n{usage}");
+            return None;
+        }
+        let Some(value) = inline
+            .or_else(|| it.next().cloned())
+            .and_then(|v| v.parse::<u64>().ok())
+        else {
+            eprintln!("error: `{flag}` needs a non-negative integer\n{usage}");
+            return None;
+        };
+        if flag == "--tta" {
+            options.tta = usize::try_from(value).unwrap_or(usize::MAX);
+        } else {
+            options.seed = value;
+        }
+    }
+    Some((positional, options))
 }
 
 fn seg_path(mesh: &Path) -> PathBuf {

@@ -4,7 +4,7 @@
 //! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
 //! quadmesh features FILE|DIR...   per-channel min/mean/max of the 7 edge features
 //! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
-//! quadmesh train [ARGS] | eval MODEL DATA | predict MODEL MESH...
+//! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
 //! ```
 
 use std::path::PathBuf;
@@ -33,8 +33,9 @@ commands:
   eval MODEL DATA [--tta K] [--tta-seed S]
                      loss and confusion matrix of a trained model on a data folder; --tta K
                      averages each test mesh's prediction over it and K re-tessellations
-  predict MODEL MESH...
-                     class and probabilities per mesh; a segmenter writes MESH.seg.ply
+  predict MODEL MESH... [--tta K] [--tta-seed S]
+                     class and probabilities per mesh (--tta K: the mean over the mesh and
+                     K re-tessellations of it); a segmenter writes MESH.seg.ply
   help               this text";
 
 fn main() -> ExitCode {

@@ -718,6 +718,12 @@ fn usage_errors_do_not_panic() {
         &["eval", "model", "data", "--tta=x"],
         &["eval", "model", "data", "--tta-seed", "1.5"],
         &["eval", "model", "data", "--bogus"],
+        &["predict", "model"],
+        &["predict", "model", "--tta", "2"],
+        &["predict", "model", "m.obj", "--tta"],
+        &["predict", "model", "m.obj", "--tta=-1"],
+        &["predict", "model", "m.obj", "--tta-seed", "x"],
+        &["predict", "model", "m.obj", "--bogus"],
     ];
     for args in cases {
         let os_args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_ref()).collect();
@@ -1385,6 +1391,16 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
     let c = corpus("seg-ply");
     let (root, model) = tiny_segmenter(&c.dir);
     let mesh_path = root.join("fat/test/m0.obj");
+    // Test-time re-tessellation would replace the labelled edges: a one-line error.
+    let o = quadmesh(&[
+        "predict".as_ref(),
+        os(&model),
+        os(&mesh_path),
+        "--tta=2".as_ref(),
+    ]);
+    assert_no_panic(&o, "predict --tta with a segmenter");
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("tta"), "{:?}", text(&o));
     let o = quadmesh(&["predict".as_ref(), os(&model), os(&mesh_path)]);
     assert_no_panic(&o, "predict with a segmenter");
     let (stdout, stderr) = text(&o);

@@ -35,7 +35,8 @@ pub use error::{Split, TrainError};
 pub use metrics::{Confusion, EpochMetrics};
 pub use model::{ModelMeta, Net};
 pub use train::{
-    EvalOptions, EvalReport, Prediction, RunSummary, eval, eval_with, load_model, predict, train,
+    EvalOptions, EvalReport, Prediction, RunSummary, eval, eval_with, load_model, predict,
+    predict_with, train,
 };
 
 pub use burn::tensor::Device;

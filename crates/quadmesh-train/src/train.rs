@@ -851,16 +851,21 @@ pub fn eval_with(
 
 /// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
 /// from its own seed, so the result does not depend on the thread count).
-fn add_retessellations(data: &mut [Prepared], k: usize, seed: u64) -> Result<(), TrainError> {
-    use rayon::prelude::*;
-    let cfg = crate::config::AugmentConfig {
+/// The augmentation of test-time re-tessellation: `augment.retess` on every variant.
+fn tta_augment() -> crate::config::AugmentConfig {
+    crate::config::AugmentConfig {
         scale: false,
         slide: false,
         rotate: false,
         retess: true,
         retess_prob: 1.0,
         ..crate::config::AugmentConfig::default()
-    };
+    }
+}
+
+fn add_retessellations(data: &mut [Prepared], k: usize, seed: u64) -> Result<(), TrainError> {
+    use rayon::prelude::*;
+    let cfg = tta_augment();
     data.par_iter_mut().enumerate().try_for_each(|(i, p)| {
         let s = mix(seed, i as u64 + 1);
         let extra = make_variants(&p.variants[0].mesh, None, Some(&cfg), k, s)?;
@@ -955,20 +960,61 @@ pub fn predict(
     meshes: &[PathBuf],
     device: &Device,
 ) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
+    predict_with(model_dir, meshes, &EvalOptions::default(), device)
+}
+
+/// [`predict`] with options: with `options.tta = K` a class prediction is the mean of the
+/// class probabilities over the mesh and K re-tessellations of it, as [`eval_with`] scores a
+/// test mesh. Each mesh's re-tessellations are seeded by `options.seed` alone, so a mesh gets
+/// the same probabilities wherever it stands in the list (and the same as `eval_with` gives
+/// the only test mesh of a data folder).
+///
+/// # Errors
+/// As [`predict`]; [`TrainError::InvalidConfig`] (`tta`) for test-time re-tessellation with
+/// a segmenter.
+pub fn predict_with(
+    model_dir: &Path,
+    meshes: &[PathBuf],
+    options: &EvalOptions,
+    device: &Device,
+) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
     let (net, meta) = load_model(model_dir, device)?;
+    if options.tta > 0 && meta.task == Task::Segmentation {
+        return Err(TrainError::InvalidConfig {
+            field: "tta",
+            reason: "test-time re-tessellation replaces the labelled edges, so it is for classification only",
+        });
+    }
+    let tta = tta_augment();
     let mut out = Vec::with_capacity(meshes.len());
     for path in meshes {
         let mesh = quadmesh_core::read_mesh(path)?;
-        let v = crate::prep::make_variants(&mesh, None, None, 1, 0)?;
-        let v = &v[0];
-        let items = [(v, 0usize)];
+        let mut variants = crate::prep::make_variants(&mesh, None, None, 1, 0)?;
+        if options.tta > 0 {
+            let extra = make_variants(
+                &variants[0].mesh,
+                None,
+                Some(&tta),
+                options.tta,
+                mix(options.seed, 1),
+            )?;
+            variants.extend(extra);
+        }
         let task = meta.task;
-        let batch = make_batch(&items, Task::Classification, &meta.stats, device)?;
-        let mut pooler = MeshPooler::new(batch.meshes);
-        let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
         match task {
             Task::Classification => {
-                let probs: Vec<f32> = softmax(logits, 1).into_data().iter::<f32>().collect();
+                let nc = meta.classes.len();
+                let mut mean = vec![0.0f64; nc];
+                for v in &variants {
+                    let batch = make_batch(&[(v, 0usize)], task, &meta.stats, device)?;
+                    let mut pooler = MeshPooler::new(batch.meshes);
+                    let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
+                    let p = softmax(logits, 1).into_data();
+                    for (dst, src) in mean.iter_mut().zip(p.iter::<f32>()) {
+                        *dst += f64::from(src) / variants.len() as f64;
+                    }
+                }
+                let probs: Vec<f32> = mean.iter().map(|&p| p as f32).collect();
                 let best = probs
                     .iter()
                     .enumerate()
@@ -982,6 +1028,10 @@ pub fn predict(
                 });
             }
             Task::Segmentation => {
+                let items = [(&variants[0], 0usize)];
+                let batch = make_batch(&items, Task::Classification, &meta.stats, device)?;
+                let mut pooler = MeshPooler::new(batch.meshes);
+                let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
                 let labels: Vec<u32> = logits
                     .argmax(1)
                     .into_data()

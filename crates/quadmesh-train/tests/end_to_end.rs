@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use burn::module::Module;
 use quadmesh_train::{
     EpochMetrics, EvalOptions, Net, Task, TrainArgs, TrainConfig, TrainError, default_device, eval,
-    eval_with, load_model, predict, train,
+    eval_with, load_model, predict, predict_with, train,
 };
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
@@ -162,12 +162,30 @@ fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
     assert_ne!(a.loss, report.loss, "the re-tessellations change the mean");
     assert_eq!(tta(0, 1), report);
     let mesh = root.join("ring/test/m0.obj");
-    let (meta, preds) = predict(&full, &[mesh], &device).expect("predict");
+    let (meta, preds) = predict(&full, std::slice::from_ref(&mesh), &device).expect("predict");
     assert_eq!(meta.classes, ["ball", "ring"]);
     let p = &preds[0];
     assert_eq!(p.probabilities.len(), 2);
     assert!((p.probabilities.iter().sum::<f32>() - 1.0).abs() < 1e-4);
     assert!(p.class.is_some());
+    // predict with test-time re-tessellation: 0 is plain predict; a mesh's probabilities
+    // follow the seed, not its place in the list, and differ from the mesh alone.
+    let predict_tta = |meshes: &[PathBuf], tta, seed| {
+        predict_with(&full, meshes, &EvalOptions { tta, seed }, &device)
+            .expect("predict tta")
+            .1
+    };
+    let other = root.join("ball/test/m0.obj");
+    assert_eq!(predict_tta(std::slice::from_ref(&mesh), 0, 5), preds);
+    let alone = predict_tta(std::slice::from_ref(&mesh), 3, 5);
+    let second = predict_tta(&[other, mesh.clone()], 3, 5);
+    assert_eq!(alone[0], second[1]);
+    assert!((alone[0].probabilities.iter().sum::<f32>() - 1.0).abs() < 1e-4);
+    assert_ne!(alone[0].probabilities, p.probabilities);
+    assert_ne!(
+        predict_tta(&[mesh], 3, 6)[0].probabilities,
+        alone[0].probabilities
+    );
 }
 
 #[test]
@@ -188,6 +206,10 @@ fn segmentation_run_trains_per_edge() {
     // Test-time re-tessellation would replace the labelled edges: refused.
     assert!(matches!(
         eval_with(&out, &root, &EvalOptions { tta: 2, seed: 0 }, &device),
+        Err(TrainError::InvalidConfig { field: "tta", .. })
+    ));
+    assert!(matches!(
+        predict_with(&out, &[mesh], &EvalOptions { tta: 2, seed: 0 }, &device),
         Err(TrainError::InvalidConfig { field: "tta", .. })
     ));
 }
