@@ -9,7 +9,22 @@ use crate::block::{ResidualConv, ResidualConvConfig};
 use crate::error::NnError;
 use crate::norm::{MeshGroupNorm, MeshGroupNormConfig};
 use crate::pool::{MeshPool, PoolTopology};
+use crate::segments::RowSegments;
 use crate::stencil::StencilBatch;
+
+/// What the classifier's head reads of the convolution levels.
+#[derive(Config, Debug, Copy, PartialEq, Eq)]
+pub enum Readout {
+    /// The paper's: the per-mesh mean of the last level's pooled edges.
+    Last,
+    /// The per-mesh mean of every level's edges before its pooling, and of the last level's
+    /// pooled edges, concatenated (`sum(channels) + channels[last]` inputs): the head also
+    /// sees the fine levels that pooling summarises.
+    Levels,
+    /// [`Readout::Levels`] with each mean followed by the per-mesh maximum of the same
+    /// rows (twice the inputs).
+    LevelsMax,
+}
 
 /// Configuration of a [`MeshClassifier`]; the defaults are the paper's (table 2).
 #[derive(Config, Debug)]
@@ -35,6 +50,9 @@ pub struct MeshClassifierConfig {
     /// layer) while training; 0 (the paper's network) leaves the head as it is.
     #[config(default = 0.0)]
     pub dropout: f64,
+    /// What the head reads (the paper: [`Readout::Last`]).
+    #[config(default = "Readout::Last")]
+    pub readout: Readout,
     /// Initialiser of every weight (reference: `N(0, 0.02)`; biases start at 0).
     #[config(default = "Initializer::Normal { mean: 0.0, std: 0.02 }")]
     pub initializer: Initializer,
@@ -76,12 +94,18 @@ impl MeshClassifierConfig {
                 .with_initializer(self.initializer.clone())
                 .init(device)
         };
+        let read = match self.readout {
+            Readout::Last => cin,
+            Readout::Levels => self.channels.iter().sum::<usize>() + cin,
+            Readout::LevelsMax => 2 * (self.channels.iter().sum::<usize>() + cin),
+        };
         Ok(MeshClassifier {
             blocks,
             norms,
-            fc1: linear(cin, self.fc_hidden),
+            fc1: linear(read, self.fc_hidden),
             fc2: linear(self.fc_hidden, self.num_classes),
             dropout: self.dropout,
+            readout: self.readout,
             pool_targets: self.pool_targets.clone(),
             input_channels: self.input_channels,
         })
@@ -89,8 +113,9 @@ impl MeshClassifierConfig {
 }
 
 /// MeshCNN classifier for quad meshes: per level a [`ResidualConv`], a per-mesh group norm,
-/// ReLU and a [`MeshPool`]; then a per-mesh global average over live edges, `FC + ReLU`, `FC`
-/// (with optional dropout before each `FC` in [`MeshClassifier::forward_train`]).
+/// ReLU and a [`MeshPool`]; then a per-mesh global average over live edges (of the last
+/// level, or of every level: [`Readout`]), `FC + ReLU`, `FC` (with optional dropout before
+/// each `FC` in [`MeshClassifier::forward_train`]).
 #[derive(Module, Debug)]
 pub struct MeshClassifier {
     /// Residual convolution blocks, one per level.
@@ -104,6 +129,9 @@ pub struct MeshClassifier {
     /// Dropout probability on the inputs of `fc1` and `fc2` in [`Self::forward_train`].
     #[module(skip)]
     pub dropout: f64,
+    /// What the head reads.
+    #[module(skip)]
+    pub readout: Readout,
     /// Pool targets, one per level.
     #[module(skip)]
     pub pool_targets: Vec<usize>,
@@ -160,6 +188,7 @@ impl MeshClassifier {
         check_input(&x, stencils, self.input_channels)?;
         let mut x = x;
         let mut st = stencils.clone();
+        let mut reads = Vec::new();
         for (layer, ((block, norm), &target)) in self
             .blocks
             .iter()
@@ -169,11 +198,19 @@ impl MeshClassifier {
         {
             x = block.forward(x, &st);
             x = relu(norm.forward(x, st.segments()));
+            if self.readout != Readout::Last {
+                self.read(&x, st.segments(), &mut reads);
+            }
             let out = MeshPool { target, layer }.forward(x, &st, topology)?;
             x = out.x;
             st = out.stencils;
         }
-        let pooled = st.segments().mean(x);
+        self.read(&x, st.segments(), &mut reads);
+        let pooled = if reads.len() == 1 {
+            reads.remove(0)
+        } else {
+            Tensor::cat(reads, 1)
+        };
         let mut masks = seed
             .filter(|_| self.dropout > 0.0)
             .map(|s| DropoutMasks::new(s, self.dropout));
@@ -183,6 +220,28 @@ impl MeshClassifier {
         };
         let hidden = relu(self.fc1.forward(drop(pooled)));
         Ok(self.fc2.forward(drop(hidden)))
+    }
+}
+
+impl MeshClassifier {
+    /// Appends the per-mesh mean of `x` (`[B, C]`) to `reads`, and with
+    /// [`Readout::LevelsMax`] the per-mesh maximum (0 for a mesh without rows).
+    fn read(&self, x: &Tensor<2>, segments: &RowSegments, reads: &mut Vec<Tensor<2>>) {
+        reads.push(segments.mean(x.clone()));
+        if self.readout == Readout::LevelsMax {
+            let [_, c] = x.dims();
+            let rows: Vec<Tensor<2>> = (0..segments.num_segments())
+                .map(|m| {
+                    let r = segments.range(m);
+                    if r.is_empty() {
+                        Tensor::zeros([1, c], &x.device())
+                    } else {
+                        x.clone().slice(r).max_dim(0)
+                    }
+                })
+                .collect();
+            reads.push(Tensor::cat(rows, 0));
+        }
     }
 }
 

@@ -40,7 +40,7 @@ mod stencil;
 mod topology;
 
 pub use block::{ResidualConv, ResidualConvConfig};
-pub use classifier::{MeshClassifier, MeshClassifierConfig};
+pub use classifier::{MeshClassifier, MeshClassifierConfig, Readout};
 pub use conv::{MeshConv, MeshConvConfig};
 pub use error::{BoxError, NnError};
 pub use norm::{MeshGroupNorm, MeshGroupNormConfig};

@@ -6,7 +6,9 @@ use burn::nn::loss::CrossEntropyLossConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use common::{PairMerge, Rng, random_stencil, tensor2, test_device, values};
-use quadmesh_nn::{MeshClassifierConfig, MeshSegmenterConfig, NnError, StencilBatch};
+use quadmesh_nn::{
+    MeshClassifier, MeshClassifierConfig, MeshSegmenterConfig, NnError, Readout, StencilBatch,
+};
 
 fn small_classifier(classes: usize) -> MeshClassifierConfig {
     MeshClassifierConfig::new(classes)
@@ -40,12 +42,28 @@ fn assert_close(a: &[f64], b: &[f64], tol: f64) {
     }
 }
 
+/// For every readout: a mesh's logits in a batch are its logits alone (the per-mesh means
+/// and maxima of every level keep to their mesh), and the head reads the documented width.
 #[test]
 fn classifier_batch_equals_each_mesh_alone() {
+    for (readout, width) in [
+        (Readout::Last, 16),
+        (Readout::Levels, 16 + 16 + 16),
+        (Readout::LevelsMax, 2 * (16 + 16 + 16)),
+    ] {
+        let model = small_classifier(3)
+            .with_readout(readout)
+            .init(&test_device())
+            .expect("config");
+        assert_eq!(model.fc1.weight.dims(), [width, 16], "{readout:?}");
+        batch_equals_each_mesh_alone(&model);
+    }
+}
+
+fn batch_equals_each_mesh_alone(model: &MeshClassifier) {
     let device = test_device();
     let mut rng = Rng::new(30);
     let m = meshes(&mut rng, &[40, 26, 33]);
-    let model = small_classifier(3).init(&device).expect("config");
     let batch = StencilBatch::from_vecs(&m.stencils, &device).expect("valid");
     let total: usize = m.sizes.iter().sum();
     let mut provider = PairMerge::new(m.stencils.clone(), false);

@@ -24,6 +24,19 @@ pub enum Task {
     Segmentation,
 }
 
+/// What the classifier's head reads (`model.readout`; [`quadmesh_nn::Readout`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ReadoutKind {
+    /// The paper's: the mean of the last level's pooled edges.
+    #[default]
+    Last,
+    /// The means of every level's edges before its pooling and of the last pooled edges.
+    Levels,
+    /// [`ReadoutKind::Levels`] with each mean's per-mesh maximum beside it.
+    LevelsMax,
+}
+
 impl std::str::FromStr for Task {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, TrainError> {
@@ -134,6 +147,8 @@ pub struct ModelConfig {
     /// Classification: dropout probability on the head's two fully connected inputs while
     /// training (0: none, the paper's network).
     pub dropout: f64,
+    /// Classification: what the head reads (`last`, the paper's; `levels`; `levels_max`).
+    pub readout: ReadoutKind,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -241,6 +256,7 @@ impl Default for ModelConfig {
             norm_groups: 16,
             init_std: 0.02,
             dropout: 0.0,
+            readout: ReadoutKind::Last,
         }
     }
 }
@@ -404,6 +420,12 @@ impl TrainConfig {
             return bad(
                 "model.dropout",
                 "dropout is on the classifier's head; the segmenter has none",
+            );
+        }
+        if self.model.readout != ReadoutKind::Last && self.task == Task::Segmentation {
+            return bad(
+                "model.readout",
+                "the readout is the classifier's head; the segmenter has none",
             );
         }
         if !(self.optim.weight_decay.is_finite() && self.optim.weight_decay >= 0.0) {

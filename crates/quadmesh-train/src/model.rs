@@ -8,11 +8,11 @@ use burn::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_nn::{
     MeshClassifier, MeshClassifierConfig, MeshSegmenter, MeshSegmenterConfig, NnError,
-    PoolTopology, StencilBatch,
+    PoolTopology, Readout, StencilBatch,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ModelConfig, Task};
+use crate::config::{ModelConfig, ReadoutKind, Task};
 use crate::error::TrainError;
 use crate::prep::{FEATURES, NormStats, Variant};
 
@@ -81,6 +81,11 @@ impl Net {
                     .with_fc_hidden(model.fc_hidden)
                     .with_norm_groups(model.norm_groups)
                     .with_dropout(model.dropout)
+                    .with_readout(match model.readout {
+                        ReadoutKind::Last => Readout::Last,
+                        ReadoutKind::Levels => Readout::Levels,
+                        ReadoutKind::LevelsMax => Readout::LevelsMax,
+                    })
                     .with_initializer(init)
                     .init(device)?,
             ),

@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
-use quadmesh_train::config::{AugmentConfig, TrainConfig as Config};
+use quadmesh_train::config::{AugmentConfig, ReadoutKind, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
 use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
@@ -351,6 +351,10 @@ fn regularisation_keys_are_validated() {
         ("run.final_tta", &|c: &mut Config| {
             (c.task, c.model.dropout, c.run.final_tta) = (Task::Segmentation, 0.0, 2);
         }),
+        ("model.readout", &|c: &mut Config| {
+            (c.task, c.model.dropout) = (Task::Segmentation, 0.0);
+            c.model.readout = ReadoutKind::Levels;
+        }),
     ] {
         match with(f) {
             Err(TrainError::InvalidConfig { field, .. }) => assert_eq!(field, name),
@@ -366,6 +370,15 @@ fn regularisation_keys_are_validated() {
         (c.optim.average_last, c.model.dropout, c.optim.weight_decay),
         (5, 0.25, 0.05)
     );
+    for (text, readout) in [
+        ("last", ReadoutKind::Last),
+        ("levels", ReadoutKind::Levels),
+        ("levels_max", ReadoutKind::LevelsMax),
+    ] {
+        c.set("model.readout", text).expect("set");
+        assert_eq!(c.model.readout, readout);
+    }
+    assert!(c.set("model.readout", "everything").is_err());
 }
 
 proptest! {

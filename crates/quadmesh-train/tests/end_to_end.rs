@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use quadmesh_train::{
-    EpochMetrics, EvalOptions, Net, Task, TrainArgs, TrainConfig, TrainError, default_device, eval,
-    eval_with, load_model, predict, predict_with, train,
+    EpochMetrics, EvalOptions, Net, ReadoutKind, Task, TrainArgs, TrainConfig, TrainError,
+    default_device, eval, eval_with, load_model, predict, predict_with, train,
 };
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
@@ -311,4 +311,27 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
         checkpoint_weights(&raw, 2, "model.bpk")
     );
     assert!(!raw.join("checkpoints/epoch-00002/average.bpk").exists());
+}
+
+/// A classifier that reads every level (`model.readout = levels_max`) trains, and the saved
+/// model rebuilds with that head: evaluating `last/` gives the run's final confusion matrix.
+#[test]
+fn multi_level_readout_trains_and_reloads() {
+    let dir = common::temp_dir("e2e-readout");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let out = dir.join("run");
+    let device = default_device();
+    let args = tiny_args_with(&root, &out, Task::Classification, 2, |c| {
+        c.model.readout = ReadoutKind::LevelsMax;
+    });
+    let summary = train(&args, &device).expect("train");
+    let (net, meta) = load_model(&out.join("last"), &device).expect("load");
+    assert_eq!(meta.model.readout, ReadoutKind::LevelsMax);
+    let Net::Classifier(c) = &net else {
+        panic!("a classifier")
+    };
+    assert_eq!(c.fc1.weight.dims()[0], 2 * (8 + 8 + 8));
+    let report = eval(&out.join("last"), &root, &device).expect("eval");
+    assert_eq!(report.confusion, summary.confusion);
 }
