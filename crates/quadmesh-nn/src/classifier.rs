@@ -221,9 +221,7 @@ impl MeshClassifier {
         let hidden = relu(self.fc1.forward(drop(pooled)));
         Ok(self.fc2.forward(drop(hidden)))
     }
-}
 
-impl MeshClassifier {
     /// Appends the per-mesh mean of `x` (`[B, C]`) to `reads`, and with
     /// [`Readout::LevelsMax`] the per-mesh maximum (0 for a mesh without rows).
     fn read(&self, x: &Tensor<2>, segments: &RowSegments, reads: &mut Vec<Tensor<2>>) {
