@@ -813,12 +813,7 @@ pub fn eval_with(
     device: &Device,
 ) -> Result<EvalReport, TrainError> {
     let (net, meta) = load_model(model_dir, device)?;
-    if options.tta > 0 && meta.task == Task::Segmentation {
-        return Err(TrainError::InvalidConfig {
-            field: "tta",
-            reason: "test-time re-tessellation replaces the labelled edges, so it is for classification only",
-        });
-    }
+    refuse_tta_for_segmenter(&meta, options)?;
     let ds = Dataset::scan(data, 0)?;
     let settings = PrepSettings {
         augment: crate::config::AugmentConfig::default(),
@@ -851,6 +846,17 @@ pub fn eval_with(
 
 /// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
 /// from its own seed, so the result does not depend on the thread count).
+/// Test-time re-tessellation replaces the labelled edges: refused for a segmenter.
+fn refuse_tta_for_segmenter(meta: &ModelMeta, options: &EvalOptions) -> Result<(), TrainError> {
+    if options.tta > 0 && meta.task == Task::Segmentation {
+        return Err(TrainError::InvalidConfig {
+            field: "tta",
+            reason: "test-time re-tessellation replaces the labelled edges, so it is for classification only",
+        });
+    }
+    Ok(())
+}
+
 /// The augmentation of test-time re-tessellation: `augment.retess` on every variant.
 fn tta_augment() -> crate::config::AugmentConfig {
     crate::config::AugmentConfig {
@@ -979,12 +985,7 @@ pub fn predict_with(
     device: &Device,
 ) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
     let (net, meta) = load_model(model_dir, device)?;
-    if options.tta > 0 && meta.task == Task::Segmentation {
-        return Err(TrainError::InvalidConfig {
-            field: "tta",
-            reason: "test-time re-tessellation replaces the labelled edges, so it is for classification only",
-        });
-    }
+    refuse_tta_for_segmenter(&meta, options)?;
     let tta = tta_augment();
     let mut out = Vec::with_capacity(meshes.len());
     for path in meshes {
