@@ -844,8 +844,6 @@ pub fn eval_with(
     Ok(report)
 }
 
-/// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
-/// from its own seed, so the result does not depend on the thread count).
 /// Test-time re-tessellation replaces the labelled edges: refused for a segmenter.
 fn refuse_tta_for_segmenter(meta: &ModelMeta, options: &EvalOptions) -> Result<(), TrainError> {
     if options.tta > 0 && meta.task == Task::Segmentation {
@@ -869,6 +867,8 @@ fn tta_augment() -> crate::config::AugmentConfig {
     }
 }
 
+/// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
+/// from its own seed, so the result does not depend on the thread count).
 fn add_retessellations(data: &mut [Prepared], k: usize, seed: u64) -> Result<(), TrainError> {
     use rayon::prelude::*;
     let cfg = tta_augment();
