@@ -93,6 +93,13 @@
 //! fallback for a mesh with a non-quad face. [`compute_batch`] spreads
 //! meshes over rayon's threads when the batch is large enough to pay.
 //!
+//! ## Radial channels (optional, not in the paper)
+//! [`radial`] gives 2 more channels per edge that place it in the whole shape: its distance
+//! from the surface's area-weighted centroid in RMS radii and the cosine between its normal
+//! and the outward radial direction (module `radial`). They are already of order 1 and
+//! are not part of [`NormStats`]; quadmesh-train appends them to the 7 when a model asks
+//! for them (`model.features = "radial"`).
+//!
 //! ## Normalisation
 //! [`NormAccumulator`] (Welford/Chan in `f64`) gathers per-channel mean and
 //! std over a data set, [`NormStats`] saves them as JSON next to a model and
@@ -101,6 +108,7 @@
 mod edges;
 mod geometry;
 mod norm;
+mod radial;
 
 pub use edges::{
     ChannelSummary, EdgeData, compute, compute_batch, compute_batch_into, compute_into,
@@ -110,6 +118,7 @@ pub use norm::{
     NormAccumulator, NormError, NormStats, STATS_FILE_NAME, STATS_FORMAT_VERSION, STD_FLOOR,
     StatsOrigin, StatsProblem,
 };
+pub use radial::{NUM_RADIAL, RADIAL_DISTANCE_MAX, RADIAL_NAMES, radial, radial_into};
 
 /// Number of feature channels per edge.
 pub const NUM_FEATURES: usize = 7;

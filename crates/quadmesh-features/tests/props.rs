@@ -3,11 +3,13 @@
 
 use glam::DQuat;
 use proptest::prelude::*;
-use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
+use quadmesh_core::testing::{
+    MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, torus,
+};
 use quadmesh_core::{DVec3, EdgeId, Mesh};
 use quadmesh_features::{
-    EdgeData, NUM_FEATURES, STENCIL_WIDTH, compute, compute_batch, compute_into, edge_features,
-    edge_neighbours,
+    EdgeData, NUM_FEATURES, NUM_RADIAL, STENCIL_WIDTH, compute, compute_batch, compute_into,
+    edge_features, edge_neighbours, radial,
 };
 
 /// The edges of `mesh` in row order.
@@ -293,7 +295,67 @@ proptest! {
         }
         let data = compute(&m);
         prop_assert!(data.features.iter().all(|x| x.is_finite()));
+        let r = radial(&m);
+        prop_assert_eq!(r.len(), NUM_RADIAL * m.num_edges());
+        prop_assert!(r.iter().all(|x| x.is_finite()));
+        prop_assert!(r.chunks_exact(2).all(|row| row[0] >= 0.0 && (-1.0..=1.0).contains(&row[1])));
     }
+
+    /// The radial channels do not change under rigid motion, uniform scale, relabelling and
+    /// face order; the alignment of a closed mesh also not under reflection (which reverses
+    /// its orientation; an open surface's volume seen from its centroid can be near zero).
+    #[test]
+    fn radial_channels_are_invariant((spec, motion) in arb_case()) {
+        let a = spec.mesh();
+        let b = apply(&spec, &motion).mesh();
+        let (ra, rb) = (radial(&a), radial(&b));
+        let mut inv = vec![0u32; motion.perm.len()];
+        for (old, &new) in motion.perm.iter().enumerate() {
+            inv[new as usize] = old as u32;
+        }
+        let check_alignment = !motion.reflect || a.num_boundary_edges() == 0;
+        for (j, eb) in b.edges().enumerate() {
+            let [u, v] = b.edge_vertices(eb).map(|v| inv[v.index()] as usize);
+            let (u, v) = (a.vertex(u).expect("vertex"), a.vertex(v).expect("vertex"));
+            let i = a.find_halfedge(u, v).expect("edge exists in both").edge().index();
+            prop_assert!(close(ra[2 * i], rb[2 * j]), "edge {} distance {} vs {}", i, ra[2 * i], rb[2 * j]);
+            if check_alignment {
+                prop_assert!(close(ra[2 * i + 1], rb[2 * j + 1]), "edge {} alignment {} vs {}", i, ra[2 * i + 1], rb[2 * j + 1]);
+            }
+        }
+    }
+
+    /// Reversing every face of a closed mesh (its inward-facing copy) gives the same rows.
+    #[test]
+    fn radial_channels_ignore_orientation(spec in arb_closed_quad_mesh()) {
+        let a = spec.mesh();
+        let mut flipped = spec.clone();
+        flipped.quads.iter_mut().for_each(|q| q.reverse());
+        let b = flipped.mesh();
+        let (ra, rb) = (radial(&a), radial(&b));
+        for (j, eb) in b.edges().enumerate() {
+            let [u, v] = b.edge_vertices(eb);
+            let (u, v) = (a.vertex(u.index()).expect("vertex"), a.vertex(v.index()).expect("vertex"));
+            let i = a.find_halfedge(u, v).expect("edge exists in both").edge().index();
+            prop_assert!(close(ra[2 * i], rb[2 * j]) && close(ra[2 * i + 1], rb[2 * j + 1]));
+        }
+    }
+}
+
+/// On a sphere every edge lies about one RMS radius out and faces away from the centre; the
+/// same shape at two tessellations gives nearly the same rows.
+#[test]
+fn sphere_edges_face_outward_at_unit_distance() {
+    for n in [2, 6] {
+        let m = cube_sphere(n, true).mesh();
+        for row in radial(&m).chunks_exact(2) {
+            assert!((row[0] - 1.0).abs() < 0.1, "n {n}: distance {}", row[0]);
+            assert!(row[1] > 0.95, "n {n}: alignment {}", row[1]);
+        }
+    }
+    // A flat grid: every normal is perpendicular to the in-plane radial directions.
+    let g = grid(6, 6).mesh();
+    assert!(radial(&g).chunks_exact(2).all(|r| r[1].abs() < 1e-6));
 }
 
 #[test]

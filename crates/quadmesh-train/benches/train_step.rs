@@ -29,7 +29,7 @@ use quadmesh_train::config::{ModelConfig, OptimConfig};
 use quadmesh_train::dataset::Dataset;
 use quadmesh_train::model::make_batch;
 use quadmesh_train::prep::{Prepared, feature_stats, make_variants};
-use quadmesh_train::{Net, Task, default_device};
+use quadmesh_train::{InputFeatures, Net, Task, default_device};
 
 /// Meshes per batch (paper: 8).
 const BATCH: usize = 8;
@@ -112,7 +112,14 @@ fn bench_step(c: &mut Criterion) {
     group.bench_function(format!("paper_8x{}_edges", edges / BATCH), |b| {
         b.iter(|| {
             let model = net.take().expect("model is put back after every step");
-            let batch = make_batch(&items, Task::Classification, &stats, &ad).expect("batch");
+            let batch = make_batch(
+                &items,
+                Task::Classification,
+                &stats,
+                InputFeatures::Paper,
+                &ad,
+            )
+            .expect("batch");
             let mut pooler = MeshTopology::new(batch.meshes);
             let logits = model
                 .forward(batch.x, &batch.stencils, &mut pooler)

@@ -37,6 +37,31 @@ pub enum ReadoutKind {
     LevelsMax,
 }
 
+/// What the network reads of each edge (`model.features`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InputFeatures {
+    /// The paper's 7 channels (dihedral, 4 inner angles, 2 diagonal ratios).
+    #[default]
+    Paper,
+    /// The 7 and the 2 radial channels of [`quadmesh_features::radial`] (not in the paper):
+    /// where on the whole shape the edge lies and which way it faces from there.
+    Radial,
+}
+
+impl InputFeatures {
+    /// Channels per edge.
+    #[must_use]
+    pub fn channels(self) -> usize {
+        match self {
+            InputFeatures::Paper => quadmesh_features::NUM_FEATURES,
+            InputFeatures::Radial => {
+                quadmesh_features::NUM_FEATURES + quadmesh_features::NUM_RADIAL
+            }
+        }
+    }
+}
+
 impl std::str::FromStr for Task {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, TrainError> {
@@ -149,6 +174,9 @@ pub struct ModelConfig {
     pub dropout: f64,
     /// Classification: what the head reads (`last`, the paper's; `levels`; `levels_max`).
     pub readout: ReadoutKind,
+    /// What the network reads of each edge: `paper` (the 7 channels) or `radial` (those and
+    /// 2 radial channels).
+    pub features: InputFeatures,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -257,6 +285,7 @@ impl Default for ModelConfig {
             init_std: 0.02,
             dropout: 0.0,
             readout: ReadoutKind::Last,
+            features: InputFeatures::Paper,
         }
     }
 }

@@ -30,7 +30,7 @@ pub mod prep;
 pub mod train;
 
 pub use args::{TRAIN_USAGE, TrainArgs, parse_train_args};
-pub use config::{ReadoutKind, Task, TrainConfig};
+pub use config::{InputFeatures, ReadoutKind, Task, TrainConfig};
 pub use error::{Split, TrainError};
 pub use metrics::{Confusion, EpochMetrics};
 pub use model::{ModelMeta, Net};

@@ -12,7 +12,7 @@ use quadmesh_nn::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ModelConfig, ReadoutKind, Task};
+use crate::config::{InputFeatures, ModelConfig, ReadoutKind, Task};
 use crate::error::TrainError;
 use crate::prep::{FEATURES, NormStats, Variant};
 
@@ -75,7 +75,7 @@ impl Net {
         Ok(match task {
             Task::Classification => Net::Classifier(
                 MeshClassifierConfig::new(num_classes)
-                    .with_input_channels(FEATURES)
+                    .with_input_channels(model.features.channels())
                     .with_channels(model.channels.clone())
                     .with_pool_targets(model.pool_targets.clone())
                     .with_fc_hidden(model.fc_hidden)
@@ -93,7 +93,7 @@ impl Net {
                 let levels = model.channels.len();
                 Net::Segmenter(
                     MeshSegmenterConfig::new(num_classes)
-                        .with_input_channels(FEATURES)
+                        .with_input_channels(model.features.channels())
                         .with_channels(model.channels.clone())
                         .with_pool_targets(model.pool_targets[..levels - 1].to_vec())
                         .with_norm_groups(model.norm_groups)
@@ -173,7 +173,7 @@ impl Net {
 
 /// The tensors of one batch.
 pub struct Batch {
-    /// Normalised features `[N, 7]`.
+    /// Normalised features `[N, 7]` (`[N, 9]` with the radial channels).
     pub x: Tensor<2>,
     /// Stencils of the batch.
     pub stencils: StencilBatch,
@@ -185,7 +185,9 @@ pub struct Batch {
     pub meshes: Vec<Mesh>,
 }
 
-/// Builds a batch from `(variant, class)` pairs.
+/// Builds a batch from `(variant, class)` pairs: each variant's 7 features normalised by
+/// `stats`, followed on each row by its radial channels when `features` asks for them
+/// (computed from the variant's mesh).
 ///
 /// # Errors
 /// [`TrainError::Nn`] for an invalid stencil.
@@ -193,16 +195,34 @@ pub fn make_batch(
     items: &[(&Variant, usize)],
     task: Task,
     stats: &NormStats,
+    features: InputFeatures,
     device: &Device,
 ) -> Result<Batch, TrainError> {
+    let width = features.channels();
     let mut x = Vec::new();
+    let (mut paper, mut extra) = (Vec::new(), Vec::new());
     let mut target_values = Vec::new();
     let mut stencils = Vec::with_capacity(items.len());
     let mut meshes = Vec::with_capacity(items.len());
     for (v, class) in items {
-        let start = x.len();
-        x.extend_from_slice(&v.features);
-        stats.apply(&mut x[start..])?;
+        match features {
+            InputFeatures::Paper => {
+                let start = x.len();
+                x.extend_from_slice(&v.features);
+                stats.apply(&mut x[start..])?;
+            }
+            InputFeatures::Radial => {
+                paper.clear();
+                paper.extend_from_slice(&v.features);
+                stats.apply(&mut paper)?;
+                quadmesh_features::radial_into(&v.mesh, &mut extra);
+                let k = quadmesh_features::NUM_RADIAL;
+                for (row, more) in paper.chunks_exact(FEATURES).zip(extra.chunks_exact(k)) {
+                    x.extend_from_slice(row);
+                    x.extend_from_slice(more);
+                }
+            }
+        }
         stencils.push(v.stencil.as_slice());
         meshes.push(v.mesh.clone());
         match task {
@@ -210,10 +230,10 @@ pub fn make_batch(
             Task::Segmentation => target_values.extend(v.labels.iter().map(|&l| i64::from(l))),
         }
     }
-    let n = x.len() / FEATURES;
+    let n = x.len() / width;
     let nt = target_values.len();
     Ok(Batch {
-        x: Tensor::from_data(TensorData::new(x, [n, FEATURES]), device),
+        x: Tensor::from_data(TensorData::new(x, [n, width]), device),
         stencils: StencilBatch::new(&stencils, device)?,
         targets: Tensor::from_data(TensorData::new(target_values.clone(), [nt]), device),
         target_values,

@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::args::TrainArgs;
 use crate::average::WeightAverage;
-use crate::config::{Task, TrainConfig};
+use crate::config::{InputFeatures, Task, TrainConfig};
 use crate::dataset::{Dataset, mesh_stem};
 use crate::error::TrainError;
 use crate::metrics::{Confusion, EpochMetrics};
@@ -221,6 +221,7 @@ fn evaluate(
     data: &[Prepared],
     task: Task,
     stats: &NormStats,
+    features: InputFeatures,
     classes: &[String],
     batch_size: usize,
     keep: &[usize],
@@ -235,7 +236,7 @@ fn evaluate(
             .iter()
             .map(|p| (&p.variants[0], class_of(p)))
             .collect();
-        let batch = make_batch(&items, task, stats, device)?;
+        let batch = make_batch(&items, task, stats, features, device)?;
         let mut pooler = MeshPooler::new(batch.meshes.clone());
         let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
         let n = batch.target_values.len();
@@ -512,7 +513,13 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 .zip(pick)
                 .map(|(&i, &k)| (&train_data[i].variants[k], class_of(&train_data[i])))
                 .collect();
-            let batch = make_batch(&items, config.task, &state.stats, &ad)?;
+            let batch = make_batch(
+                &items,
+                config.task,
+                &state.stats,
+                config.model.features,
+                &ad,
+            )?;
             let mut pooler = MeshPooler::new(batch.meshes);
             let dropout_seed = mix(mix(config.seed, epoch as u64 + 1), step as u64 + 1);
             let logits = net.forward_train(batch.x, &batch.stencils, &mut pooler, dropout_seed)?;
@@ -572,6 +579,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
                 &test_data,
                 config.task,
                 &state.stats,
+                config.model.features,
                 &classes,
                 bs,
                 &keep,
@@ -644,6 +652,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             &test_data,
             config.task,
             &state.stats,
+            config.model.features,
             &classes,
             bs,
             &export_indices(&test_data, config.run.export_pooled),
@@ -668,6 +677,7 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             &average.apply(net.valid()),
             &data,
             &state.stats,
+            config.model.features,
             &classes,
             bs,
             device,
@@ -829,13 +839,22 @@ pub fn eval_with(
     }
     if options.tta > 0 {
         add_retessellations(&mut test, options.tta, options.seed)?;
-        return evaluate_mean(&net, &test, &meta.stats, &meta.classes, 8, device);
+        return evaluate_mean(
+            &net,
+            &test,
+            &meta.stats,
+            meta.model.features,
+            &meta.classes,
+            8,
+            device,
+        );
     }
     let (report, _) = evaluate(
         &net,
         &test,
         meta.task,
         &meta.stats,
+        meta.model.features,
         &meta.classes,
         8,
         &[],
@@ -886,6 +905,7 @@ fn evaluate_mean(
     net: &Net,
     data: &[Prepared],
     stats: &NormStats,
+    features: InputFeatures,
     classes: &[String],
     batch_size: usize,
     device: &Device,
@@ -899,7 +919,7 @@ fn evaluate_mean(
                 .iter()
                 .map(|p| (&p.variants[v], class_of(p)))
                 .collect();
-            let batch = make_batch(&items, Task::Classification, stats, device)?;
+            let batch = make_batch(&items, Task::Classification, stats, features, device)?;
             let mut pooler = MeshPooler::new(batch.meshes.clone());
             let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
             let p: Vec<f32> = softmax(logits, 1).into_data().iter::<f32>().collect();
@@ -1007,7 +1027,13 @@ pub fn predict_with(
                 let nc = meta.classes.len();
                 let mut mean = vec![0.0f64; nc];
                 for v in &variants {
-                    let batch = make_batch(&[(v, 0usize)], task, &meta.stats, device)?;
+                    let batch = make_batch(
+                        &[(v, 0usize)],
+                        task,
+                        &meta.stats,
+                        meta.model.features,
+                        device,
+                    )?;
                     let mut pooler = MeshPooler::new(batch.meshes);
                     let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
                     let p = softmax(logits, 1).into_data();
@@ -1030,7 +1056,13 @@ pub fn predict_with(
             }
             Task::Segmentation => {
                 let items = [(&variants[0], 0usize)];
-                let batch = make_batch(&items, Task::Classification, &meta.stats, device)?;
+                let batch = make_batch(
+                    &items,
+                    Task::Classification,
+                    &meta.stats,
+                    meta.model.features,
+                    device,
+                )?;
                 let mut pooler = MeshPooler::new(batch.meshes);
                 let logits = net.forward(batch.x, &batch.stencils, &mut pooler)?;
                 let labels: Vec<u32> = logits

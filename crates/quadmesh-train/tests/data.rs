@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
-use quadmesh_train::config::{AugmentConfig, ReadoutKind, TrainConfig as Config};
+use quadmesh_train::config::{AugmentConfig, InputFeatures, ReadoutKind, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
 use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
@@ -379,6 +379,28 @@ fn regularisation_keys_are_validated() {
         assert_eq!(c.model.readout, readout);
     }
     assert!(c.set("model.readout", "everything").is_err());
+    for (text, features) in [
+        ("radial", InputFeatures::Radial),
+        ("paper", InputFeatures::Paper),
+    ] {
+        c.set("model.features", text).expect("set");
+        assert_eq!(c.model.features, features);
+    }
+    assert!(c.set("model.features", "curvature").is_err());
+    // A config (or a model's metadata) written before the key existed reads as the paper's.
+    let text = Config::quick()
+        .to_toml()
+        .replace("features = \"paper\"\n", "");
+    assert!(!text.contains("features ="));
+    let old = Config::from_toml(&text, std::path::Path::new("old.toml")).expect("old config");
+    assert_eq!(old.model.features, InputFeatures::Paper);
+    assert_eq!(
+        (
+            InputFeatures::Paper.channels(),
+            InputFeatures::Radial.channels()
+        ),
+        (7, 9)
+    );
 }
 
 proptest! {

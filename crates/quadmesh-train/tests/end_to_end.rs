@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use quadmesh_train::{
-    EpochMetrics, EvalOptions, Net, ReadoutKind, Task, TrainArgs, TrainConfig, TrainError,
-    default_device, eval, eval_with, load_model, predict, predict_with, train,
+    EpochMetrics, EvalOptions, InputFeatures, Net, ReadoutKind, Task, TrainArgs, TrainConfig,
+    TrainError, default_device, eval, eval_with, load_model, predict, predict_with, train,
 };
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
@@ -334,4 +334,34 @@ fn multi_level_readout_trains_and_reloads() {
     assert_eq!(c.fc1.weight.dims()[0], 2 * (8 + 8 + 8));
     let report = eval(&out.join("last"), &root, &device).expect("eval");
     assert_eq!(report.confusion, summary.confusion);
+}
+
+/// With `model.features = radial` both networks read 9 channels per edge, and the saved
+/// models rebuild with them: evaluating the classifier's `last/` gives the run's final
+/// confusion matrix, and prediction reads the same 9 channels.
+#[test]
+fn radial_features_train_and_reload() {
+    let dir = common::temp_dir("e2e-radial");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let device = default_device();
+    for task in [Task::Classification, Task::Segmentation] {
+        let out = dir.join(format!("{task:?}"));
+        let args = tiny_args_with(&root, &out, task, 2, |c| {
+            c.model.features = InputFeatures::Radial;
+        });
+        let summary = train(&args, &device).expect("train");
+        let (net, meta) = load_model(&out.join("last"), &device).expect("load");
+        assert_eq!(meta.model.features, InputFeatures::Radial);
+        let width = match &net {
+            Net::Classifier(c) => c.input_channels,
+            Net::Segmenter(s) => s.input_channels,
+        };
+        assert_eq!(width, 9, "{task:?}");
+        let report = eval(&out.join("last"), &root, &device).expect("eval");
+        assert_eq!(report.confusion, summary.confusion, "{task:?}");
+        let mesh = root.join("ring/test/m0.obj");
+        let (_, predictions) = predict(&out.join("last"), &[mesh], &device).expect("predict");
+        assert_eq!(predictions.len(), 1);
+    }
 }

@@ -1,0 +1,155 @@
+//! Two optional channels that place each edge in the whole shape (not in the paper).
+//!
+//! The paper's 7 channels are local: the dihedral angle says how the surface bends at the
+//! edge, the 4 angles and 2 ratios how the two quads are shaped, which depends on the mesher
+//! as much as on the surface. Nothing tells the network where on the shape an edge lies. A
+//! cup and a vase bend alike everywhere locally; where the bending happens relative to the
+//! whole shape differs. Per edge, in the rows of [`Mesh::edges`](quadmesh_core::Mesh::edges):
+//!
+//! - channel 0, **radial distance**: `|m - c| / R`, the distance of the edge's midpoint `m`
+//!   from the surface's centroid `c` over the surface's RMS radius `R`;
+//! - channel 1, **radial alignment**: the cosine between the edge's normal and `m - c`
+//!   (1: the surface faces away from the centre there, -1: towards it, as inside a cup).
+//!
+//! `c` is the area-weighted mean of the face centroids, `R` the square root of the
+//! area-weighted mean of `|centroid - c|²`; a face's area and normal come from its vector
+//! area (half the sum of `p_i x p_{i+1}` over its corners, the quad's cross product of its
+//! diagonals halved). The edge's normal is the sum of its faces' unit normals. Both channels
+//! are invariant to translation, rotation, reflection, uniform scale, vertex relabelling and
+//! face order, and because `c` and `R` are area-weighted they hardly change with the
+//! tessellation of the same surface. The sign of the alignment follows the surface's
+//! orientation; it is made outward by the sign of the signed volume the faces enclose seen
+//! from `c`, so a closed mesh and its flipped (or mirrored) copy give the same rows. An open
+//! surface gets the orientation whose volume seen from `c` is positive (a mesh whose volume
+//! is exactly zero, such as a flat one, keeps its own).
+//!
+//! Degenerate geometry reads as neutral values, so the output is always finite: a mesh with
+//! zero area uses the vertex mean as `c`; a zero `R` gives distance 1 everywhere; a zero
+//! normal or a midpoint at `c` gives alignment 0. Distances are clamped to
+//! [`RADIAL_DISTANCE_MAX`].
+
+use glam::DVec3;
+use quadmesh_core::Mesh;
+
+/// Number of radial channels per edge.
+pub const NUM_RADIAL: usize = 2;
+
+/// Names of the radial channels, in order.
+pub const RADIAL_NAMES: [&str; NUM_RADIAL] = ["radial_distance", "radial_alignment"];
+
+/// Radial distances (in RMS radii) are clamped to `[0, RADIAL_DISTANCE_MAX]`.
+pub const RADIAL_DISTANCE_MAX: f64 = 16.0;
+
+/// The radial channels of every edge, `E x 2` row-major (see the module documentation).
+#[must_use]
+pub fn radial(mesh: &Mesh) -> Vec<f32> {
+    let mut out = Vec::new();
+    radial_into(mesh, &mut out);
+    out
+}
+
+/// [`radial`] into a reused buffer (cleared first).
+pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
+    out.clear();
+    out.reserve(NUM_RADIAL * mesh.num_edges());
+    let p = mesh.positions();
+    // Per face (by index): unit normal; per live face: centroid and twice its vector area.
+    let mut normal = vec![DVec3::ZERO; mesh.face_capacity()];
+    let mut faces = Vec::with_capacity(mesh.num_faces());
+    let (mut area_sum, mut weighted) = (0.0f64, DVec3::ZERO);
+    for f in mesh.faces() {
+        let (mut vec_area2, mut sum, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
+        let (mut first, mut last) = (None, DVec3::ZERO);
+        for v in mesh.face_vertices(f) {
+            let a = p[v.index()];
+            if first.is_none() {
+                first = Some(a);
+            } else {
+                vec_area2 += last.cross(a);
+            }
+            last = a;
+            sum += a;
+            n += 1;
+        }
+        if let Some(a) = first {
+            vec_area2 += last.cross(a);
+        }
+        let centroid = sum / n.max(1) as f64;
+        let area = 0.5 * vec_area2.length();
+        normal[f.index()] = vec_area2.normalize_or_zero();
+        area_sum += area;
+        weighted += centroid * area;
+        faces.push((centroid, vec_area2));
+    }
+    let centre = if area_sum > 0.0 {
+        weighted / area_sum
+    } else {
+        let n = mesh.num_vertices().max(1) as f64;
+        mesh.vertices().map(|v| p[v.index()]).sum::<DVec3>() / n
+    };
+    // RMS radius and the signed volume seen from the centre (times 6), both translation
+    // invariant (the volume of an open surface too, being taken from `centre`).
+    let (mut m2, mut volume6) = (0.0f64, 0.0f64);
+    for &(c, a2) in &faces {
+        let d = c - centre;
+        m2 += 0.5 * a2.length() * d.length_squared();
+        volume6 += d.dot(a2);
+    }
+    let radius = if area_sum > 0.0 {
+        (m2 / area_sum).sqrt()
+    } else {
+        0.0
+    };
+    let outward = if volume6 < 0.0 { -1.0 } else { 1.0 };
+    for e in mesh.edges() {
+        let [a, b] = mesh.edge_vertices(e);
+        let m = 0.5 * (p[a.index()] + p[b.index()]);
+        let d = m - centre;
+        let distance = if radius > 0.0 && radius.is_finite() {
+            (d.length() / radius).clamp(0.0, RADIAL_DISTANCE_MAX)
+        } else {
+            1.0
+        };
+        let n: DVec3 = mesh
+            .edge_faces(e)
+            .into_iter()
+            .flatten()
+            .map(|f| normal[f.index()])
+            .sum();
+        let alignment = match (n.try_normalize(), d.try_normalize()) {
+            (Some(n), Some(d)) => (outward * n.dot(d)).clamp(-1.0, 1.0),
+            _ => 0.0,
+        };
+        let distance = if distance.is_finite() { distance } else { 1.0 };
+        let alignment = if alignment.is_finite() {
+            alignment
+        } else {
+            0.0
+        };
+        out.push(distance as f32);
+        out.push(alignment as f32);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadmesh_core::testing::cube_sphere;
+
+    fn rows(mesh: &Mesh) -> Vec<[f32; 2]> {
+        radial(mesh).chunks_exact(2).map(|r| [r[0], r[1]]).collect()
+    }
+
+    #[test]
+    fn cube_edges_are_equidistant_and_face_outward() {
+        let mesh = cube_sphere(1, false).mesh();
+        let r = rows(&mesh);
+        assert_eq!(r.len(), mesh.num_edges());
+        // Face centroids of the cube [-1, 1]^3 lie 1 from its centre, edge midpoints sqrt(2).
+        let want = 2f64.sqrt();
+        for [d, a] in r {
+            assert!((f64::from(d) - want).abs() < 1e-6, "{d}");
+            assert!((f64::from(a) - 1.0).abs() < 1e-6, "{a}");
+        }
+    }
+}
