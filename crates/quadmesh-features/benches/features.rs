@@ -1,4 +1,4 @@
-//! Features + stencil of one mesh, single-threaded, and of a batch.
+//! Features + stencil of one mesh, single-threaded, and of a batch; the radial channels.
 //!
 //! `cargo bench -p quadmesh-features`. Uses a 2,028-edge cube-sphere (the
 //! size of the reference's measured mesh) and, when `../shared/datasets`
@@ -11,7 +11,7 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use quadmesh_core::testing::cube_sphere;
 use quadmesh_core::{Mesh, read_mesh};
-use quadmesh_features::{EdgeData, compute_batch_into, compute_into};
+use quadmesh_features::{EdgeData, compute_batch_into, compute_into, radial_into};
 
 fn real_mesh() -> Option<(String, Mesh)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets/psb-quad");
@@ -51,6 +51,10 @@ fn bench(c: &mut Criterion) {
     cpu_time("cube_sphere_2028_edges", &sphere, &mut out);
     c.bench_function("compute_into/cube_sphere_2028_edges", |b| {
         b.iter(|| compute_into(black_box(&sphere), &mut out))
+    });
+    let mut rows = Vec::new();
+    c.bench_function("radial_into/cube_sphere_2028_edges", |b| {
+        b.iter(|| radial_into(black_box(&sphere), &mut rows))
     });
     if let Some((name, mesh)) = real_mesh() {
         eprintln!("real mesh {name}: {} edges", mesh.num_edges());

@@ -2,7 +2,9 @@
 
 use quadmesh_train::config::OptimConfig;
 use quadmesh_train::plot::{Image, Series, crc32, line_plot};
-use quadmesh_train::{Confusion, ReadoutKind, Task, TrainConfig, TrainError, parse_train_args};
+use quadmesh_train::{
+    Confusion, InputFeatures, ReadoutKind, Task, TrainConfig, TrainError, parse_train_args,
+};
 
 #[test]
 fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
@@ -24,7 +26,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
     // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
-    // a head reading every level, 250 epochs, with re-tessellation as the only augmentation, scored also with 32
+    // a head reading every level, the radial channels, 250 epochs, with re-tessellation as the only augmentation, scored also with 32
     // test-time re-tessellations.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
@@ -38,6 +40,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     (want.optim.niter, want.optim.niter_decay) = (125, 125);
     want.run.out = "runs/psb-quad".into();
     want.model.readout = ReadoutKind::Levels;
+    want.model.features = InputFeatures::Radial;
     want.run.final_tta = 32;
     want.run.progress = false;
     assert_eq!(psb, want);
