@@ -2,7 +2,7 @@
 //!
 //! For each file, prints its element counts, the number of boundary edges and
 //! the per-channel minimum, mean and maximum of the 7 edge features (before
-//! normalisation). A folder stands for the mesh files under it (recursively,
+//! normalisation) and of the 2 radial channels (`model.features = "radial"`). A folder stands for the mesh files under it (recursively,
 //! sorted by path). A file that cannot be read is reported on stderr and the
 //! others are still shown; the exit status is then a failure.
 
@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use quadmesh_core::read_mesh;
-use quadmesh_features::{FEATURE_NAMES, compute};
+use quadmesh_features::{FEATURE_NAMES, RADIAL_NAMES, compute, radial};
 
 use crate::walk::{Input, expand};
 
@@ -54,14 +54,24 @@ pub fn run(paths: &[PathBuf]) -> ExitCode {
             None => println!("  (no edges)"),
             Some(summary) => {
                 println!(
-                    "  {:<10} {:>12} {:>12} {:>12}",
+                    "  {:<16} {:>12} {:>12} {:>12}",
                     "channel", "min", "mean", "max"
                 );
                 for (name, s) in FEATURE_NAMES.iter().zip(summary) {
                     println!(
-                        "  {:<10} {:>12.6} {:>12.6} {:>12.6}",
+                        "  {:<16} {:>12.6} {:>12.6} {:>12.6}",
                         name, s.min, s.mean, s.max
                     );
+                }
+                let rows = radial(&mesh);
+                for (k, name) in RADIAL_NAMES.iter().enumerate() {
+                    let values = rows.iter().skip(k).step_by(RADIAL_NAMES.len());
+                    let (mut min, mut max, mut sum) = (f32::INFINITY, f32::NEG_INFINITY, 0f64);
+                    for &x in values {
+                        (min, max, sum) = (min.min(x), max.max(x), sum + f64::from(x));
+                    }
+                    let mean = sum / data.num_edges as f64;
+                    println!("  {name:<16} {min:>12.6} {mean:>12.6} {max:>12.6}");
                 }
             }
         }

@@ -635,6 +635,33 @@ fn check_and_features_on_folders_and_mixed_lists() {
     }
 }
 
+/// `features` prints every channel a network can read: the 7 and the 2 radial ones (on a
+/// unit cube every edge midpoint lies sqrt(2) RMS radii out and faces outward).
+#[test]
+fn features_prints_the_radial_channels() {
+    let c = corpus("features");
+    let o = quadmesh(&["features".as_ref(), os(&c.dir.join("cube.obj"))]);
+    assert!(o.status.success());
+    let (out, _) = text(&o);
+    let row = |name: &str| -> Vec<f64> {
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap_or_else(|| panic!("no {name} row\n{out}"));
+        line.split_whitespace()
+            .skip(1)
+            .map(|x| x.parse().expect("number"))
+            .collect()
+    };
+    assert_eq!(row("dihedral").len(), 3);
+    for x in row("radial_distance") {
+        assert!((x - 2f64.sqrt()).abs() < 1e-5, "{out}");
+    }
+    for x in row("radial_alignment") {
+        assert!((x - 1.0).abs() < 1e-5, "{out}");
+    }
+}
+
 #[test]
 fn convert_refuses_unwritable_outputs_before_working() {
     let c = corpus("unwritable");
