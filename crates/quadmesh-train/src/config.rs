@@ -202,6 +202,10 @@ pub struct OptimConfig {
     /// Average the weights of the last this-many epochs (their running mean is the model
     /// evaluated and saved from the first of them on); 0 (the paper) keeps the raw weights.
     pub average_last: usize,
+    /// Label smoothing of the training loss: each target becomes `1 - a + a / classes` on
+    /// its class and `a / classes` on the others; 0 (the paper) is plain cross-entropy. The
+    /// printed training loss is the smoothed one, every test loss the plain one.
+    pub label_smoothing: f64,
 }
 
 /// Run folder and what it holds.
@@ -302,6 +306,7 @@ impl Default for OptimConfig {
             niter_decay: 700,
             weight_decay: 0.0,
             average_last: 0,
+            label_smoothing: 0.0,
         }
     }
 }
@@ -459,6 +464,9 @@ impl TrainConfig {
         }
         if !(self.optim.weight_decay.is_finite() && self.optim.weight_decay >= 0.0) {
             return bad("optim.weight_decay", "must be a non-negative number");
+        }
+        if !(0.0..1.0).contains(&self.optim.label_smoothing) {
+            return bad("optim.label_smoothing", "must lie in 0..1");
         }
         if self.optim.average_last > self.epochs {
             return bad("optim.average_last", "must not exceed epochs");

@@ -485,7 +485,12 @@ pub fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError
             state.epoch + 1
         );
     }
-    let ce = CrossEntropyLossConfig::new().init(&ad);
+    // The training loss may smooth the targets (`optim.label_smoothing`); every evaluation
+    // reports the plain cross-entropy.
+    let smoothing = config.optim.label_smoothing;
+    let ce = CrossEntropyLossConfig::new()
+        .with_smoothing((smoothing > 0.0).then_some(smoothing as f32))
+        .init(&ad);
     let bs = config.optim.batch_size;
 
     let mut last_pooled: Vec<(usize, Mesh)> = Vec::new();

@@ -348,6 +348,12 @@ fn regularisation_keys_are_validated() {
         ("optim.average_last", &|c: &mut Config| {
             c.optim.average_last = c.epochs + 1
         }),
+        ("optim.label_smoothing", &|c: &mut Config| {
+            c.optim.label_smoothing = 1.0
+        }),
+        ("optim.label_smoothing", &|c: &mut Config| {
+            c.optim.label_smoothing = f64::NAN
+        }),
         ("run.final_tta", &|c: &mut Config| {
             (c.task, c.model.dropout, c.run.final_tta) = (Task::Segmentation, 0.0, 2);
         }),
@@ -366,6 +372,8 @@ fn regularisation_keys_are_validated() {
     c.set("optim.average_last", "5").expect("set");
     c.set("model.dropout", "0.25").expect("set");
     c.set("optim.weight_decay", "0.05").expect("set");
+    c.set("optim.label_smoothing", "0.1").expect("set");
+    assert_eq!(c.optim.label_smoothing, 0.1);
     assert_eq!(
         (c.optim.average_last, c.model.dropout, c.optim.weight_decay),
         (5, 0.25, 0.05)

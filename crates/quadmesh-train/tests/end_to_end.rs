@@ -365,3 +365,39 @@ fn radial_features_train_and_reload() {
         assert_eq!(predictions.len(), 1);
     }
 }
+
+/// `optim.label_smoothing` changes the training loss (never below the entropy of the smoothed
+/// targets) but not what the test loss measures (the plain cross-entropy, which the saved
+/// model's evaluation reproduces).
+#[test]
+fn label_smoothing_reaches_the_training_loss_only() {
+    let dir = common::temp_dir("e2e-smoothing");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let device = default_device();
+    let run = |name: &str, a: f64| {
+        let out = dir.join(name);
+        let args = tiny_args_with(&root, &out, Task::Classification, 2, |c| {
+            c.optim.label_smoothing = a;
+        });
+        train(&args, &device).expect("train");
+        (out.clone(), read_metrics(&out))
+    };
+    let (_, plain) = run("plain", 0.0);
+    let (smooth_dir, smooth) = run("smooth", 0.5);
+    assert_ne!(plain[0].train_loss, smooth[0].train_loss);
+    // Two classes, a = 0.5: targets 0.75 / 0.25, whose entropy bounds the smoothed loss.
+    let floor = -(0.75f64 * 0.75f64.ln() + 0.25 * 0.25f64.ln());
+    assert!(
+        smooth.iter().all(|m| m.train_loss >= floor - 1e-6),
+        "{smooth:?}"
+    );
+    let report = eval(&smooth_dir.join("last"), &root, &device).expect("eval");
+    let last = smooth.last().expect("metrics");
+    let test_loss = last.test_loss.expect("evaluated");
+    assert!(
+        (report.loss - test_loss).abs() < 1e-5,
+        "{} vs {test_loss}",
+        report.loss
+    );
+}
