@@ -2,9 +2,10 @@
 //!
 //! For each file, prints its element counts, the number of boundary edges and
 //! the per-channel minimum, mean and maximum of the 7 edge features (before
-//! normalisation) and of the 2 radial channels (`model.features = "radial"`). A folder stands for the mesh files under it (recursively,
-//! sorted by path). A file that cannot be read is reported on stderr and the
-//! others are still shown; the exit status is then a failure.
+//! normalisation) and of the 2 radial channels (`model.features = "radial"`). A
+//! folder stands for the mesh files under it (recursively, sorted by path). A
+//! file that cannot be read is reported on stderr and the others are still
+//! shown; the exit status is then a failure.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -53,9 +53,9 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
     out.clear();
     out.reserve(NUM_RADIAL * mesh.num_edges());
     let p = mesh.positions();
-    // Per face (by index): unit normal; per live face: centroid and twice its vector area.
-    let mut normal = vec![DVec3::ZERO; mesh.face_capacity()];
-    let mut faces = Vec::with_capacity(mesh.num_faces());
+    // Per face slot: centroid and twice the vector area (zero for a deleted slot, which then
+    // adds nothing to any sum below).
+    let mut faces = vec![(DVec3::ZERO, DVec3::ZERO); mesh.face_capacity()];
     let (mut area_sum, mut weighted) = (0.0f64, DVec3::ZERO);
     for f in mesh.faces() {
         let (mut vec_area2, mut sum, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
@@ -76,10 +76,9 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
         }
         let centroid = sum / n.max(1) as f64;
         let area = 0.5 * vec_area2.length();
-        normal[f.index()] = vec_area2.normalize_or_zero();
         area_sum += area;
         weighted += centroid * area;
-        faces.push((centroid, vec_area2));
+        faces[f.index()] = (centroid, vec_area2);
     }
     let centre = if area_sum > 0.0 {
         weighted / area_sum
@@ -114,7 +113,7 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
             .edge_faces(e)
             .into_iter()
             .flatten()
-            .map(|f| normal[f.index()])
+            .map(|f| faces[f.index()].1.normalize_or_zero())
             .sum();
         let alignment = match (n.try_normalize(), d.try_normalize()) {
             (Some(n), Some(d)) => (outward * n.dot(d)).clamp(-1.0, 1.0),
