@@ -20,6 +20,11 @@
 //!   with n >= 5), the whole paired mesh is then split, so the result is
 //!   always pure quad.
 //!
+//! Before either method, [`quadrangulate`] cuts every face of at least
+//! [`STRIP_MIN_CORNERS`] corners into a strip of quads, whose corners keep
+//! a bounded valence (a centroid split of a 100k-corner face made a vertex
+//! of valence 100k, and simplifying around it took quadratic time).
+//!
 //! [`convert`] adds simplification to a target edge count with the
 //! geometric priority of [`simplify()`](crate::simplify::simplify); [`convert_file`] and
 //! [`convert_tree`] do it for one file and for a whole data set folder.
@@ -31,7 +36,7 @@ use std::collections::HashSet;
 use std::fmt;
 
 use glam::DVec3;
-use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, Violation};
+use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, VertexId, Violation};
 
 pub use tree::{
     ConvertError, ConvertErrorKind, ConvertJob, ConvertOptions, ConvertReport, FileReport, Split,
@@ -44,6 +49,21 @@ use matching::{WeightedEdge, match_graph};
 /// of [`pair_triangles`]: unmatched triangles are first matched through such
 /// pairs only, and only then through any pair.
 pub const PAIR_GOOD_QUALITY: f64 = 0.3;
+
+/// Faces with at least this many corners are cut into a strip of quads
+/// (see [`quadrangulate`]) before either method runs, so that no output
+/// vertex has a valence that grows with a face's size. 32 keeps the
+/// centroid split of the usual small n-gons (its quads are better shaped
+/// than a strip's) while bounding the centroid's valence, which the
+/// simplifier's link checks pay for on every operation around it.
+pub const STRIP_MIN_CORNERS: usize = 32;
+
+/// How many rotations of a large face's strip are tried before the face is
+/// refused ([`LargePolygonReason::ChordsTaken`]). Each rotation's chords
+/// join other corner pairs, and an edge already in the mesh rules out at
+/// most two rotations, so only a face whose corners are joined by many
+/// outside edges runs out.
+const STRIP_TRIES: usize = 16;
 
 /// How [`quadrangulate`] turns faces into quads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -94,6 +114,37 @@ pub enum QuadrangulateError {
     /// The output broke an invariant (a bug: it is valid by construction).
     #[error("output mesh is invalid: {0}")]
     InvalidOutput(#[source] Violation),
+    /// A face of at least [`STRIP_MIN_CORNERS`] corners cannot be cut into
+    /// a strip of quads (the centroid split it would get instead makes a
+    /// vertex of valence `corners`, and simplifying around it takes time
+    /// quadratic in `corners`).
+    #[error("face {face} has {corners} corners and cannot be cut into a strip of quads: {reason}")]
+    LargePolygon {
+        /// The face (its index in the input mesh).
+        face: FaceId,
+        /// Its number of corners.
+        corners: usize,
+        /// Why it cannot be cut.
+        reason: LargePolygonReason,
+    },
+}
+
+/// Why a large face cannot be cut into a strip of quads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LargePolygonReason {
+    /// The face visits a vertex twice.
+    #[error("it visits vertex {vertex} twice")]
+    RepeatedCorner {
+        /// The vertex (its index in the input mesh).
+        vertex: VertexId,
+    },
+    /// Every strip tried would add an edge between two corners that an
+    /// edge outside the face (or another face's strip) already joins.
+    #[error("every strip tried ({tries}) would join two corners already joined by an edge")]
+    ChordsTaken {
+        /// Rotations tried.
+        tries: usize,
+    },
 }
 
 /// What [`pair_triangles`] did.
@@ -128,6 +179,9 @@ pub struct QuadrangulateReport {
     /// Whether the topological split was applied (always for
     /// [`Method::Split`]; for pairing when a non-quad face was left).
     pub split_applied: bool,
+    /// Faces of at least [`STRIP_MIN_CORNERS`] corners that were cut into
+    /// a strip of quads first.
+    pub strips: usize,
 }
 
 /// Quality of a quad in `[0, 1]`: 1 for a planar square, 0 for a
@@ -421,10 +475,134 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
     Ok((m, report))
 }
 
+/// The chords of the strip of an `n`-gon whose first quad starts at corner
+/// `start`, as pairs of corner positions (see [`cut_large_polygons`]).
+fn strip_chords(n: usize, start: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..)
+        .take_while(move |&k| n >= 5 + 2 * k)
+        .map(move |k| ((start + k + 1) % n, (start + n - 2 - k) % n))
+}
+
+/// The faces of the strip of the polygon `ring` starting at corner `start`:
+/// with `c(k) = ring[(start + k) % n]`, the quads `(c(k), c(k+1),
+/// c(n-2-k), c(n-1-k))` for `k = 0, 1, ...` while more than 4 corners
+/// remain, then the last quad, or for odd `n` the last triangle, `(c(k),
+/// c(k+1), c(k+2))`. Each face keeps the polygon's orientation, and
+/// consecutive faces share the chord `c(k+1)-c(n-2-k)`.
+fn push_strip(ring: &[u32], start: usize, out: &mut PolygonSoupFaces) {
+    let n = ring.len();
+    let c = |k: usize| ring[(start + k) % n];
+    let mut k = 0;
+    while n >= 5 + 2 * k {
+        out.push(&[c(k), c(k + 1), c(n - 2 - k), c(n - 1 - k)]);
+        k += 1;
+    }
+    if n - 2 * k == 4 {
+        out.push(&[c(k), c(k + 1), c(k + 2), c(k + 3)]);
+    } else {
+        out.push(&[c(k), c(k + 1), c(k + 2)]);
+    }
+}
+
+fn edge_key(a: u32, b: u32) -> u64 {
+    let (x, y) = if a < b { (a, b) } else { (b, a) };
+    (u64::from(x) << 32) | u64::from(y)
+}
+
+/// Cut every face of at least [`STRIP_MIN_CORNERS`] corners into a strip of
+/// quads (a "ladder" whose rungs are chords between corners, see
+/// [`push_strip`]): `n` corners give `(n - 2) / 2` quads, and for odd `n`
+/// one triangle. No vertex is added and every corner gains at most one
+/// edge, so the valence of no vertex grows with the face's size; for a
+/// convex face every quad is convex. Other faces are copied. Returns `None`
+/// (and builds nothing) when there is no such face, and the number of faces
+/// cut otherwise.
+///
+/// Of all quad meshes of an `n`-gon whose boundary is the face's own `n`
+/// edges, the strip has the fewest edges (`3n/2 - 2` for even `n`: with no
+/// interior vertex, Euler's formula leaves `n/2 - 2` interior edges). The
+/// quads are thin (a rung is as long as the face is wide); the simplifier
+/// collapses the short ones where the face's corners are interior.
+///
+/// A chord that would duplicate an edge already in the mesh (an outside
+/// edge joining two of the face's corners, or another face's chord) is
+/// avoided by rotating the strip; a face for which [`STRIP_TRIES`]
+/// rotations all fail is refused with [`QuadrangulateError::LargePolygon`],
+/// as is one that visits a vertex twice. Time and memory are linear in the
+/// mesh size.
+fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, QuadrangulateError> {
+    check_input(mesh)?;
+    let large = mesh
+        .faces()
+        .filter(|&f| mesh.face_arity(f) >= STRIP_MIN_CORNERS)
+        .count();
+    if large == 0 {
+        return Ok(None);
+    }
+    let d = Dense::new(mesh);
+    let mut edges: HashSet<u64> = mesh
+        .edges()
+        .map(|e| {
+            let [a, b] = mesh.edge_vertices(e);
+            edge_key(d.vertex[a.index()], d.vertex[b.index()])
+        })
+        .collect();
+    let mut seen = vec![false; d.num_vertices];
+    let mut corners = 0;
+    for &f in &d.faces {
+        corners += mesh.face_arity(f);
+    }
+    let mut out = PolygonSoupFaces::with_capacity(d.faces.len() + corners / 2, 2 * corners);
+    let mut ids: Vec<VertexId> = Vec::new();
+    let mut ring: Vec<u32> = Vec::new();
+    for &f in &d.faces {
+        ids.clear();
+        ids.extend(mesh.face_vertices(f));
+        ring.clear();
+        ring.extend(ids.iter().map(|v| d.vertex[v.index()]));
+        let n = ring.len();
+        if n < STRIP_MIN_CORNERS {
+            out.push(&ring);
+            continue;
+        }
+        let refuse = |reason| QuadrangulateError::LargePolygon {
+            face: f,
+            corners: n,
+            reason,
+        };
+        let repeated = ring.iter().position(|&v| {
+            let again = seen[v as usize];
+            seen[v as usize] = true;
+            again
+        });
+        for &v in &ring {
+            seen[v as usize] = false;
+        }
+        if let Some(i) = repeated {
+            return Err(refuse(LargePolygonReason::RepeatedCorner { vertex: ids[i] }));
+        }
+        let tries = STRIP_TRIES.min(n);
+        let start = (0..tries)
+            .find(|&r| strip_chords(n, r).all(|(i, j)| !edges.contains(&edge_key(ring[i], ring[j]))))
+            .ok_or_else(|| refuse(LargePolygonReason::ChordsTaken { tries }))?;
+        edges.extend(strip_chords(n, start).map(|(i, j)| edge_key(ring[i], ring[j])));
+        push_strip(&ring, start, &mut out);
+    }
+    let m = build(live_positions(mesh), out)?;
+    Ok(Some((m, large)))
+}
+
 /// Turn any valid polygon mesh into a valid pure-quad mesh with the same
 /// Euler characteristic, genus, components and boundary loops.
 ///
-/// [`Method::Split`] applies [`split_to_quads`]. [`Method::Pair`] applies
+/// First, every face of at least [`STRIP_MIN_CORNERS`] corners is cut into
+/// a strip of quads (and one triangle when its corner count is odd; see
+/// [`QuadrangulateReport::strips`]), so that the output has no vertex whose
+/// valence grows with a face's size and both steps and the simplification
+/// of the result stay linear in time. A face that cannot be cut is refused
+/// with [`QuadrangulateError::LargePolygon`].
+///
+/// Then [`Method::Split`] applies [`split_to_quads`]. [`Method::Pair`] applies
 /// [`pair_triangles`] and, if any face is left that is not a quad,
 /// [`split_to_quads`] on its result (every quad then becomes 4 quads and
 /// every triangle 3).
@@ -432,6 +610,9 @@ pub fn quadrangulate(
     mesh: &Mesh,
     method: Method,
 ) -> Result<(Mesh, QuadrangulateReport), QuadrangulateError> {
+    let cut = cut_large_polygons(mesh)?;
+    let strips = cut.as_ref().map_or(0, |(_, k)| *k);
+    let mesh = cut.as_ref().map_or(mesh, |(m, _)| m);
     match method {
         Method::Split => Ok((
             split_to_quads(mesh)?,
@@ -439,6 +620,7 @@ pub fn quadrangulate(
                 method,
                 pairing: None,
                 split_applied: true,
+                strips,
             },
         )),
         Method::Pair => {
@@ -458,6 +640,7 @@ pub fn quadrangulate(
                     method,
                     pairing: Some(report),
                     split_applied: leftover,
+                    strips,
                 },
             ))
         }
