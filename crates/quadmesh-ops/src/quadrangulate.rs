@@ -518,6 +518,12 @@ fn edge_key(a: u32, b: u32) -> u64 {
 /// (and builds nothing) when there is no such face, and the number of faces
 /// cut otherwise.
 ///
+/// A face with an odd number of corners would leave one triangle (and the
+/// pairing a split of the whole mesh). When one of its sides is on the
+/// boundary, the longest such side gets a new vertex at its midpoint
+/// (appended after the input's vertices), so that its strip is all quads;
+/// otherwise the triangle stays.
+///
 /// Of all quad meshes of an `n`-gon whose boundary is the face's own `n`
 /// edges, the strip has the fewest edges (`3n/2 - 2` for even `n`: with no
 /// interior vertex, Euler's formula leaves `n/2 - 2` interior edges). The
@@ -553,11 +559,15 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         corners += mesh.face_arity(f);
     }
     let mut out = PolygonSoupFaces::with_capacity(d.faces.len() + corners / 2, 2 * corners);
+    let mut positions = live_positions(mesh);
     let mut ids: Vec<VertexId> = Vec::new();
     let mut ring: Vec<u32> = Vec::new();
+    let mut sides: Vec<HalfedgeId> = Vec::new();
     for &f in &d.faces {
+        sides.clear();
+        sides.extend(mesh.face_halfedges(f));
         ids.clear();
-        ids.extend(mesh.face_vertices(f));
+        ids.extend(sides.iter().map(|&h| mesh.tail(h)));
         ring.clear();
         ring.extend(ids.iter().map(|v| d.vertex[v.index()]));
         let n = ring.len();
@@ -581,6 +591,24 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         if let Some(i) = repeated {
             return Err(refuse(LargePolygonReason::RepeatedCorner { vertex: ids[i] }));
         }
+        if n % 2 == 1 {
+            // An odd face on the boundary gets a midpoint on its longest
+            // boundary side (no other face has that side), so that its
+            // strip is all quads.
+            let longest = (0..n)
+                .filter(|&i| mesh.is_boundary_halfedge(sides[i].twin()))
+                .map(|i| {
+                    let [a, b] = [mesh.tail(sides[i]), mesh.head(sides[i])];
+                    (i, mesh.position(a).distance_squared(mesh.position(b)))
+                })
+                .max_by(|x, y| x.1.total_cmp(&y.1));
+            if let Some((i, _)) = longest {
+                let [a, b] = [mesh.tail(sides[i]), mesh.head(sides[i])];
+                ring.insert(i + 1, positions.len() as u32);
+                positions.push((mesh.position(a) + mesh.position(b)) * 0.5);
+            }
+        }
+        let n = ring.len();
         let tries = STRIP_TRIES.min(n);
         let start = (0..tries)
             .find(|&r| strip_chords(n, r).all(|(i, j)| !edges.contains(&edge_key(ring[i], ring[j]))))
@@ -588,7 +616,7 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         edges.extend(strip_chords(n, start).map(|(i, j)| edge_key(ring[i], ring[j])));
         push_strip(&ring, start, &mut out);
     }
-    let m = build(live_positions(mesh), out)?;
+    let m = build(positions, out)?;
     Ok(Some((m, large)))
 }
 

@@ -585,11 +585,26 @@ pub fn simplify(
     })
 }
 
+/// An operation that merges two vertices with more than this many edges
+/// together is refused: it would make a vertex of valence about that sum,
+/// and every later check and update around a vertex costs its valence.
+/// Without a bound, simplifying a disc far below its (kept) boundary's
+/// length gathers the interior into a few vertices of valence about the
+/// boundary's length, and the run takes time quadratic in it.
+pub const MAX_MERGED_VALENCE: usize = 32;
+
+fn too_many_edges(mesh: &Mesh, a: VertexId, b: VertexId) -> bool {
+    mesh.valence(a) + mesh.valence(b) > MAX_MERGED_VALENCE
+}
+
 fn try_edge(mesh: &mut Mesh, e: EdgeId, rec: &mut OpRecord) -> bool {
     if mesh.is_boundary_edge(e) {
         return false;
     }
     let [s, t] = mesh.edge_vertices(e);
+    if too_many_edges(mesh, s, t) {
+        return false;
+    }
     let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
         (s, t)
     } else {
@@ -614,6 +629,9 @@ fn try_diagonal(mesh: &mut Mesh, f: FaceId, tag: u8, rec: &mut OpRecord) -> bool
         return false;
     };
     let (a, b) = if tag == 1 { (c[0], c[2]) } else { (c[1], c[3]) };
+    if too_many_edges(mesh, a, b) {
+        return false;
+    }
     // keep the boundary corner (its position too)
     let keep = if mesh.is_boundary_vertex(b) { b } else { a };
     let other = if keep == a { b } else { a };

@@ -10,7 +10,9 @@
 //! - `disc`: one planar regular `n`-gon (a disc with one boundary loop);
 //! - `cap`: a closed cylinder of `n` quads around, whose top is one
 //!   non-planar `n`-gon (its rim waves up and down) and whose bottom is one
-//!   planar `n`-gon.
+//!   planar `n`-gon;
+//! - `ring` (on request): one planar `n`-gon inside a ring of `n` quads, so
+//!   that the large face has no side on the boundary.
 //!
 //! For each, [`quadrangulate`] (pairing) and then [`convert`] with the
 //! target (which quadrangulates again) are timed in on-CPU time of the
@@ -24,7 +26,7 @@ use quadmesh_core::Mesh;
 use quadmesh_ops::quadrangulate::{ConvertOptions, Method, convert, quadrangulate};
 
 mod shapes;
-use shapes::{cap, disc};
+use shapes::{cap, disc, ringed_disc};
 
 /// Seconds this thread has run on a CPU.
 fn cpu_secs() -> f64 {
@@ -64,7 +66,8 @@ fn main() {
             let mesh = match shape.as_str() {
                 "disc" => disc(n),
                 "cap" => cap(n),
-                other => panic!("unknown shape {other}: disc or cap"),
+                "ring" => ringed_disc(n),
+                other => panic!("unknown shape {other}: disc, cap or ring"),
             };
             let opts = ConvertOptions {
                 method: Method::Pair,
@@ -86,7 +89,7 @@ fn main() {
             let valence = max_valence(&quad);
             let (edges, status) = match &res {
                 Ok((m, r)) => (
-                    m.num_edges().to_string(),
+                    format!("{} (max valence {})", m.num_edges(), max_valence(m)),
                     r.simplify
                         .as_ref()
                         .map_or("-".into(), |s| format!("{:?}", s.status)),

@@ -40,3 +40,23 @@ pub fn cap(n: usize) -> Mesh {
     faces.push((n32..2 * n32).collect());
     Mesh::from_polygons(&pos, &faces).expect("a capped cylinder is a valid mesh")
 }
+
+/// A planar regular `n`-gon inside a ring of `n` quads: a disc whose large
+/// face has no side on the boundary.
+pub fn ringed_disc(n: usize) -> Mesh {
+    let mut pos = Vec::with_capacity(2 * n);
+    for r in [1.0, 1.2] {
+        for i in 0..n {
+            let t = TAU * i as f64 / n as f64;
+            pos.push(DVec3::new(r * t.cos(), r * t.sin(), 0.0));
+        }
+    }
+    let n32 = n as u32;
+    let mut faces: Vec<Vec<u32>> = Vec::with_capacity(n + 1);
+    for i in 0..n32 {
+        let j = (i + 1) % n32;
+        faces.push(vec![i, n32 + i, n32 + j, j]);
+    }
+    faces.push((0..n32).collect());
+    Mesh::from_polygons(&pos, &faces).expect("a ringed n-gon is a valid mesh")
+}
