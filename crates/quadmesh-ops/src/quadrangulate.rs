@@ -504,6 +504,16 @@ fn push_strip(ring: &[u32], start: usize, out: &mut PolygonSoupFaces) {
     }
 }
 
+/// The first of [`STRIP_TRIES`] rotations of the strip of `ring` whose
+/// chords are all absent from `edges` (keys of [`edge_key`]).
+fn strip_start(ring: &[u32], edges: &HashSet<u64>) -> Result<usize, LargePolygonReason> {
+    let n = ring.len();
+    let tries = STRIP_TRIES.min(n);
+    (0..tries)
+        .find(|&r| strip_chords(n, r).all(|(i, j)| !edges.contains(&edge_key(ring[i], ring[j]))))
+        .ok_or(LargePolygonReason::ChordsTaken { tries })
+}
+
 fn edge_key(a: u32, b: u32) -> u64 {
     let (x, y) = if a < b { (a, b) } else { (b, a) };
     (u64::from(x) << 32) | u64::from(y)
@@ -609,10 +619,7 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
             }
         }
         let n = ring.len();
-        let tries = STRIP_TRIES.min(n);
-        let start = (0..tries)
-            .find(|&r| strip_chords(n, r).all(|(i, j)| !edges.contains(&edge_key(ring[i], ring[j]))))
-            .ok_or_else(|| refuse(LargePolygonReason::ChordsTaken { tries }))?;
+        let start = strip_start(&ring, &edges).map_err(refuse)?;
         edges.extend(strip_chords(n, start).map(|(i, j)| edge_key(ring[i], ring[j])));
         push_strip(&ring, start, &mut out);
     }
@@ -674,3 +681,61 @@ pub fn quadrangulate(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strip(n: usize, start: usize) -> Vec<Vec<u32>> {
+        let ring: Vec<u32> = (0..n as u32).collect();
+        let mut out = PolygonSoupFaces::with_capacity(n, 2 * n);
+        push_strip(&ring, start, &mut out);
+        out.offsets
+            .windows(2)
+            .map(|w| out.corners[w[0] as usize..w[1] as usize].to_vec())
+            .collect()
+    }
+
+    #[test]
+    fn strips_of_small_polygons() {
+        // 0---1---2        the hexagon from corner 0: quads (0 1 4 5), (1 2 3 4)
+        // |   |   |        sharing the chord 1-4
+        // 5---4---3
+        assert_eq!(strip(6, 0), vec![vec![0, 1, 4, 5], vec![1, 2, 3, 4]]);
+        assert_eq!(strip(6, 2), vec![vec![2, 3, 0, 1], vec![3, 4, 5, 0]]);
+        assert_eq!(strip(5, 0), vec![vec![0, 1, 3, 4], vec![1, 2, 3]]);
+        assert_eq!(strip(4, 0), vec![vec![0, 1, 2, 3]]);
+        assert_eq!(strip(3, 0), vec![vec![0, 1, 2]]);
+        for n in 4..40 {
+            let faces = strip(n, 7 % n);
+            assert_eq!(faces.len(), (n - 1) / 2, "{n}-gon");
+            // The strip's chords are the interior edges, each on two faces.
+            let chords: Vec<(usize, usize)> = strip_chords(n, 7 % n).collect();
+            assert_eq!(chords.len(), faces.len() - 1, "{n}-gon");
+        }
+    }
+
+    #[test]
+    fn a_strip_rotates_past_taken_chords_and_refuses_when_all_are_taken() {
+        let n = 40;
+        let ring: Vec<u32> = (0..n as u32).collect();
+        let chords_of = |r: usize| -> Vec<u64> {
+            strip_chords(n, r)
+                .map(|(i, j)| edge_key(ring[i], ring[j]))
+                .collect()
+        };
+        let mut taken: HashSet<u64> = HashSet::new();
+        assert_eq!(strip_start(&ring, &taken), Ok(0));
+        // One taken chord of rotation 0 (its last one) moves the strip on.
+        taken.insert(*chords_of(0).last().expect("a 40-gon has chords"));
+        assert_eq!(strip_start(&ring, &taken), Ok(1));
+        for r in 0..STRIP_TRIES {
+            taken.insert(chords_of(r)[r % 3]);
+        }
+        assert_eq!(
+            strip_start(&ring, &taken),
+            Err(LargePolygonReason::ChordsTaken { tries: STRIP_TRIES })
+        );
+    }
+}
+

@@ -371,6 +371,106 @@ fn convert_simplifies_to_the_target() {
     }
 }
 
+// ----- large polygons ----------------------------------------------------------
+
+#[path = "../examples/polygon_scaling/shapes.rs"]
+mod shapes;
+use shapes::{cap, disc, ringed_disc};
+
+fn max_valence(m: &Mesh) -> usize {
+    m.vertices().map(|v| m.valence(v)).max().unwrap_or(0)
+}
+
+/// Simplifying around a vertex costs its valence on every check and update
+/// (an edge collapse's link check pairs the rings of both ends), so the
+/// largest valence bounds the work per operation. A centroid split of an
+/// n-gon made one vertex of valence n, and converting it took time ~n^2
+/// (63 s of CPU for 100k corners); the strip keeps every valence at most 4.
+#[test]
+fn large_polygons_become_quads_of_bounded_valence() {
+    let cases = [
+        ("disc 20000", disc(20000)),
+        ("disc 20001", disc(20001)),
+        ("cap 20000", cap(20000)),
+        ("cap 2001", cap(2001)),
+        ("ringed disc 2001", ringed_disc(2001)),
+    ];
+    for (name, mesh) in &cases {
+        for method in [Method::Pair, Method::Split] {
+            let out = check(name, mesh, method, None);
+            let v = max_valence(&out);
+            assert!(v <= 4, "{name} ({method}): a vertex of valence {v}");
+        }
+    }
+    // Pairing an even disc gives its strip: with the face's own sides as the
+    // boundary and no inner vertex, the fewest edges a quad mesh can have.
+    check("disc 20000", &disc(20000), Method::Pair, Some([20000, 29998, 9999]));
+    // An odd disc gets one midpoint on a side, then the same.
+    check("disc 20001", &disc(20001), Method::Pair, Some([20002, 30001, 10000]));
+    // Even caps are cut and need no split: n side quads and 2 strips.
+    check("cap 2000", &cap(2000), Method::Pair, Some([4000, 7996, 3998]));
+}
+
+#[test]
+fn the_report_counts_the_faces_cut_into_strips() {
+    let strips = |m: &Mesh| quadrangulate(m, Method::Pair).map(|(_, r)| r.strips).ok();
+    assert_eq!(strips(&cap(2001)), Some(2));
+    assert_eq!(strips(&disc(32)), Some(1));
+    assert_eq!(strips(&disc(31)), Some(0));
+    assert_eq!(strips(&mixed_tri_quad_pentagon()), Some(0));
+}
+
+/// A large face converts to a valid mesh near the target when the target
+/// can be reached (a closed mesh), and to the fewest edges its kept
+/// boundary allows otherwise, with no vertex of runaway valence.
+#[test]
+fn converting_large_polygons_reaches_the_target_or_the_boundary() {
+    use quadmesh_ops::simplify::SimplifyStatus;
+    let opts = ConvertOptions {
+        method: Method::Pair,
+        target_edges: Some(2000),
+    };
+    let run = |name: &str, m: &Mesh| match convert(m, &opts) {
+        Ok((out, rep)) => {
+            if let Err(v) = out.check_invariants() {
+                panic!("{name}: invalid output: {v}");
+            }
+            let v = max_valence(&out);
+            assert!(v <= 64, "{name}: a vertex of valence {v}");
+            assert_eq!(rep.genus, m.genus(), "{name}");
+            let status = rep.simplify.as_ref().map(|s| s.status);
+            (out.num_edges(), status, rep.quad_counts[1])
+        }
+        Err(e) => panic!("{name}: {e}"),
+    };
+    for n in [4000, 4001] {
+        let (edges, status, _) = run("cap", &cap(n));
+        assert!((2000..=2001).contains(&edges), "cap {n}: {edges} edges");
+        assert!(
+            matches!(
+                status,
+                Some(SimplifyStatus::AtTarget | SimplifyStatus::OneAbove)
+            ),
+            "cap {n}: {status:?}"
+        );
+    }
+    // A disc's boundary is kept, so 4002 boundary edges (one midpoint
+    // added) and the strip's 2000 chords are the least it can have.
+    let (edges, status, _) = run("disc 4001", &disc(4001));
+    assert_eq!(
+        (edges, status),
+        (6001, Some(SimplifyStatus::TargetNotReached { edges: 6001 }))
+    );
+    // The ringed disc's odd face leaves a triangle, so the mesh is split
+    // (4002 boundary edges): the interior is simplified as far as the
+    // merged valences allow.
+    let (edges, _, split) = run("ringed disc 2001", &ringed_disc(2001));
+    assert!(
+        (4002..split / 3).contains(&edges),
+        "ringed disc: {edges} of {split} edges"
+    );
+}
+
 fn temp_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("quadmesh-quad-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
