@@ -599,7 +599,9 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
             seen[v as usize] = false;
         }
         if let Some(i) = repeated {
-            return Err(refuse(LargePolygonReason::RepeatedCorner { vertex: ids[i] }));
+            return Err(refuse(LargePolygonReason::RepeatedCorner {
+                vertex: ids[i],
+            }));
         }
         if n % 2 == 1 {
             // An odd face on the boundary gets a midpoint on its longest
@@ -738,4 +740,3 @@ mod tests {
         );
     }
 }
-

@@ -404,11 +404,26 @@ fn large_polygons_become_quads_of_bounded_valence() {
     }
     // Pairing an even disc gives its strip: with the face's own sides as the
     // boundary and no inner vertex, the fewest edges a quad mesh can have.
-    check("disc 20000", &disc(20000), Method::Pair, Some([20000, 29998, 9999]));
+    check(
+        "disc 20000",
+        &disc(20000),
+        Method::Pair,
+        Some([20000, 29998, 9999]),
+    );
     // An odd disc gets one midpoint on a side, then the same.
-    check("disc 20001", &disc(20001), Method::Pair, Some([20002, 30001, 10000]));
+    check(
+        "disc 20001",
+        &disc(20001),
+        Method::Pair,
+        Some([20002, 30001, 10000]),
+    );
     // Even caps are cut and need no split: n side quads and 2 strips.
-    check("cap 2000", &cap(2000), Method::Pair, Some([4000, 7996, 3998]));
+    check(
+        "cap 2000",
+        &cap(2000),
+        Method::Pair,
+        Some([4000, 7996, 3998]),
+    );
 }
 
 #[test]
