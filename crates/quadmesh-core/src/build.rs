@@ -522,11 +522,23 @@ fn orient_soup(
     let mut out = soup.clone();
     let mut flipped = 0;
     let mut queue = std::collections::VecDeque::new();
-    // does face f traverse a -> b (as given, before flips)?
-    let runs = |f: usize, a: u32, b: u32| {
+    // Whether the face in each slot of `edge_faces` runs the edge from its
+    // smaller vertex to its larger one (as given, before flips): one pass,
+    // so that a face's direction on an edge costs O(1) and not its arity (a
+    // scan of a 100k-corner face per neighbour made reading it quadratic).
+    // A face is on an edge at most once (repeated corners are refused).
+    let slot = |e: usize, f: usize| usize::from(edge_faces[e][0] as usize != f);
+    let mut up = vec![[false; 2]; edge_faces.len()];
+    for f in 0..nf {
         let c = soup.face(f);
-        (0..c.len()).any(|k| c[k] == a && c[(k + 1) % c.len()] == b)
-    };
+        for k in 0..c.len() {
+            let (a, b) = (c[k], c[(k + 1) % c.len()]);
+            let e = edge_of[&(a.min(b), a.max(b))] as usize;
+            up[e][slot(e, f)] = a < b;
+        }
+    }
+    // does face f traverse a -> b on edge e (as given, before flips)?
+    let runs = |f: usize, e: usize, a: u32, b: u32| up[e][slot(e, f)] == (a < b);
     for seed in 0..nf {
         if state[seed] != 0 {
             continue;
@@ -550,7 +562,7 @@ fn orient_soup(
                 // f's effective direction on this edge
                 let f_runs_ab = state[f] == 1;
                 // g agrees when it runs the edge the other way (effectively)
-                let g_runs_ab_raw = runs(g, a, b);
+                let g_runs_ab_raw = runs(g, e, a, b);
                 let want_flip_g = g_runs_ab_raw == f_runs_ab;
                 let want = if want_flip_g { 2 } else { 1 };
                 if state[g] == 0 {
