@@ -718,6 +718,33 @@ mod tests {
     }
 
     #[test]
+    fn a_refused_face_is_named_with_its_corner_count() {
+        let square = [DVec3::ZERO, DVec3::X, DVec3::X + DVec3::Y, DVec3::Y];
+        let mesh = match Mesh::from_polygons(&square, &[vec![0, 1, 2, 3]]) {
+            Ok(m) => m,
+            Err(e) => panic!("a square is a valid mesh: {e}"),
+        };
+        let (Some(face), Some(vertex)) = (mesh.faces().next(), mesh.vertices().nth(2)) else {
+            panic!("a square has a face and four vertices");
+        };
+        let err = |reason| QuadrangulateError::LargePolygon {
+            face,
+            corners: 40,
+            reason,
+        };
+        assert_eq!(
+            err(LargePolygonReason::ChordsTaken { tries: STRIP_TRIES }).to_string(),
+            "face f0 has 40 corners and cannot be cut into a strip of quads: every strip \
+             tried (16) would join two corners already joined by an edge"
+        );
+        assert_eq!(
+            err(LargePolygonReason::RepeatedCorner { vertex }).to_string(),
+            "face f0 has 40 corners and cannot be cut into a strip of quads: it visits \
+             vertex v2 twice"
+        );
+    }
+
+    #[test]
     fn a_strip_rotates_past_taken_chords_and_refuses_when_all_are_taken() {
         let n = 40;
         let ring: Vec<u32> = (0..n as u32).collect();
