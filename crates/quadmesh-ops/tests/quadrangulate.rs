@@ -7,7 +7,7 @@ use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::quadrangulate::{
     ConvertErrorKind, ConvertOptions, Method, Split, convert, convert_file, convert_tree,
-    pair_triangles, quad_quality, quadrangulate, split_to_quads, tree_jobs,
+    pair_triangles, quad_quality, quadrangulate, read_polygon_mesh, split_to_quads, tree_jobs,
 };
 
 // ----- fixtures ------------------------------------------------------------
@@ -498,6 +498,50 @@ fn write_off(path: &Path, mesh: &Mesh) {
         std::fs::create_dir_all(d).expect("dir");
     }
     quadmesh_core::write_mesh(mesh, path).expect("write");
+}
+
+/// A closed mesh whose large face is listed the wrong way round reads with
+/// that face reversed (the orientation repair looks each neighbour's
+/// direction up instead of scanning the large face), then converts.
+#[test]
+fn a_misoriented_large_face_is_repaired_on_reading() {
+    use std::fmt::Write as _;
+    let n = 2001;
+    let mesh = cap(n);
+    let dir = temp_dir("misoriented");
+    let path = dir.join("cap.off");
+    let mut text = format!("OFF\n{} {} 0\n", mesh.num_vertices(), mesh.num_faces());
+    for v in mesh.vertices() {
+        let q = mesh.position(v);
+        let _ = writeln!(text, "{} {} {}", q.x, q.y, q.z);
+    }
+    for f in mesh.faces() {
+        let mut c: Vec<usize> = mesh.face_vertices(f).map(|v| v.index()).collect();
+        // The top face (corners n..2n) is written reversed.
+        if c.len() == n && c.iter().all(|&i| i >= n) {
+            c.reverse();
+        }
+        let _ = write!(text, "{}", c.len());
+        for i in c {
+            let _ = write!(text, " {i}");
+        }
+        text.push('\n');
+    }
+    std::fs::write(&path, text).expect("write the OFF file");
+    let (read, load) = match read_polygon_mesh(&path) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(load.faces_flipped, 1);
+    assert_eq!(read.num_faces(), n + 2);
+    read.check_connectivity().expect("repaired");
+    let opts = ConvertOptions {
+        method: Method::Pair,
+        target_edges: Some(2000),
+    };
+    let (out, _) = convert(&read, &opts).expect("converts");
+    assert_eq!(out.num_edges(), 2000);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
