@@ -1,63 +1,108 @@
 //! Low-level connectivity edits, element maps and compaction.
 //!
-//! The `raw_*` methods change one array entry each and do **not** keep the
-//! mesh valid on their own. They exist so that operator crates
-//! (quadmesh-ops) can implement local rewrites: such an operator checks its
-//! preconditions first, then performs a sequence of raw edits that ends in a
-//! valid mesh, and its tests call [`Mesh::check_invariants`] after every
-//! call.
+//! # Unchecked edits (sealed)
+//! The `raw_*` edits of [`UncheckedEdits`] change one array entry each and
+//! do **not** keep the mesh valid on their own. They exist so that the
+//! operator crate (quadmesh-ops) can implement local rewrites: an operator
+//! checks its preconditions first, then performs a sequence of raw edits that
+//! ends in a valid mesh, and its tests call [`Mesh::check_invariants`] after
+//! every call.
+//!
+//! They are sealed: the trait exists only with the cargo feature
+//! `unchecked-edits` and must be imported by name from the hidden module
+//! `quadmesh_core::unchecked`. quadmesh-ops enables the feature; so do the
+//! dev-dependencies of tests that must build broken meshes. Cargo unifies
+//! features, so a crate built next to quadmesh-ops could import the trait
+//! without naming the feature itself: quadmesh-ops' test `sealed_edits`
+//! fails when any source file outside quadmesh-core and quadmesh-ops'
+//! `src/` (tests and benches excepted) names `unchecked::`.
 
 use std::ops::{Index, IndexMut};
 
 use glam::DVec3;
 
-use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
-use crate::mesh::Mesh;
+#[cfg(feature = "unchecked-edits")]
+use crate::ids::HalfedgeId;
+use crate::ids::{EdgeId, FaceId, INVALID, VertexId};
+use crate::mesh::{EditStamp, Mesh};
 
-impl Mesh {
+/// Connectivity edits that may break the invariants (see the module docs):
+/// only for operators that check first and end in a valid mesh, and for
+/// tests that build broken meshes. Each edit moves the mesh's
+/// [`EditStamp`] on.
+#[cfg(feature = "unchecked-edits")]
+pub trait UncheckedEdits {
     /// Set `next(h) = n` and `prev(n) = h`.
+    fn raw_link(&mut self, h: HalfedgeId, n: HalfedgeId);
+    /// Set the head vertex of `h`.
+    fn raw_set_head(&mut self, h: HalfedgeId, v: VertexId);
+    /// Set the face of `h` (`None` makes it a boundary half-edge).
+    fn raw_set_face(&mut self, h: HalfedgeId, f: Option<FaceId>);
+    /// Set the stored outgoing half-edge of `v`.
+    fn raw_set_vertex_halfedge(&mut self, v: VertexId, h: Option<HalfedgeId>);
+    /// Set the stored half-edge of `f`.
+    fn raw_set_face_halfedge(&mut self, f: FaceId, h: HalfedgeId);
+    /// Make the stored half-edge of `v` a boundary one if `v` has one (the
+    /// invariant for boundary vertices). Call after edits around `v`.
+    fn adjust_vertex_halfedge(&mut self, v: VertexId);
+    /// Append a new vertex with no half-edge.
+    fn raw_add_vertex(&mut self, p: DVec3) -> VertexId;
+    /// Append a new edge whose two half-edges are unlinked (caller links them).
+    fn raw_add_edge(&mut self) -> EdgeId;
+    /// Append a new face with no half-edge yet (caller sets it).
+    fn raw_add_face(&mut self) -> FaceId;
+    /// Mark `v` deleted (it must no longer be referenced).
+    fn raw_delete_vertex(&mut self, v: VertexId);
+    /// Mark `e` and its half-edges deleted (they must no longer be referenced).
+    fn raw_delete_edge(&mut self, e: EdgeId);
+    /// Mark `f` deleted (no half-edge may still name it).
+    fn raw_delete_face(&mut self, f: FaceId);
+}
+
+#[cfg(feature = "unchecked-edits")]
+impl UncheckedEdits for Mesh {
     #[inline]
-    pub fn raw_link(&mut self, h: HalfedgeId, n: HalfedgeId) {
+    fn raw_link(&mut self, h: HalfedgeId, n: HalfedgeId) {
+        self.touch();
         self.he_next[h.index()] = n.0;
         self.he_prev[n.index()] = h.0;
     }
-    /// Set the head vertex of `h`.
     #[inline]
-    pub fn raw_set_head(&mut self, h: HalfedgeId, v: VertexId) {
+    fn raw_set_head(&mut self, h: HalfedgeId, v: VertexId) {
+        self.touch();
         self.he_vertex[h.index()] = v.0;
     }
-    /// Set the face of `h` (`None` makes it a boundary half-edge).
     #[inline]
-    pub fn raw_set_face(&mut self, h: HalfedgeId, f: Option<FaceId>) {
+    fn raw_set_face(&mut self, h: HalfedgeId, f: Option<FaceId>) {
+        self.touch();
         self.he_face[h.index()] = f.map_or(INVALID, |f| f.0);
     }
-    /// Set the stored outgoing half-edge of `v`.
     #[inline]
-    pub fn raw_set_vertex_halfedge(&mut self, v: VertexId, h: Option<HalfedgeId>) {
+    fn raw_set_vertex_halfedge(&mut self, v: VertexId, h: Option<HalfedgeId>) {
+        self.touch();
         self.v_he[v.index()] = h.map_or(INVALID, |h| h.0);
     }
-    /// Set the stored half-edge of `f`.
     #[inline]
-    pub fn raw_set_face_halfedge(&mut self, f: FaceId, h: HalfedgeId) {
+    fn raw_set_face_halfedge(&mut self, f: FaceId, h: HalfedgeId) {
+        self.touch();
         self.f_he[f.index()] = h.0;
     }
-    /// Make the stored half-edge of `v` a boundary one if `v` has one (the
-    /// invariant for boundary vertices). Call after edits around `v`.
-    pub fn adjust_vertex_halfedge(&mut self, v: VertexId) {
+    fn adjust_vertex_halfedge(&mut self, v: VertexId) {
+        self.touch();
         if let Some(h) = self.outgoing(v).find(|&h| self.is_boundary_halfedge(h)) {
             self.v_he[v.index()] = h.0;
         }
     }
-    /// Append a new vertex with no half-edge.
-    pub fn raw_add_vertex(&mut self, p: DVec3) -> VertexId {
+    fn raw_add_vertex(&mut self, p: DVec3) -> VertexId {
+        self.touch();
         self.positions.push(p);
         self.v_he.push(INVALID);
         self.v_deleted.push(false);
         self.live_vertices += 1;
         VertexId::new(self.positions.len() - 1)
     }
-    /// Append a new edge whose two half-edges are unlinked (caller links them).
-    pub fn raw_add_edge(&mut self) -> EdgeId {
+    fn raw_add_edge(&mut self) -> EdgeId {
+        self.touch();
         for _ in 0..2 {
             self.he_next.push(INVALID);
             self.he_prev.push(INVALID);
@@ -68,36 +113,38 @@ impl Mesh {
         self.live_edges += 1;
         EdgeId::new(self.e_deleted.len() - 1)
     }
-    /// Append a new face with no half-edge yet (caller sets it).
-    pub fn raw_add_face(&mut self) -> FaceId {
+    fn raw_add_face(&mut self) -> FaceId {
+        self.touch();
         self.f_he.push(INVALID);
         self.f_deleted.push(false);
         self.live_faces += 1;
         FaceId::new(self.f_he.len() - 1)
     }
-    /// Mark `v` deleted (it must no longer be referenced).
-    pub fn raw_delete_vertex(&mut self, v: VertexId) {
+    fn raw_delete_vertex(&mut self, v: VertexId) {
+        self.touch();
         if !self.v_deleted[v.index()] {
             self.v_deleted[v.index()] = true;
             self.v_he[v.index()] = INVALID;
             self.live_vertices -= 1;
         }
     }
-    /// Mark `e` and its half-edges deleted (they must no longer be referenced).
-    pub fn raw_delete_edge(&mut self, e: EdgeId) {
+    fn raw_delete_edge(&mut self, e: EdgeId) {
+        self.touch();
         if !self.e_deleted[e.index()] {
             self.e_deleted[e.index()] = true;
             self.live_edges -= 1;
         }
     }
-    /// Mark `f` deleted (no half-edge may still name it).
-    pub fn raw_delete_face(&mut self, f: FaceId) {
+    fn raw_delete_face(&mut self, f: FaceId) {
+        self.touch();
         if !self.f_deleted[f.index()] {
             self.f_deleted[f.index()] = true;
             self.live_faces -= 1;
         }
     }
+}
 
+impl Mesh {
     /// Remove deleted slots, keeping the relative order of live elements.
     /// Returns the old-to-new index maps so per-element data can follow.
     pub fn compact(&mut self) -> Remap {
@@ -184,6 +231,7 @@ impl Mesh {
             live_vertices: nv,
             live_edges: ne,
             live_faces: nf,
+            stamp: EditStamp::fresh(),
         }
     }
 }

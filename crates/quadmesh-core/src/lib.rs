@@ -32,6 +32,25 @@
 //!
 //! Deleted elements (from operators) keep their slot until [`Mesh::compact`],
 //! which returns a [`Remap`] so that [`EdgeMap`] and friends can follow.
+//!
+//! ## Sealed edits
+//! Every public method of this crate leaves a valid mesh valid. The edits
+//! that do not (one array entry at a time: `raw_link`, `raw_set_head`,
+//! `raw_delete_edge`, ...) form the trait `unchecked::UncheckedEdits`, which
+//! exists only with the cargo feature `unchecked-edits` and must be imported
+//! by name. quadmesh-ops enables it for its operators (which check before
+//! they edit and end every sequence of raw edits in a valid mesh); test
+//! dev-dependencies enable it to build broken meshes. No other crate may
+//! name it: quadmesh-ops' `sealed_edits` test fails when a source file
+//! outside quadmesh-core and quadmesh-ops' `src/` does (feature
+//! unification would otherwise let any crate built next to quadmesh-ops
+//! import it silently).
+//!
+//! ## Edit stamps
+//! [`Mesh::edit_stamp`] names the mesh and how many edits it has seen
+//! ([`EditStamp`]): quadmesh-ops' check functions record it in the plan they
+//! return, and the mutation refuses a plan made on another mesh or before a
+//! later edit.
 
 mod build;
 mod edit;
@@ -53,7 +72,16 @@ pub use io::{
     MeshFormat, parse_obj, parse_off, read_mesh, read_mesh_with, read_soup, write_mesh, write_obj,
     write_off,
 };
-pub use mesh::{Loop, Mesh, Outgoing};
+pub use mesh::{EditStamp, Loop, Mesh, Outgoing};
 pub use quality::{QualityReport, quality_report};
 
 pub use glam::{DVec3, Vec3};
+
+/// Edits that may break the invariants: for quadmesh-ops' operators and for
+/// tests that build broken meshes only (cargo feature `unchecked-edits`; see
+/// "Sealed edits" in the crate docs).
+#[cfg(feature = "unchecked-edits")]
+#[doc(hidden)]
+pub mod unchecked {
+    pub use crate::edit::UncheckedEdits;
+}

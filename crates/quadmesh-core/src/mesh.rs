@@ -1,5 +1,8 @@
 //! The half-edge mesh: storage, queries and low-level connectivity edits.
 
+use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use glam::DVec3;
 
 use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
@@ -12,7 +15,10 @@ use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
 /// half-edges have no face and are linked into boundary loops by `next`.
 /// Elements removed by operators are marked deleted and keep their slot until
 /// [`Mesh::compact`], so ids stay stable during a sequence of edits.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Every mesh carries an [`EditStamp`] (see [`Mesh::edit_stamp`]): it is not
+/// part of the mesh's value (`==` ignores it; a clone gets a stamp of its own).
+#[derive(Debug)]
 pub struct Mesh {
     pub(crate) positions: Vec<DVec3>,
     /// One outgoing half-edge per vertex; a boundary one for boundary vertices.
@@ -31,9 +37,110 @@ pub struct Mesh {
     pub(crate) live_vertices: usize,
     pub(crate) live_edges: usize,
     pub(crate) live_faces: usize,
+    /// Which mesh this is and how many edits it has seen.
+    pub(crate) stamp: EditStamp,
+}
+
+/// Identifies a mesh and the state it is in: two stamps are equal only if
+/// they were read from the same mesh value (not a clone of it) with no edit
+/// in between.
+///
+/// Every method that takes `&mut Mesh` (the connectivity edits, [`Mesh::compact`],
+/// [`Mesh::set_position`], [`Mesh::positions_mut`]) moves the stamp on; a
+/// clone, a compaction and a newly built mesh get a fresh mesh number from a
+/// process-wide counter. Operators record the stamp in the plan their check
+/// returns and refuse a plan whose stamp is not the mesh's current one
+/// (quadmesh-ops' `OpError::StalePlan`). Stamps are never part of any result.
+#[derive(Copy, Clone, PartialEq, Eq, Hash)]
+pub struct EditStamp {
+    mesh: u64,
+    edits: u64,
+}
+
+/// The next mesh number (0 is never handed out).
+static NEXT_MESH: AtomicU64 = AtomicU64::new(1);
+
+impl EditStamp {
+    /// The stamp of a mesh value that did not exist before.
+    pub(crate) fn fresh() -> Self {
+        EditStamp {
+            mesh: NEXT_MESH.fetch_add(1, Ordering::Relaxed),
+            edits: 0,
+        }
+    }
+}
+
+impl fmt::Debug for EditStamp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "mesh #{} after {} edits", self.mesh, self.edits)
+    }
+}
+
+impl fmt::Display for EditStamp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+impl Clone for Mesh {
+    /// A copy with the same value and a stamp of its own.
+    fn clone(&self) -> Self {
+        Mesh {
+            positions: self.positions.clone(),
+            v_he: self.v_he.clone(),
+            he_next: self.he_next.clone(),
+            he_prev: self.he_prev.clone(),
+            he_vertex: self.he_vertex.clone(),
+            he_face: self.he_face.clone(),
+            f_he: self.f_he.clone(),
+            v_deleted: self.v_deleted.clone(),
+            e_deleted: self.e_deleted.clone(),
+            f_deleted: self.f_deleted.clone(),
+            live_vertices: self.live_vertices,
+            live_edges: self.live_edges,
+            live_faces: self.live_faces,
+            stamp: EditStamp::fresh(),
+        }
+    }
+}
+
+impl PartialEq for Mesh {
+    /// Same arrays, slot for slot (deleted slots included); the stamps are
+    /// not compared.
+    fn eq(&self, other: &Self) -> bool {
+        self.positions == other.positions
+            && self.v_he == other.v_he
+            && self.he_next == other.he_next
+            && self.he_prev == other.he_prev
+            && self.he_vertex == other.he_vertex
+            && self.he_face == other.he_face
+            && self.f_he == other.f_he
+            && self.v_deleted == other.v_deleted
+            && self.e_deleted == other.e_deleted
+            && self.f_deleted == other.f_deleted
+            && self.live_vertices == other.live_vertices
+            && self.live_edges == other.live_edges
+            && self.live_faces == other.live_faces
+    }
 }
 
 impl Mesh {
+    // ----- edit stamp ---------------------------------------------------
+
+    /// The mesh's current [`EditStamp`]: it changes with every edit, so a
+    /// stamp read before a sequence of edits equals the current one only if
+    /// nothing was changed in between.
+    #[inline]
+    pub fn edit_stamp(&self) -> EditStamp {
+        self.stamp
+    }
+
+    /// Count one edit (every `&mut self` method calls this).
+    #[inline]
+    pub(crate) fn touch(&mut self) {
+        self.stamp.edits = self.stamp.edits.wrapping_add(1);
+    }
+
     // ----- counts -------------------------------------------------------
 
     /// Number of live vertices.
@@ -203,12 +310,14 @@ impl Mesh {
                 kind: crate::TopologyError::NonFiniteCoordinate { vertex: v.index() },
             });
         }
+        self.touch();
         self.positions[v.index()] = p;
         Ok(())
     }
     /// Mutable access to every position at once (for augmentation). The
     /// caller must keep every live position finite.
     pub fn positions_mut(&mut self) -> &mut [DVec3] {
+        self.touch();
         &mut self.positions
     }
 

@@ -1,6 +1,7 @@
 //! Deleting elements with the raw edits, then compacting: the invariants hold
 //! at every step and element maps follow the remap.
 
+use quadmesh_core::unchecked::UncheckedEdits;
 use quadmesh_core::{DVec3, EdgeMap, FaceMap, Mesh, VertexMap};
 
 /// An `nx` by `ny` grid of unit quads whose vertex ids start at `base`,

@@ -402,6 +402,7 @@ fn batch_matches_one_by_one_in_order() {
 /// 0 --- 1 --- 2        0 --- 1
 /// ```
 fn strip_with_hole() -> Mesh {
+    use quadmesh_core::unchecked::UncheckedEdits;
     let p = [[0., 0.], [1., 0.], [2., 0.], [0., 1.], [1., 1.], [2., 1.]]
         .map(|[x, y]| DVec3::new(x, y, 0.3 * x * y));
     let mut m = Mesh::from_quads(&p, &[[1, 2, 5, 4], [0, 1, 4, 3]]).expect("valid strip");

@@ -9,7 +9,7 @@
 
 use quadmesh_core::{Mesh, VertexId};
 
-use crate::ops::{check_doublet, do_doublet_remove, is_interior_valence2};
+use crate::ops::{check_doublet_remove, do_doublet_remove, is_interior_valence2};
 use crate::record::OpRecord;
 
 /// What [`clean`] did.
@@ -83,11 +83,12 @@ pub(crate) fn run_worklist(
         if !allow(mesh) {
             continue;
         }
-        rec.begin();
-        let Ok(hs) = check_doublet(mesh, v) else {
+        let Ok(plan) = check_doublet_remove(mesh, v) else {
             continue;
         };
-        do_doublet_remove(mesh, hs, rec);
+        if do_doublet_remove(mesh, plan, rec).is_err() {
+            continue; // not reached: the plan is fresh
+        }
         removed += 1;
         on_op(mesh, rec);
         work.extend_from_slice(&rec.touched);

@@ -10,7 +10,9 @@
 //!   [`Mesh::check_invariants`](quadmesh_core::Mesh::check_invariants), and
 //!   writes what it did into an [`OpRecord`] (removed and re-used elements,
 //!   edge provenance). Singlets are not representable; operators refuse to
-//!   create one (see [`ops`]).
+//!   create one (see [`ops`]). Each is also a `check_*` returning a plan
+//!   and a `do_*` consuming it; a plan applied to another mesh or after a
+//!   later edit is refused ([`OpError::StalePlan`]; see [`ops`]).
 //! - [`clean`](clean()): doublet removal to a fixed point.
 //! - [`pool`]: [`pool_mesh`], the MeshPool entry point (paper Algorithm 1
 //!   with static priorities and a union-find of edge groups).
@@ -27,8 +29,11 @@ pub mod simplify;
 
 pub use clean::{CleanCounts, CleanScratch, clean, clean_around};
 pub use ops::{
-    OpError, Pivot, Placement, RotateDir, diagonal_collapse, doublet_remove, edge_collapse,
-    edge_rotate, vertex_rotate,
+    DiagonalCollapsePlan, DoubletPlan, EdgeCollapsePlan, EdgeRotatePlan, OpError, Pivot, Placement,
+    RotateDir, VertexRotatePlan, check_diagonal_collapse, check_doublet_remove,
+    check_edge_collapse, check_edge_rotate, check_vertex_rotate, diagonal_collapse,
+    do_diagonal_collapse, do_doublet_remove, do_edge_collapse, do_edge_rotate, do_vertex_rotate,
+    doublet_remove, edge_collapse, edge_rotate, vertex_rotate,
 };
 pub use pool::{PoolError, PoolOutcome, PoolScratch, pool_mesh};
 pub use record::{OpKind, OpRecord};

@@ -61,7 +61,7 @@
 use quadmesh_core::{Mesh, VertexId};
 
 use crate::clean::run_worklist;
-use crate::ops::{check_edge_collapse, do_edge_collapse};
+use crate::ops::{Pivot, Placement, do_edge_collapse, plan_edge_collapse};
 use crate::record::OpRecord;
 
 /// Reusable buffers for [`pool_mesh`] (heap, union-find, worklist, record).
@@ -209,23 +209,12 @@ pub fn pool_mesh(
             if mesh.is_boundary_edge(e) {
                 continue;
             }
-            let [s, t] = mesh.edge_vertices(e);
-            let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
-                (s, t)
-            } else {
-                (t, s)
-            };
-            let u = if check_edge_collapse(mesh, e, first, &mut rec.ring_a).is_ok() {
-                first
-            } else if check_edge_collapse(mesh, e, second, &mut rec.ring_a).is_ok() {
-                second
-            } else {
+            let Ok(plan) = plan_edge_collapse(mesh, e, Pivot::LowerValence, &mut rec.ring_a) else {
                 continue;
             };
-            let v = if u == s { t } else { s };
-            let pos = (mesh.position(u) + mesh.position(v)) * 0.5;
-            rec.begin();
-            do_edge_collapse(mesh, u, v, pos, rec);
+            if do_edge_collapse(mesh, plan, Placement::Midpoint, rec).is_err() {
+                continue; // the midpoint overflowed: skip the edge
+            }
             merge(parent, rec);
             work.clear();
             work.extend_from_slice(&rec.touched);

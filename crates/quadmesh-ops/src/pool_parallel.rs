@@ -58,7 +58,7 @@ use quadmesh_core::{EdgeId, HalfedgeId, Mesh, VertexId};
 use rayon::prelude::*;
 
 use crate::clean::run_worklist;
-use crate::ops::{check_edge_collapse, do_edge_collapse};
+use crate::ops::{EdgeCollapsePlan, Pivot, Placement, do_edge_collapse, plan_edge_collapse};
 use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, priority_heap};
 use crate::record::OpRecord;
 
@@ -111,8 +111,7 @@ pub struct ParallelPoolScratch {
     stamp: Vec<u32>,
     window: Vec<(u64, EdgeId)>,
     deferred: Vec<u64>,
-    selected: Vec<(EdgeId, VertexId, u32, u32)>,
-    rings: Vec<HalfedgeId>,
+    selected: Vec<EdgeCollapsePlan>,
 }
 
 impl ParallelPoolScratch {
@@ -122,17 +121,16 @@ impl ParallelPoolScratch {
     }
 }
 
-/// One examined window entry: the pivot (if accepted), its region range and
-/// its ring range in the chunk's buffers.
-type Examined = (Option<VertexId>, (u32, u32), (u32, u32));
+/// One examined window entry: its plan (if accepted) and its region's range
+/// in the chunk's buffer.
+type Examined = (Option<EdgeCollapsePlan>, (u32, u32));
 
 /// The result of examining one window entry on the round's starting mesh.
 #[derive(Clone, Debug, Default)]
 struct Chunk {
-    /// Per entry: pivot (if accepted), region range, ring range.
+    /// Per entry: plan (if accepted), region range.
     entries: Vec<Examined>,
     regions: Vec<u32>,
-    rings: Vec<HalfedgeId>,
 }
 
 #[inline]
@@ -158,24 +156,8 @@ fn examine(mesh: &Mesh, e: EdgeId, out: &mut Chunk, ring: &mut Vec<HalfedgeId>) 
         out.regions.push(x.index() as u32);
     }
     let r1 = out.regions.len() as u32;
-    let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
-        (s, t)
-    } else {
-        (t, s)
-    };
-    let pivot = if check_edge_collapse(mesh, e, first, ring).is_ok() {
-        Some(first)
-    } else if check_edge_collapse(mesh, e, second, ring).is_ok() {
-        Some(second)
-    } else {
-        None
-    };
-    let g0 = out.rings.len() as u32;
-    if pivot.is_some() {
-        out.rings.extend_from_slice(ring);
-    }
-    let g1 = out.rings.len() as u32;
-    out.entries.push((pivot, (r0, r1), (g0, g1)));
+    let plan = plan_edge_collapse(mesh, e, Pivot::LowerValence, ring).ok();
+    out.entries.push((plan, (r0, r1)));
 }
 
 fn examine_chunk(mesh: &Mesh, entries: &[(u64, EdgeId)]) -> Chunk {
@@ -212,7 +194,6 @@ pub fn pool_mesh_batched(
         window,
         deferred,
         selected,
-        rings,
     } = scratch;
     parent.clear();
     parent.extend(0..n as u32);
@@ -271,11 +252,10 @@ pub fn pool_mesh_batched(
             };
             // 3. greedy independent selection in priority order
             selected.clear();
-            rings.clear();
             deferred.clear();
             let mut k = 0;
-            for c in &chunks {
-                for &(pivot, (r0, r1), (g0, g1)) in &c.entries {
+            for c in chunks {
+                for (plan, (r0, r1)) in c.entries {
                     let key = window[k].0;
                     let e = window[k].1;
                     k += 1;
@@ -288,13 +268,12 @@ pub fn pool_mesh_batched(
                         deferred.push(key);
                         continue;
                     }
-                    let Some(u) = pivot else { continue };
+                    let Some(plan) = plan else { continue };
+                    debug_assert_eq!(plan.edge(), e);
                     for &w in region {
                         stamp[w as usize] = round;
                     }
-                    let a = rings.len() as u32;
-                    rings.extend_from_slice(&c.rings[g0 as usize..g1 as usize]);
-                    selected.push((e, u, a, rings.len() as u32));
+                    selected.push(plan);
                 }
             }
             stats.deferred += deferred.len();
@@ -303,26 +282,30 @@ pub fn pool_mesh_batched(
             }
             // 4. apply in priority order, then clean around all of them
             work.clear();
-            for &(e, u, a, b) in selected.iter() {
+            for plan in selected.drain(..) {
                 if !allow(mesh) {
                     break;
                 }
-                let [s, t] = mesh.edge_vertices(e);
-                let v = if u == s { t } else { s };
-                rec.begin();
-                rec.ring_a.clear();
-                rec.ring_a.extend_from_slice(&rings[a as usize..b as usize]);
+                // checked on the round's starting mesh; the collapses applied
+                // since lie outside its region (module docs)
+                let plan = plan.rebased(mesh);
                 #[cfg(debug_assertions)]
                 {
-                    let mut again = Vec::new();
-                    assert!(
-                        check_edge_collapse(mesh, e, u, &mut again).is_ok(),
-                        "independent collapse of {e:?} refused after its batch mates"
+                    let again = plan_edge_collapse(
+                        mesh,
+                        plan.edge(),
+                        Pivot::Vertex(plan.pivot()),
+                        &mut rec.ring_a,
                     );
-                    assert_eq!(again, rec.ring_a, "ring of {u:?} changed within its batch");
+                    assert_eq!(
+                        again.as_ref(),
+                        Ok(&plan),
+                        "independent collapse refused or changed after its batch mates"
+                    );
                 }
-                let pos = (mesh.position(u) + mesh.position(v)) * 0.5;
-                do_edge_collapse(mesh, u, v, pos, rec);
+                if do_edge_collapse(mesh, plan, Placement::Midpoint, rec).is_err() {
+                    continue; // the midpoint overflowed: skip the edge
+                }
                 merge(parent, rec);
                 stats.collapses += 1;
                 work.extend_from_slice(&rec.touched);

@@ -30,7 +30,7 @@ use std::collections::BinaryHeap;
 use quadmesh_core::{DVec3, EdgeId, FaceId, Mesh, Remap, VertexId, Violation};
 
 use crate::clean::run_worklist;
-use crate::ops::{Placement, check_edge_collapse, do_edge_collapse};
+use crate::ops::{Pivot, Placement, do_edge_collapse, plan_edge_collapse};
 use crate::record::OpRecord;
 
 /// Costs of the candidate operations (lower goes first; `None`: never).
@@ -589,24 +589,11 @@ fn try_edge(mesh: &mut Mesh, e: EdgeId, rec: &mut OpRecord) -> bool {
     if mesh.is_boundary_edge(e) {
         return false;
     }
-    let [s, t] = mesh.edge_vertices(e);
-    let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
-        (s, t)
-    } else {
-        (t, s)
-    };
-    let u = if check_edge_collapse(mesh, e, first, &mut rec.ring_a).is_ok() {
-        first
-    } else if check_edge_collapse(mesh, e, second, &mut rec.ring_a).is_ok() {
-        second
-    } else {
+    let Ok(plan) = plan_edge_collapse(mesh, e, Pivot::LowerValence, &mut rec.ring_a) else {
         return false;
     };
-    let v = if u == s { t } else { s };
-    let pos = boundary_placement(mesh, u, v);
-    rec.begin();
-    do_edge_collapse(mesh, u, v, pos, rec);
-    true
+    let pos = boundary_placement(mesh, plan.pivot(), plan.merged());
+    do_edge_collapse(mesh, plan, Placement::At(pos), rec).is_ok()
 }
 
 fn try_diagonal(mesh: &mut Mesh, f: FaceId, tag: u8, rec: &mut OpRecord) -> bool {

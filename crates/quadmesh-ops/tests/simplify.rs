@@ -116,6 +116,7 @@ fn external_priority_and_stuck_meshes() {
 
 #[test]
 fn invalid_input_is_refused() {
+    use quadmesh_core::unchecked::UncheckedEdits;
     let mut m = cube_sphere(2, false).mesh();
     // corrupt a copy through the raw edits that operator crates use
     let h = m.halfedges().next().expect("h");

@@ -1,9 +1,10 @@
 //! Coarsening operators: diagonal collapse and edge collapse.
 
-use quadmesh_core::{DVec3, EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
+use quadmesh_core::unchecked::UncheckedEdits;
+use quadmesh_core::{DVec3, EdgeId, EditStamp, FaceId, HalfedgeId, Mesh, VertexId};
 
-use super::rotate::{check_vertex_rotate, do_vertex_rotate};
-use super::{OpError, Pivot, Placement, adjacent, live_edge, live_face};
+use super::rotate::{apply_vertex_rotate, check_vertex_rotate_in};
+use super::{OpError, Pivot, Placement, adjacent, current, live_edge, live_face};
 use crate::record::{OpKind, OpRecord};
 
 /// Collapse quad `f` along the diagonal through corner `keep`: the opposite
@@ -40,23 +41,45 @@ pub fn diagonal_collapse(
     rec: &mut OpRecord,
 ) -> Result<VertexId, OpError> {
     rec.begin();
-    let quad = check_diagonal_collapse(mesh, f, keep)?;
-    let other = mesh.head(quad[1]);
-    let pos = placement.resolve(mesh, keep, other);
-    if !pos.is_finite() {
-        return Err(OpError::NonFinitePosition { vertex: keep });
-    }
-    do_diagonal_collapse(mesh, quad, pos, rec);
-    rec.kind = Some(OpKind::DiagonalCollapse);
-    Ok(keep)
+    let plan = check_diagonal_collapse(mesh, f, keep)?;
+    do_diagonal_collapse(mesh, plan, placement, rec)
 }
 
-/// The half-edges `[a, b, c, d]` of `f = (v1, x, v2, y)` with `a = v1 -> x`.
-pub(crate) fn check_diagonal_collapse(
+/// A checked [`diagonal_collapse`]: made by [`check_diagonal_collapse`],
+/// consumed by [`do_diagonal_collapse`] (see [the module docs](super#plans)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[must_use = "a plan changes nothing until `do_diagonal_collapse` applies it"]
+pub struct DiagonalCollapsePlan {
+    /// The half-edges `[a, b, c, d]` of `f = (v1, x, v2, y)` with `a = v1 -> x`.
+    quad: [HalfedgeId; 4],
+    /// `v1` (kept) and `v2` (merged away).
+    keep: VertexId,
+    other: VertexId,
+    stamp: EditStamp,
+}
+
+impl DiagonalCollapsePlan {
+    /// The corner that survives.
+    pub fn keep(&self) -> VertexId {
+        self.keep
+    }
+    /// The opposite corner, merged into [`keep`](Self::keep).
+    pub fn merged(&self) -> VertexId {
+        self.other
+    }
+}
+
+/// Check every precondition of [`diagonal_collapse`] of quad `f` through
+/// corner `keep`, changing nothing.
+///
+/// # Errors
+/// Those of [`diagonal_collapse`] except [`OpError::NonFinitePosition`]
+/// (the placement is given to [`do_diagonal_collapse`]).
+pub fn check_diagonal_collapse(
     mesh: &Mesh,
     f: FaceId,
     keep: VertexId,
-) -> Result<[HalfedgeId; 4], OpError> {
+) -> Result<DiagonalCollapsePlan, OpError> {
     live_face(mesh, f)?;
     let h0 = mesh.face_halfedge(f);
     let mut hs = [h0; 4];
@@ -74,7 +97,36 @@ pub(crate) fn check_diagonal_collapse(
     };
     let quad = [hs[s], hs[(s + 1) % 4], hs[(s + 2) % 4], hs[(s + 3) % 4]];
     check_quad_collapse(mesh, quad)?;
-    Ok(quad)
+    Ok(DiagonalCollapsePlan {
+        quad,
+        keep,
+        other: mesh.head(quad[1]),
+        stamp: mesh.edit_stamp(),
+    })
+}
+
+/// Apply a checked diagonal collapse, the merged vertex at `placement`
+/// (clears `rec` first; returns the surviving vertex).
+///
+/// # Errors
+/// [`OpError::StalePlan`] if `mesh` is not the mesh the plan was checked on
+/// or was edited since; [`OpError::NonFinitePosition`]. The mesh is
+/// unchanged then.
+pub fn do_diagonal_collapse(
+    mesh: &mut Mesh,
+    plan: DiagonalCollapsePlan,
+    placement: Placement,
+    rec: &mut OpRecord,
+) -> Result<VertexId, OpError> {
+    rec.begin();
+    current(mesh, plan.stamp)?;
+    let pos = placement.resolve(mesh, plan.keep, plan.other);
+    if !pos.is_finite() {
+        return Err(OpError::NonFinitePosition { vertex: plan.keep });
+    }
+    apply_diagonal_collapse(mesh, plan.quad, pos, rec);
+    rec.kind = Some(OpKind::DiagonalCollapse);
+    Ok(plan.keep)
 }
 
 fn check_quad_collapse(mesh: &Mesh, [a, b, c, d]: [HalfedgeId; 4]) -> Result<(), OpError> {
@@ -111,7 +163,7 @@ fn check_quad_collapse(mesh: &Mesh, [a, b, c, d]: [HalfedgeId; 4]) -> Result<(),
 }
 
 /// Perform a checked diagonal collapse (appends to `rec`).
-pub(crate) fn do_diagonal_collapse(
+fn apply_diagonal_collapse(
     mesh: &mut Mesh,
     [a, b, c, d]: [HalfedgeId; 4],
     pos: DVec3,
@@ -236,22 +288,94 @@ pub fn edge_collapse(
     rec: &mut OpRecord,
 ) -> Result<VertexId, OpError> {
     rec.begin();
+    let plan = plan_edge_collapse(mesh, e, pivot, &mut rec.ring_a)?;
+    do_edge_collapse(mesh, plan, placement, rec)
+}
+
+/// A checked [`edge_collapse`]: made by [`check_edge_collapse`], consumed
+/// by [`do_edge_collapse`] (see [the module docs](super#plans)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[must_use = "a plan changes nothing until `do_edge_collapse` applies it"]
+pub struct EdgeCollapsePlan {
+    edge: EdgeId,
+    /// `u`, the endpoint rotated around and kept.
+    pivot: VertexId,
+    /// `v`, merged into `u`.
+    other: VertexId,
+    stamp: EditStamp,
+}
+
+impl EdgeCollapsePlan {
+    /// The edge collapsed.
+    pub fn edge(&self) -> EdgeId {
+        self.edge
+    }
+    /// The pivot chosen: the endpoint that survives.
+    pub fn pivot(&self) -> VertexId {
+        self.pivot
+    }
+    /// The other endpoint, merged into the [`pivot`](Self::pivot).
+    pub fn merged(&self) -> VertexId {
+        self.other
+    }
+    /// The same plan for the current state of `mesh`, without checking it
+    /// again: only for the batched pooling, whose independence argument
+    /// shows that the edits made since the check did not touch what it read
+    /// (debug builds check again and compare).
+    pub(crate) fn rebased(self, mesh: &Mesh) -> Self {
+        EdgeCollapsePlan {
+            stamp: mesh.edit_stamp(),
+            ..self
+        }
+    }
+}
+
+/// The endpoints of `e` in the order [`Pivot::LowerValence`] tries them:
+/// the lower-valence one first, ties to the tail of the primary half-edge.
+/// The one pivot rule of [`edge_collapse`], pooling and simplification.
+pub(crate) fn pivot_order(mesh: &Mesh, e: EdgeId) -> [VertexId; 2] {
+    let [s, t] = mesh.edge_vertices(e);
+    if mesh.valence(s) <= mesh.valence(t) {
+        [s, t]
+    } else {
+        [t, s]
+    }
+}
+
+/// Check every precondition of [`edge_collapse`] of `e` with `pivot`,
+/// changing nothing; with [`Pivot::LowerValence`] the plan names the pivot
+/// that passed.
+///
+/// # Errors
+/// Those of [`edge_collapse`] except [`OpError::NonFinitePosition`] (the
+/// placement is given to [`do_edge_collapse`]).
+pub fn check_edge_collapse(
+    mesh: &Mesh,
+    e: EdgeId,
+    pivot: Pivot,
+) -> Result<EdgeCollapsePlan, OpError> {
+    plan_edge_collapse(mesh, e, pivot, &mut Vec::new())
+}
+
+/// [`check_edge_collapse`] with a caller's buffer for the pivot's ring
+/// (no allocation once it has grown).
+pub(crate) fn plan_edge_collapse(
+    mesh: &Mesh,
+    e: EdgeId,
+    pivot: Pivot,
+    ring: &mut Vec<HalfedgeId>,
+) -> Result<EdgeCollapsePlan, OpError> {
     let u = match pivot {
         Pivot::Vertex(u) => {
-            check_edge_collapse(mesh, e, u, &mut rec.ring_a)?;
+            check_edge_collapse_around(mesh, e, u, ring)?;
             u
         }
         Pivot::LowerValence => {
             live_edge(mesh, e)?;
-            let [s, t] = mesh.edge_vertices(e);
-            let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
-                (s, t)
-            } else {
-                (t, s)
-            };
-            match check_edge_collapse(mesh, e, first, &mut rec.ring_a) {
+            let [first, second] = pivot_order(mesh, e);
+            match check_edge_collapse_around(mesh, e, first, ring) {
                 Ok(()) => first,
-                Err(err) => match check_edge_collapse(mesh, e, second, &mut rec.ring_a) {
+                Err(err) => match check_edge_collapse_around(mesh, e, second, ring) {
                     Ok(()) => second,
                     Err(err2) => {
                         return Err(if matches!(err, OpError::BoundaryVertex { .. }) {
@@ -265,19 +389,42 @@ pub fn edge_collapse(
         }
     };
     let [s, t] = mesh.edge_vertices(e);
-    let v = if s == u { t } else { s };
+    Ok(EdgeCollapsePlan {
+        edge: e,
+        pivot: u,
+        other: if s == u { t } else { s },
+        stamp: mesh.edit_stamp(),
+    })
+}
+
+/// Apply a checked edge collapse, the merged vertex at `placement` (clears
+/// `rec` first; returns the surviving vertex, the plan's pivot).
+///
+/// # Errors
+/// [`OpError::StalePlan`] if `mesh` is not the mesh the plan was checked on
+/// or was edited since; [`OpError::NonFinitePosition`]. The mesh is
+/// unchanged then.
+pub fn do_edge_collapse(
+    mesh: &mut Mesh,
+    plan: EdgeCollapsePlan,
+    placement: Placement,
+    rec: &mut OpRecord,
+) -> Result<VertexId, OpError> {
+    rec.begin();
+    current(mesh, plan.stamp)?;
+    let (u, v) = (plan.pivot, plan.other);
     let pos = placement.resolve(mesh, u, v);
     if !pos.is_finite() {
         return Err(OpError::NonFinitePosition { vertex: u });
     }
-    do_edge_collapse(mesh, u, v, pos, rec);
+    apply_edge_collapse(mesh, u, v, pos, rec);
     rec.kind = Some(OpKind::EdgeCollapse);
     Ok(u)
 }
 
-/// Check an edge collapse of `e` around pivot `u`; fills `ring` with `u`'s
-/// outgoing half-edges.
-pub(crate) fn check_edge_collapse(
+/// Check an edge collapse of `e` around pivot `u`; `ring` is scratch (it
+/// ends holding `u`'s outgoing half-edges).
+fn check_edge_collapse_around(
     mesh: &Mesh,
     e: EdgeId,
     u: VertexId,
@@ -295,7 +442,7 @@ pub(crate) fn check_edge_collapse(
     if mesh.is_boundary_edge(e) {
         return Err(OpError::BoundaryEdge { edge: e });
     }
-    check_vertex_rotate(mesh, u, ring)?;
+    check_vertex_rotate_in(mesh, u, ring)?;
     let k = ring.len();
     let Some(i) = ring.iter().position(|&o| mesh.head(o) == v) else {
         return Err(OpError::NotAnEndpoint { edge: e, vertex: v });
@@ -317,26 +464,59 @@ pub(crate) fn check_edge_collapse(
     Ok(())
 }
 
-/// Perform a checked edge collapse (ring of `u` in `rec.ring_a`); appends to `rec`.
-pub(crate) fn do_edge_collapse(
-    mesh: &mut Mesh,
-    u: VertexId,
-    v: VertexId,
-    pos: DVec3,
-    rec: &mut OpRecord,
-) {
-    let Some(i) = rec.ring_a.iter().position(|&o| mesh.head(o) == v) else {
-        return;
-    };
+/// Perform a checked edge collapse of `(u, v)` around `u`; appends to `rec`.
+fn apply_edge_collapse(mesh: &mut Mesh, u: VertexId, v: VertexId, pos: DVec3, rec: &mut OpRecord) {
+    apply_vertex_rotate(mesh, u, rec);
+    // ring_a = [o_0..o_k] (u's outgoing half-edges before the rotation),
+    // ring_b[..k] = [n_0..n_k] (their heads before it); v = n_i
     let k = rec.ring_a.len();
-    let o_prev = rec.ring_a[(i + k - 1) % k];
-    do_vertex_rotate(mesh, u, rec);
+    let Some(i) = rec.ring_b[..k].iter().position(|&n| n == v) else {
+        unreachable!("checked edge collapse: {v:?} is a neighbour of {u:?}")
+    };
     // slot Q_i now holds (u, d_{i-1}, v, d_i), starting with o_{i-1}
-    let a = o_prev;
+    let a = rec.ring_a[(i + k - 1) % k];
     let b = mesh.next(a);
     let c = mesh.next(b);
     let d = mesh.next(c);
     debug_assert_eq!(mesh.head(b), v);
     debug_assert_eq!(check_quad_collapse(mesh, [a, b, c, d]), Ok(()));
-    do_diagonal_collapse(mesh, [a, b, c, d], pos, rec);
+    apply_diagonal_collapse(mesh, [a, b, c, d], pos, rec);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadmesh_core::testing::grid;
+
+    /// ```text
+    ///  12--13--14--15
+    ///  |   |   |   |     valences: corners 2, other boundary vertices 3,
+    ///  8---9---10--11    interior vertices (5, 6, 9, 10) 4
+    ///  |   |   |   |
+    ///  4---5---6---7
+    ///  |   |   |   |
+    ///  0---1---2---3
+    /// ```
+    #[test]
+    fn pivot_order_puts_the_lower_valence_first_and_ties_to_the_tail() {
+        let mesh = grid(3, 3).mesh();
+        let v = |i: usize| mesh.vertex(i).expect("vertex");
+        let check = |a: usize, b: usize, want: [usize; 2]| {
+            for (x, y) in [(a, b), (b, a)] {
+                let e = mesh.find_halfedge(v(x), v(y)).expect("grid edge").edge();
+                assert_eq!(pivot_order(&mesh, e), want.map(v), "edge ({x}, {y})");
+            }
+        };
+        check(0, 1, [0, 1]); // 2 against 3
+        check(1, 5, [1, 5]); // 3 against 4
+        check(11, 10, [11, 10]); // 3 against 4
+        check(15, 14, [15, 14]); // 2 against 3
+        // ties: the tail of the primary half-edge first
+        for (a, b) in [(5, 6), (1, 2), (9, 10)] {
+            let e = mesh.find_halfedge(v(a), v(b)).expect("grid edge").edge();
+            let [s, t] = mesh.edge_vertices(e);
+            assert_eq!(mesh.valence(s), mesh.valence(t));
+            assert_eq!(pivot_order(&mesh, e), [s, t], "edge ({a}, {b})");
+        }
+    }
 }

@@ -1,8 +1,9 @@
 //! Cleaning operator: doublet removal.
 
-use quadmesh_core::{FaceId, HalfedgeId, Mesh, VertexId};
+use quadmesh_core::unchecked::UncheckedEdits;
+use quadmesh_core::{EditStamp, FaceId, HalfedgeId, Mesh, VertexId};
 
-use super::{OpError, live_vertex};
+use super::{OpError, current, live_vertex};
 use crate::record::{OpKind, OpRecord};
 
 /// Remove the doublet at interior valence-2 vertex `v`: its two quads
@@ -29,9 +30,41 @@ use crate::record::{OpKind, OpRecord};
 /// the two quads form a closed pillow; removing `v` would fold the last quad).
 pub fn doublet_remove(mesh: &mut Mesh, v: VertexId, rec: &mut OpRecord) -> Result<FaceId, OpError> {
     rec.begin();
-    let hs = check_doublet(mesh, v)?;
-    let f = do_doublet_remove(mesh, hs, rec);
-    Ok(f)
+    let plan = check_doublet_remove(mesh, v)?;
+    do_doublet_remove(mesh, plan, rec)
+}
+
+/// A checked [`doublet_remove`]: made by [`check_doublet_remove`], consumed
+/// by [`do_doublet_remove`] (see [the module docs](super#plans)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[must_use = "a plan changes nothing until `do_doublet_remove` applies it"]
+pub struct DoubletPlan {
+    /// `[h1, k1]`, the two outgoing half-edges of the doublet's centre.
+    hs: [HalfedgeId; 2],
+    centre: VertexId,
+    stamp: EditStamp,
+}
+
+impl DoubletPlan {
+    /// The doublet's centre, the vertex removed.
+    pub fn vertex(&self) -> VertexId {
+        self.centre
+    }
+}
+
+/// Apply a checked doublet removal (clears `rec` first); returns the merged face.
+///
+/// # Errors
+/// [`OpError::StalePlan`] if `mesh` is not the mesh the plan was checked on
+/// or was edited since; the mesh is unchanged then.
+pub fn do_doublet_remove(
+    mesh: &mut Mesh,
+    plan: DoubletPlan,
+    rec: &mut OpRecord,
+) -> Result<FaceId, OpError> {
+    rec.begin();
+    current(mesh, plan.stamp)?;
+    Ok(apply_doublet_remove(mesh, plan.hs, rec))
 }
 
 /// Interior vertex of valence exactly 2 (cheap; no full circulation).
@@ -50,8 +83,11 @@ pub(crate) fn is_interior_valence2(mesh: &Mesh, v: VertexId) -> bool {
     k != h && mesh.ccw_rotated(k) == h
 }
 
-/// Check a doublet removal; returns `[h1, k1]`, the two outgoing half-edges of `v`.
-pub(crate) fn check_doublet(mesh: &Mesh, v: VertexId) -> Result<[HalfedgeId; 2], OpError> {
+/// Check every precondition of [`doublet_remove`] at `v`, changing nothing.
+///
+/// # Errors
+/// Those of [`doublet_remove`].
+pub fn check_doublet_remove(mesh: &Mesh, v: VertexId) -> Result<DoubletPlan, OpError> {
     live_vertex(mesh, v)?;
     if mesh.is_boundary_vertex(v) {
         return Err(OpError::BoundaryVertex { vertex: v });
@@ -89,15 +125,15 @@ pub(crate) fn check_doublet(mesh: &Mesh, v: VertexId) -> Result<[HalfedgeId; 2],
     if b == d {
         return Err(OpError::WouldCreateSinglet { face: f, vertex: b });
     }
-    Ok([h1, k1])
+    Ok(DoubletPlan {
+        hs: [h1, k1],
+        centre: v,
+        stamp: mesh.edit_stamp(),
+    })
 }
 
 /// Perform a checked doublet removal (appends to `rec`); returns the merged face.
-pub(crate) fn do_doublet_remove(
-    mesh: &mut Mesh,
-    [h1, k1]: [HalfedgeId; 2],
-    rec: &mut OpRecord,
-) -> FaceId {
+fn apply_doublet_remove(mesh: &mut Mesh, [h1, k1]: [HalfedgeId; 2], rec: &mut OpRecord) -> FaceId {
     let v = mesh.tail(h1);
     let h2 = mesh.next(h1);
     let h3 = mesh.next(h2);

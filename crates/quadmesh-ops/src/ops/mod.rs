@@ -7,6 +7,34 @@
 //! [`Mesh::check_invariants`](quadmesh_core::Mesh::check_invariants) again and
 //! the [`OpRecord`](crate::OpRecord) says what changed.
 //!
+//! ## Plans
+//! Every operator is a check and a mutation, also available apart (the
+//! cache-then-commit shape): `check_*` reads the mesh and returns a *plan*
+//! (what the check found: the half-edges to relink, the pivot chosen), and
+//! `do_*` consumes the plan and edits. The operator function itself
+//! (`edge_collapse`, ...) is the check followed by the mutation.
+//!
+//! ```
+//! # use quadmesh_core::testing::grid;
+//! # use quadmesh_ops::ops::{check_edge_collapse, do_edge_collapse};
+//! # use quadmesh_ops::{OpError, OpRecord, Pivot, Placement};
+//! let mut mesh = grid(3, 3).mesh();
+//! let centre = mesh.vertex(5).expect("vertex");
+//! let e = mesh.outgoing(centre).next().expect("edge").edge();
+//! let mut rec = OpRecord::new();
+//! let plan = check_edge_collapse(&mesh, e, Pivot::LowerValence)?;
+//! do_edge_collapse(&mut mesh, plan, Placement::Midpoint, &mut rec)?;
+//! mesh.check_invariants().expect("valid");
+//! # Ok::<(), OpError>(())
+//! ```
+//!
+//! A plan cannot be built outside this crate, and it records the mesh's
+//! [`EditStamp`](quadmesh_core::EditStamp): a `do_*` given a plan checked on
+//! another mesh (a clone included), or on this mesh before any later edit,
+//! refuses with the typed [`OpError::StalePlan`] before it changes anything,
+//! in release builds too (one comparison). So a mutation never runs on a
+//! state its check did not see.
+//!
 //! ## Singlets
 //! A *singlet* (a quad folded so that two consecutive edges coincide) needs
 //! two distinct edges between the same two vertices, which the mesh storage
@@ -21,14 +49,20 @@ mod collapse;
 mod doublet;
 mod rotate;
 
-pub use collapse::{diagonal_collapse, edge_collapse};
-pub use doublet::doublet_remove;
-pub use rotate::{edge_rotate, vertex_rotate};
+pub use collapse::{
+    DiagonalCollapsePlan, EdgeCollapsePlan, check_diagonal_collapse, check_edge_collapse,
+    diagonal_collapse, do_diagonal_collapse, do_edge_collapse, edge_collapse,
+};
+pub use doublet::{DoubletPlan, check_doublet_remove, do_doublet_remove, doublet_remove};
+pub use rotate::{
+    EdgeRotatePlan, VertexRotatePlan, check_edge_rotate, check_vertex_rotate, do_edge_rotate,
+    do_vertex_rotate, edge_rotate, vertex_rotate,
+};
 
-pub(crate) use collapse::{check_edge_collapse, do_edge_collapse};
-pub(crate) use doublet::{check_doublet, do_doublet_remove, is_interior_valence2};
+pub(crate) use collapse::plan_edge_collapse;
+pub(crate) use doublet::is_interior_valence2;
 
-use quadmesh_core::{DVec3, EdgeId, FaceId, Mesh, VertexId};
+use quadmesh_core::{DVec3, EdgeId, EditStamp, FaceId, Mesh, VertexId};
 
 /// Direction of an [`edge_rotate`]: which way the edge turns inside the
 /// hexagon formed by its two quads.
@@ -69,7 +103,8 @@ impl Placement {
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Pivot {
     /// The lower-valence endpoint (ties: the tail of the primary
-    /// half-edge); if that one refuses, the other endpoint is tried.
+    /// half-edge); if that one refuses, the other endpoint is tried. The
+    /// one pivot rule, also used by pooling and simplification.
     LowerValence,
     /// This endpoint of the edge.
     Vertex(VertexId),
@@ -184,9 +219,29 @@ pub enum OpError {
         /// The vertex that would move.
         vertex: VertexId,
     },
+    /// The plan was checked on another mesh, or on this one before a later
+    /// edit (see [the module docs](self#plans)).
+    #[error("stale plan: checked on {planned}, applied to {found}")]
+    StalePlan {
+        /// The stamp of the mesh the plan was checked on.
+        planned: EditStamp,
+        /// The stamp of the mesh it was given to.
+        found: EditStamp,
+    },
 }
 
 // ----- small shared helpers -------------------------------------------------
+
+/// `Ok` if `mesh` is still in the state a plan with `planned` was checked on.
+#[inline]
+pub(crate) fn current(mesh: &Mesh, planned: EditStamp) -> Result<(), OpError> {
+    let found = mesh.edit_stamp();
+    if found == planned {
+        Ok(())
+    } else {
+        Err(OpError::StalePlan { planned, found })
+    }
+}
 
 pub(crate) fn live_edge(mesh: &Mesh, e: EdgeId) -> Result<(), OpError> {
     match mesh.edge(e.index()) {

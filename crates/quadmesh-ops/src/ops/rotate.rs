@@ -1,8 +1,9 @@
 //! Optimising operators: edge rotation and vertex rotation (counts unchanged).
 
-use quadmesh_core::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
+use quadmesh_core::unchecked::UncheckedEdits;
+use quadmesh_core::{EdgeId, EditStamp, FaceId, HalfedgeId, Mesh, VertexId};
 
-use super::{OpError, RotateDir, adjacent, live_edge, live_vertex};
+use super::{OpError, RotateDir, adjacent, current, live_edge, live_vertex};
 use crate::record::{OpKind, OpRecord};
 
 /// Rotate interior edge `e` inside the hexagon formed by its two quads.
@@ -36,6 +37,48 @@ pub fn edge_rotate(
     rec: &mut OpRecord,
 ) -> Result<(), OpError> {
     rec.begin();
+    let plan = check_edge_rotate(mesh, e, dir)?;
+    do_edge_rotate(mesh, plan, rec)
+}
+
+/// A checked [`edge_rotate`]: made by [`check_edge_rotate`], consumed by
+/// [`do_edge_rotate`] (see [the module docs](super#plans)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[must_use = "a plan changes nothing until `do_edge_rotate` applies it"]
+pub struct EdgeRotatePlan {
+    edge: EdgeId,
+    /// The quads on the primary side and on the other.
+    faces: [FaceId; 2],
+    /// The hexagon's half-edges `[h1, h2, h3, t1, t2, t3]`.
+    hex: [HalfedgeId; 6],
+    /// 1 (counter-clockwise) or 2 (clockwise): the hexagon index the new
+    /// primary quad starts at.
+    s0: usize,
+    /// The new endpoints.
+    ends: [VertexId; 2],
+    stamp: EditStamp,
+}
+
+impl EdgeRotatePlan {
+    /// The edge rotated.
+    pub fn edge(&self) -> EdgeId {
+        self.edge
+    }
+    /// Its endpoints after the rotation.
+    pub fn new_endpoints(&self) -> [VertexId; 2] {
+        self.ends
+    }
+}
+
+/// Check every precondition of [`edge_rotate`], changing nothing.
+///
+/// # Errors
+/// Those of [`edge_rotate`].
+pub fn check_edge_rotate(
+    mesh: &Mesh,
+    e: EdgeId,
+    dir: RotateDir,
+) -> Result<EdgeRotatePlan, OpError> {
     live_edge(mesh, e)?;
     let h = e.halfedge(0);
     let t = h.twin();
@@ -83,8 +126,40 @@ pub fn edge_rotate(
     if adjacent(mesh, a, b) {
         return Err(OpError::AlreadyJoined { a, b });
     }
+    Ok(EdgeRotatePlan {
+        edge: e,
+        faces: [f, g],
+        hex,
+        s0,
+        ends: [a, b],
+        stamp: mesh.edit_stamp(),
+    })
+}
 
-    // ---- commit ----
+/// Apply a checked edge rotation (clears `rec` first).
+///
+/// # Errors
+/// [`OpError::StalePlan`] if `mesh` is not the mesh the plan was checked on
+/// or was edited since; the mesh is unchanged then.
+pub fn do_edge_rotate(
+    mesh: &mut Mesh,
+    plan: EdgeRotatePlan,
+    rec: &mut OpRecord,
+) -> Result<(), OpError> {
+    rec.begin();
+    current(mesh, plan.stamp)?;
+    let EdgeRotatePlan {
+        edge: e,
+        faces: [f, g],
+        hex,
+        s0,
+        ends: [a, b],
+        ..
+    } = plan;
+    let h = e.halfedge(0);
+    let t = h.twin();
+    let t1 = hex[3];
+    let h1 = hex[0];
     let p = mesh.tail(h);
     let q = mesh.head(h);
     let fl = [hex[s0], hex[s0 + 1], hex[s0 + 2], h];
@@ -136,15 +211,62 @@ pub fn edge_rotate(
 /// (two consecutive `d_i` coincide: `n_i` is a doublet centre).
 pub fn vertex_rotate(mesh: &mut Mesh, v: VertexId, rec: &mut OpRecord) -> Result<(), OpError> {
     rec.begin();
-    check_vertex_rotate(mesh, v, &mut rec.ring_a)?;
-    do_vertex_rotate(mesh, v, rec);
+    check_vertex_rotate_in(mesh, v, &mut rec.ring_a)?;
+    let plan = VertexRotatePlan {
+        vertex: v,
+        stamp: mesh.edit_stamp(),
+    };
+    do_vertex_rotate(mesh, plan, rec)
+}
+
+/// A checked [`vertex_rotate`]: made by [`check_vertex_rotate`], consumed
+/// by [`do_vertex_rotate`] (see [the module docs](super#plans)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[must_use = "a plan changes nothing until `do_vertex_rotate` applies it"]
+pub struct VertexRotatePlan {
+    vertex: VertexId,
+    stamp: EditStamp,
+}
+
+impl VertexRotatePlan {
+    /// The vertex rotated around.
+    pub fn vertex(&self) -> VertexId {
+        self.vertex
+    }
+}
+
+/// Check every precondition of [`vertex_rotate`] around `v`, changing nothing.
+///
+/// # Errors
+/// Those of [`vertex_rotate`].
+pub fn check_vertex_rotate(mesh: &Mesh, v: VertexId) -> Result<VertexRotatePlan, OpError> {
+    check_vertex_rotate_in(mesh, v, &mut Vec::new())?;
+    Ok(VertexRotatePlan {
+        vertex: v,
+        stamp: mesh.edit_stamp(),
+    })
+}
+
+/// Apply a checked vertex rotation (clears `rec` first).
+///
+/// # Errors
+/// [`OpError::StalePlan`] if `mesh` is not the mesh the plan was checked on
+/// or was edited since; the mesh is unchanged then.
+pub fn do_vertex_rotate(
+    mesh: &mut Mesh,
+    plan: VertexRotatePlan,
+    rec: &mut OpRecord,
+) -> Result<(), OpError> {
+    rec.begin();
+    current(mesh, plan.stamp)?;
+    apply_vertex_rotate(mesh, plan.vertex, rec);
     rec.kind = Some(OpKind::VertexRotate);
     Ok(())
 }
 
-/// Check a vertex rotation around `v`; fills `ring` with the outgoing
-/// half-edges `o_i` (counter-clockwise).
-pub(crate) fn check_vertex_rotate(
+/// Check a vertex rotation around `v`; `ring` is scratch (it ends holding
+/// the outgoing half-edges `o_i`, counter-clockwise).
+pub(crate) fn check_vertex_rotate_in(
     mesh: &Mesh,
     v: VertexId,
     ring: &mut Vec<HalfedgeId>,
@@ -197,9 +319,12 @@ pub(crate) fn check_vertex_rotate(
     Ok(())
 }
 
-/// Perform a checked vertex rotation; `rec.ring_a` holds the ring from
-/// [`check_vertex_rotate`]. Appends to `rec` (does not clear it).
-pub(crate) fn do_vertex_rotate(mesh: &mut Mesh, v: VertexId, rec: &mut OpRecord) {
+/// Perform a checked vertex rotation around `v`. Appends to `rec` (does not
+/// clear it); on return `rec.ring_a` holds `v`'s outgoing half-edges `o_i`
+/// and `rec.ring_b` their heads before the rotation, then the `d_i`.
+pub(crate) fn apply_vertex_rotate(mesh: &mut Mesh, v: VertexId, rec: &mut OpRecord) {
+    rec.ring_a.clear();
+    rec.ring_a.extend(mesh.outgoing(v));
     let k = rec.ring_a.len();
     // ring_a = [o_0..o_k, p_0..p_k, q_0..q_k]; ring_b = [n_0..n_k, d_0..d_k]
     rec.ring_b.clear();
@@ -256,6 +381,6 @@ pub(crate) fn do_vertex_rotate(mesh: &mut Mesh, v: VertexId, rec: &mut OpRecord)
 
 #[cold]
 fn unreachable_face() -> FaceId {
-    // check_vertex_rotate verified that every outgoing half-edge has a face
+    // the check verified that every outgoing half-edge has a face
     unreachable!("vertex rotation on a checked interior vertex")
 }
