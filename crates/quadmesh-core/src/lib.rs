@@ -58,8 +58,10 @@ mod error;
 mod ids;
 mod invariants;
 mod io;
+mod layout;
 mod mesh;
 mod quality;
+pub mod rng;
 #[cfg(feature = "proptest")]
 pub mod testing;
 
@@ -72,6 +74,7 @@ pub use io::{
     MeshFormat, parse_obj, parse_off, read_mesh, read_mesh_with, read_soup, write_mesh, write_obj,
     write_off,
 };
+pub use layout::{Split, mesh_stem};
 pub use mesh::{EditStamp, Loop, Mesh, Outgoing};
 pub use quality::{QualityReport, quality_report};
 

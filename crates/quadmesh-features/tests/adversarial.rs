@@ -132,17 +132,6 @@ fn merge_and_unpool(features: &[f32], group_of: &[u32], edges_out: usize, what: 
     );
 }
 
-/// A deterministic xorshift stream.
-fn rng(seed: u64) -> impl FnMut() -> u64 {
-    let mut x = seed | 1;
-    move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        x
-    }
-}
-
 /// Features through the whole pipeline of one mesh: as built; after each of
 /// four pooling layers (priorities = squared feature norms, as MeshPool
 /// does) with the merge and unpooling; after rotations; and with deleted
@@ -173,7 +162,8 @@ fn pipeline(case: &Case) -> usize {
 
     // augmentation: edge and vertex rotations
     let mut m = case.mesh();
-    let mut next = rng(17);
+    let mut rng = quadmesh_core::rng::SplitMix64::new(17);
+    let mut next = move || rng.next_u64();
     let mut rec = OpRecord::new();
     for k in 0..(n / 10).clamp(1, 200) {
         let r = next() as usize;

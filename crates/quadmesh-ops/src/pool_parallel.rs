@@ -338,23 +338,18 @@ mod tests {
     use super::*;
     use crate::{PoolScratch, pool_mesh};
     use proptest::prelude::*;
+    use quadmesh_core::rng::SplitMix64;
     use quadmesh_core::testing::{
         MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, torus,
     };
 
-    fn lcg(n: usize, mut s: u64) -> Vec<f32> {
-        (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 40) as f32 / (1u64 << 24) as f32
-            })
-            .collect()
+    fn units(n: usize, seed: u64) -> Vec<f32> {
+        let mut r = SplitMix64::new(seed);
+        (0..n).map(|_| r.next_f32()).collect()
     }
 
     fn jittered(mut spec: MeshSpec, seed: u64) -> Mesh {
-        let units: Vec<f64> = lcg(3 * spec.positions.len(), seed)
+        let units: Vec<f64> = units(3 * spec.positions.len(), seed)
             .iter()
             .map(|&x| f64::from(x) * 2.0 - 1.0)
             .collect();
@@ -408,7 +403,7 @@ mod tests {
     #[test]
     fn window_one_is_the_sequential_pass() {
         for (k, mesh) in meshes().iter().enumerate() {
-            let prio = lcg(mesh.num_edges(), 10 + k as u64);
+            let prio = units(mesh.num_edges(), 10 + k as u64);
             let target = mesh.num_edges() * 11 / 20;
             let mut seq = mesh.clone();
             let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
@@ -431,7 +426,7 @@ mod tests {
     #[test]
     fn parallel_equals_its_single_thread_reference() {
         for (k, mesh) in meshes().iter().enumerate() {
-            let prio = lcg(mesh.num_edges(), 20 + k as u64);
+            let prio = units(mesh.num_edges(), 20 + k as u64);
             let target = mesh.num_edges() / 2;
             // small chunks so that even the small meshes run on several tasks
             for (window, divisor) in [(4096, 16), (64, 0), (4096, 0)] {
@@ -462,7 +457,7 @@ mod tests {
     #[test]
     fn wide_window_differs_from_sequential_but_reaches_the_target() {
         let mesh = jittered(cube_sphere(13, true), 1);
-        let prio = lcg(mesh.num_edges(), 5);
+        let prio = units(mesh.num_edges(), 5);
         let target = 1100;
         let mut seq = mesh.clone();
         let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
@@ -482,7 +477,7 @@ mod tests {
             frac in 0.2f64..0.9,
         ) {
             let mesh = spec.mesh();
-            let prio = lcg(mesh.num_edges(), seed);
+            let prio = units(mesh.num_edges(), seed);
             let target = (mesh.num_edges() as f64 * frac) as usize;
             let par = BatchOptions { window: 32, window_divisor: 0, parallel: true, chunk: 2 };
             let ser = BatchOptions { parallel: false, ..par };

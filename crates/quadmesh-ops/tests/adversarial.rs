@@ -14,39 +14,25 @@ mod meshes;
 use meshes::{Case, cube, fan, genus6, holed_plate, strip, with_doublets, zero_area};
 use proptest::prelude::*;
 use quadmesh_core::Mesh;
+use quadmesh_core::rng::SplitMix64;
 use quadmesh_core::testing::{arb_base, cube_sphere, torus};
 use quadmesh_ops::{
     GeometricPriority, OpRecord, PoolError, PoolScratch, RotateDir, SimplifyOptions,
     SimplifyStatus, edge_rotate, pool_mesh, simplify, vertex_rotate,
 };
 
-/// A deterministic xorshift stream.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 /// Pooling priorities: pseudo-random, with NaN, infinities, ties and zeros
 /// sprinkled in (the network's priorities are squared norms, but nothing
 /// may go wrong with any float).
 fn priorities(n: usize, seed: u64) -> Vec<f32> {
-    let mut r = Rng(seed | 1);
+    let mut r = SplitMix64::new(seed);
     (0..n)
         .map(|i| match i % 23 {
             0 => f32::NAN,
             5 => f32::INFINITY,
             7 => 0.0,
             11 => 1.0,
-            _ => (r.next() % 10_000) as f32 / 100.0,
+            _ => (r.next_u64() % 10_000) as f32 / 100.0,
         })
         .collect()
 }
@@ -157,24 +143,24 @@ fn unpool(values: &[f32], layers: &[Vec<u32>]) -> Vec<f32> {
 /// of the edges), checking after each; returns how many were applied.
 fn augment(m: &mut Mesh, seed: u64, what: &str) -> usize {
     let topo = topology(m);
-    let mut r = Rng(seed | 1);
+    let mut r = SplitMix64::new(seed);
     let mut rec = OpRecord::new();
     let mut done = 0;
     let tries = (m.num_edges() / 10).clamp(1, 400);
     for k in 0..tries {
         let before = m.clone();
         let res = if k % 2 == 0 {
-            let Some(e) = m.edges().nth(r.below(m.num_edges())) else {
+            let Some(e) = m.edges().nth(r.below(m.num_edges().max(1))) else {
                 break;
             };
-            let dir = if r.next().is_multiple_of(2) {
+            let dir = if r.next_u64().is_multiple_of(2) {
                 RotateDir::Clockwise
             } else {
                 RotateDir::CounterClockwise
             };
             edge_rotate(m, e, dir, &mut rec)
         } else {
-            let Some(v) = m.vertices().nth(r.below(m.num_vertices())) else {
+            let Some(v) = m.vertices().nth(r.below(m.num_vertices().max(1))) else {
                 break;
             };
             vertex_rotate(m, v, &mut rec)

@@ -155,7 +155,7 @@ pub fn generate_dataset(out: &Path, opts: &ZooOptions) -> Result<DatasetReport, 
     for (k, res) in results.into_iter().enumerate() {
         let (creature, secs) = res?;
         let split = opts.split(creature.index);
-        let dir = out.join(creature.class.name()).join(split.name());
+        let dir = out.join(creature.class.name()).join(split.dir());
         let (_, b) = write_creature(&dir, &creature)?;
         files += 3;
         bytes += b;
@@ -163,9 +163,9 @@ pub fn generate_dataset(out: &Path, opts: &ZooOptions) -> Result<DatasetReport, 
         manifest.push_str(&format!(
             "{}\t{}\t{}/{}/{}.obj\t{}\t{}\t{}\t{}\t{}\t{}\n",
             creature.class,
-            split.name(),
+            split.dir(),
             creature.class,
-            split.name(),
+            split.dir(),
             instance_name(creature.class, creature.index),
             m.num_vertices(),
             m.num_edges(),
@@ -176,7 +176,7 @@ pub fn generate_dataset(out: &Path, opts: &ZooOptions) -> Result<DatasetReport, 
         ));
         let r = &mut classes[k / opts.per_class.max(1) as usize];
         r.meshes += 1;
-        r.train += usize::from(split == crate::generate::Split::Train);
+        r.train += usize::from(split == quadmesh_core::Split::Train);
         r.min_edges = r.min_edges.min(m.num_edges());
         r.max_edges = r.max_edges.max(m.num_edges());
         r.attempts += creature.attempts;

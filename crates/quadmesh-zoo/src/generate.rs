@@ -1,7 +1,7 @@
 //! The instance pipeline and the dataset writer.
 
 use glam::{DAffine3, DMat3, DQuat, DVec3};
-use quadmesh_core::{FaceId, Mesh, VertexId, quality_report};
+use quadmesh_core::{FaceId, Mesh, Split, VertexId, quality_report};
 use quadmesh_ops::{GeometricPriority, SimplifyOptions, simplify};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -120,25 +120,6 @@ impl ZooOptions {
             Split::Train
         } else {
             Split::Test
-        }
-    }
-}
-
-/// Training or test split.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Split {
-    /// Training split.
-    Train,
-    /// Test split.
-    Test,
-}
-
-impl Split {
-    /// Folder name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Split::Train => "train",
-            Split::Test => "test",
         }
     }
 }

@@ -54,5 +54,7 @@ pub use dataset::{
     ClassReport, DatasetReport, generate_dataset, instance_name, labels_text, write_creature,
 };
 pub use error::{Reject, ZooError};
-pub use generate::{Creature, Split, ZooOptions, generate_instance, instance_rng};
+pub use generate::{Creature, ZooOptions, generate_instance, instance_rng};
 pub use parts::{Class, Part};
+/// The split an instance is written to (quadmesh-core's, one for every crate).
+pub use quadmesh_core::Split;

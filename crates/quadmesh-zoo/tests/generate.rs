@@ -157,7 +157,7 @@ fn dataset_layout_and_report() {
             let split = if index < 2 { Split::Train } else { Split::Test };
             let path = dir
                 .join(r.class.name())
-                .join(split.name())
+                .join(split.dir())
                 .join(format!("{}.obj", instance_name(r.class, index)));
             let mesh = read_mesh(&path).unwrap_or_else(|e| panic!("{e}"));
             let eseg = std::fs::read_to_string(path.with_extension("eseg")).expect("eseg");
