@@ -24,7 +24,7 @@ use glam::DVec3;
 #[cfg(feature = "unchecked-edits")]
 use crate::ids::HalfedgeId;
 use crate::ids::{EdgeId, FaceId, INVALID, VertexId};
-use crate::mesh::{EditStamp, Mesh};
+use crate::mesh::{EditStamp, Mesh, StampCell};
 
 /// Connectivity edits that may break the invariants (see the module docs):
 /// only for operators that check first and end in a valid mesh, and for
@@ -231,7 +231,7 @@ impl Mesh {
             live_vertices: nv,
             live_edges: ne,
             live_faces: nf,
-            stamp: EditStamp::fresh(),
+            stamp: StampCell(EditStamp::fresh()),
         }
     }
 }

@@ -18,7 +18,7 @@ use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
 ///
 /// Every mesh carries an [`EditStamp`] (see [`Mesh::edit_stamp`]): it is not
 /// part of the mesh's value (`==` ignores it; a clone gets a stamp of its own).
-#[derive(Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     pub(crate) positions: Vec<DVec3>,
     /// One outgoing half-edge per vertex; a boundary one for boundary vertices.
@@ -38,7 +38,7 @@ pub struct Mesh {
     pub(crate) live_edges: usize,
     pub(crate) live_faces: usize,
     /// Which mesh this is and how many edits it has seen.
-    pub(crate) stamp: EditStamp,
+    pub(crate) stamp: StampCell,
 }
 
 /// Identifies a mesh and the state it is in: two stamps are equal only if
@@ -82,45 +82,20 @@ impl fmt::Display for EditStamp {
     }
 }
 
-impl Clone for Mesh {
-    /// A copy with the same value and a stamp of its own.
+/// A mesh's stamp as a field: not part of the mesh's value, so `==` on
+/// meshes ignores it and a clone draws a fresh one.
+#[derive(Debug)]
+pub(crate) struct StampCell(pub(crate) EditStamp);
+
+impl Clone for StampCell {
     fn clone(&self) -> Self {
-        Mesh {
-            positions: self.positions.clone(),
-            v_he: self.v_he.clone(),
-            he_next: self.he_next.clone(),
-            he_prev: self.he_prev.clone(),
-            he_vertex: self.he_vertex.clone(),
-            he_face: self.he_face.clone(),
-            f_he: self.f_he.clone(),
-            v_deleted: self.v_deleted.clone(),
-            e_deleted: self.e_deleted.clone(),
-            f_deleted: self.f_deleted.clone(),
-            live_vertices: self.live_vertices,
-            live_edges: self.live_edges,
-            live_faces: self.live_faces,
-            stamp: EditStamp::fresh(),
-        }
+        StampCell(EditStamp::fresh())
     }
 }
 
-impl PartialEq for Mesh {
-    /// Same arrays, slot for slot (deleted slots included); the stamps are
-    /// not compared.
-    fn eq(&self, other: &Self) -> bool {
-        self.positions == other.positions
-            && self.v_he == other.v_he
-            && self.he_next == other.he_next
-            && self.he_prev == other.he_prev
-            && self.he_vertex == other.he_vertex
-            && self.he_face == other.he_face
-            && self.f_he == other.f_he
-            && self.v_deleted == other.v_deleted
-            && self.e_deleted == other.e_deleted
-            && self.f_deleted == other.f_deleted
-            && self.live_vertices == other.live_vertices
-            && self.live_edges == other.live_edges
-            && self.live_faces == other.live_faces
+impl PartialEq for StampCell {
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -132,13 +107,13 @@ impl Mesh {
     /// nothing was changed in between.
     #[inline]
     pub fn edit_stamp(&self) -> EditStamp {
-        self.stamp
+        self.stamp.0
     }
 
     /// Count one edit (every `&mut self` method calls this).
     #[inline]
     pub(crate) fn touch(&mut self) {
-        self.stamp.edits = self.stamp.edits.wrapping_add(1);
+        self.stamp.0.edits = self.stamp.0.edits.wrapping_add(1);
     }
 
     // ----- counts -------------------------------------------------------
@@ -565,5 +540,46 @@ impl Iterator for Loop<'_> {
         let n = self.mesh.he_next[h.index()];
         self.current = if n == self.start { INVALID } else { n };
         Some(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_quads() -> Mesh {
+        let p = [[0., 0.], [1., 0.], [2., 0.], [0., 1.], [1., 1.], [2., 1.]]
+            .map(|[x, y]| DVec3::new(x, y, 0.0));
+        Mesh::from_quads(&p, &[[0, 1, 4, 3], [1, 2, 5, 4]]).expect("valid strip")
+    }
+
+    #[test]
+    fn every_edit_moves_the_stamp_and_reads_do_not() {
+        let mut m = two_quads();
+        let s0 = m.edit_stamp();
+        let _ = (m.num_edges(), m.positions(), m.check_invariants());
+        assert_eq!(m.edit_stamp(), s0, "reads leave the stamp");
+        let v = m.vertex(4).expect("vertex");
+        let p = m.position(v);
+        m.set_position(v, p).expect("finite");
+        let s1 = m.edit_stamp();
+        assert_ne!(s1, s0, "an edit moves it, even one that keeps the value");
+        assert!(m.set_position(v, DVec3::NAN).is_err());
+        assert_eq!(m.edit_stamp(), s1, "a refused edit leaves it");
+        m.positions_mut();
+        assert_ne!(m.edit_stamp(), s1);
+    }
+
+    #[test]
+    fn a_clone_is_equal_with_a_stamp_of_its_own() {
+        let m = two_quads();
+        let c = m.clone();
+        assert_eq!(c, m, "the stamp is not part of the value");
+        assert_ne!(c.edit_stamp(), m.edit_stamp());
+        assert_ne!(two_quads().edit_stamp(), two_quads().edit_stamp());
+        let mut c2 = m.clone();
+        let s = c2.edit_stamp();
+        c2.compact(); // already compact: nothing changes, the stamp stays
+        assert_eq!(c2.edit_stamp(), s);
     }
 }
