@@ -18,9 +18,10 @@ use libfuzzer_sys::fuzz_target;
 use quadmesh_core::testing::{MeshSpec, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, EdgeId, FaceId, Mesh, VertexId};
 use quadmesh_ops::{
-    GeometricPriority, OpRecord, Pivot, Placement, PoolScratch, Priority, RotateDir,
-    SimplifyOptions, SimplifyStatus, clean, diagonal_collapse, doublet_remove, edge_collapse,
-    edge_rotate, pool_mesh, simplify, vertex_rotate,
+    GeometricPriority, OpError, OpRecord, Pivot, Placement, PoolScratch, Priority, RotateDir,
+    SimplifyOptions, SimplifyStatus, check_edge_collapse, clean, diagonal_collapse,
+    do_edge_collapse, doublet_remove, edge_collapse, edge_rotate, pool_mesh, simplify,
+    vertex_rotate,
 };
 
 /// Reads the fuzz input a byte at a time; zeros once it runs out.
@@ -264,9 +265,29 @@ fuzz_target!(|data: &[u8]| {
                         },
                     };
                     let p = placement(&mut b);
-                    edge_collapse(&mut m, e, pivot, p, &mut rec)
-                        .map(|_| true)
-                        .map_err(|e| e.to_string())
+                    if op == 6 {
+                        edge_collapse(&mut m, e, pivot, p, &mut rec)
+                            .map(|_| true)
+                            .map_err(|e| e.to_string())
+                    } else {
+                        // the same operator as check, then mutation; the
+                        // plan is refused by a clone (another mesh)
+                        match check_edge_collapse(&m, e, pivot) {
+                            Err(err) => Err(err.to_string()),
+                            Ok(plan) => {
+                                let mut other = m.clone();
+                                let stale = do_edge_collapse(&mut other, plan.clone(), p, &mut rec);
+                                assert!(
+                                    matches!(stale, Err(OpError::StalePlan { .. })),
+                                    "step {step}: a plan applied to a clone: {stale:?}"
+                                );
+                                assert_eq!(other, m, "step {step}: a stale plan changed a mesh");
+                                do_edge_collapse(&mut m, plan, p, &mut rec)
+                                    .map(|_| true)
+                                    .map_err(|e| e.to_string())
+                            }
+                        }
+                    }
                 }
             },
             8 => match pick(&ids.vertices, i) {
