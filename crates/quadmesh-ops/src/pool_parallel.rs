@@ -11,7 +11,7 @@
 //!    and in parallel (read-only, one rayon task per chunk): its region
 //!    `R(e)` = every corner of every face incident to either endpoint, and
 //!    its collapse check (pivot = lower-valence endpoint, else the other,
-//!    else refused), with the pivot's half-edge ring.
+//!    else refused), giving its plan.
 //! 3. Sequentially, in priority order: an entry whose region meets the
 //!    region of an entry already selected this round is *deferred* (pushed
 //!    back on the heap, to be re-examined on the updated mesh); otherwise a
@@ -37,7 +37,11 @@
 //! applied, nor on whether their checks ran in parallel: the parallel run
 //! equals the same algorithm run with `parallel = false` bit for bit (tested,
 //! and in debug builds every selected collapse is re-checked against the
-//! current mesh just before it is applied and must produce the same ring).
+//! current mesh just before it is applied and must produce the same plan).
+//! That argument is why a plan checked at the start of the round may be
+//! applied after its batch mates: it is re-based onto the mesh's current
+//! [`EditStamp`](quadmesh_core::EditStamp), the one place where a plan is
+//! not refused as stale (crate-private).
 //! The edits themselves run sequentially: applying them concurrently would
 //! need disjoint mutable access to one [`Mesh`]'s arrays, which its safe API
 //! cannot express (the workspace forbids `unsafe`); by the argument above

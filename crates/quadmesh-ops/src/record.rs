@@ -50,7 +50,8 @@ pub struct OpRecord {
     pub(crate) merges: Vec<(EdgeId, EdgeId)>,
     pub(crate) touched: Vec<VertexId>,
     pub(crate) kept_vertex: Option<VertexId>,
-    // scratch for neighbourhood gathering (not part of the report)
+    // working memory of the checks and mutations (not part of the report,
+    // and never a channel between a check and its mutation: the plan is)
     pub(crate) ring_a: Vec<HalfedgeId>,
     pub(crate) ring_b: Vec<VertexId>,
 }

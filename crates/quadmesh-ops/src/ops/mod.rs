@@ -29,7 +29,7 @@
 //! ```
 //!
 //! A plan cannot be built outside this crate, and it records the mesh's
-//! [`EditStamp`](quadmesh_core::EditStamp): a `do_*` given a plan checked on
+//! [`EditStamp`]: a `do_*` given a plan checked on
 //! another mesh (a clone included), or on this mesh before any later edit,
 //! refuses with the typed [`OpError::StalePlan`] before it changes anything,
 //! in release builds too (one comparison). So a mutation never runs on a
