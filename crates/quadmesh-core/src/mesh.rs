@@ -1,5 +1,8 @@
 //! The half-edge mesh: storage, queries and low-level connectivity edits.
 
+use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use glam::DVec3;
 
 use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
@@ -12,6 +15,9 @@ use crate::ids::{EdgeId, FaceId, HalfedgeId, INVALID, VertexId};
 /// half-edges have no face and are linked into boundary loops by `next`.
 /// Elements removed by operators are marked deleted and keep their slot until
 /// [`Mesh::compact`], so ids stay stable during a sequence of edits.
+///
+/// Every mesh carries an [`EditStamp`] (see [`Mesh::edit_stamp`]): it is not
+/// part of the mesh's value (`==` ignores it; a clone gets a stamp of its own).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     pub(crate) positions: Vec<DVec3>,
@@ -31,9 +37,85 @@ pub struct Mesh {
     pub(crate) live_vertices: usize,
     pub(crate) live_edges: usize,
     pub(crate) live_faces: usize,
+    /// Which mesh this is and how many edits it has seen.
+    pub(crate) stamp: StampCell,
+}
+
+/// Identifies a mesh and the state it is in: two stamps are equal only if
+/// they were read from the same mesh value (not a clone of it) with no edit
+/// in between.
+///
+/// Every method that takes `&mut Mesh` (the connectivity edits, [`Mesh::compact`],
+/// [`Mesh::set_position`], [`Mesh::positions_mut`]) moves the stamp on; a
+/// clone, a compaction and a newly built mesh get a fresh mesh number from a
+/// process-wide counter. Operators record the stamp in the plan their check
+/// returns and refuse a plan whose stamp is not the mesh's current one
+/// (quadmesh-ops' `OpError::StalePlan`). Stamps are never part of any result.
+#[derive(Copy, Clone, PartialEq, Eq, Hash)]
+pub struct EditStamp {
+    mesh: u64,
+    edits: u64,
+}
+
+/// The next mesh number (0 is never handed out).
+static NEXT_MESH: AtomicU64 = AtomicU64::new(1);
+
+impl EditStamp {
+    /// The stamp of a mesh value that did not exist before.
+    pub(crate) fn fresh() -> Self {
+        EditStamp {
+            mesh: NEXT_MESH.fetch_add(1, Ordering::Relaxed),
+            edits: 0,
+        }
+    }
+}
+
+impl fmt::Debug for EditStamp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "mesh #{} after {} edits", self.mesh, self.edits)
+    }
+}
+
+impl fmt::Display for EditStamp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// A mesh's stamp as a field: not part of the mesh's value, so `==` on
+/// meshes ignores it and a clone draws a fresh one.
+#[derive(Debug)]
+pub(crate) struct StampCell(pub(crate) EditStamp);
+
+impl Clone for StampCell {
+    fn clone(&self) -> Self {
+        StampCell(EditStamp::fresh())
+    }
+}
+
+impl PartialEq for StampCell {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Mesh {
+    // ----- edit stamp ---------------------------------------------------
+
+    /// The mesh's current [`EditStamp`]: it changes with every edit, so a
+    /// stamp read before a sequence of edits equals the current one only if
+    /// nothing was changed in between.
+    #[inline]
+    pub fn edit_stamp(&self) -> EditStamp {
+        self.stamp.0
+    }
+
+    /// Count one edit (every `&mut self` method calls this).
+    #[inline]
+    pub(crate) fn touch(&mut self) {
+        self.stamp.0.edits = self.stamp.0.edits.wrapping_add(1);
+    }
+
     // ----- counts -------------------------------------------------------
 
     /// Number of live vertices.
@@ -203,12 +285,14 @@ impl Mesh {
                 kind: crate::TopologyError::NonFiniteCoordinate { vertex: v.index() },
             });
         }
+        self.touch();
         self.positions[v.index()] = p;
         Ok(())
     }
     /// Mutable access to every position at once (for augmentation). The
     /// caller must keep every live position finite.
     pub fn positions_mut(&mut self) -> &mut [DVec3] {
+        self.touch();
         &mut self.positions
     }
 
@@ -456,5 +540,46 @@ impl Iterator for Loop<'_> {
         let n = self.mesh.he_next[h.index()];
         self.current = if n == self.start { INVALID } else { n };
         Some(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_quads() -> Mesh {
+        let p = [[0., 0.], [1., 0.], [2., 0.], [0., 1.], [1., 1.], [2., 1.]]
+            .map(|[x, y]| DVec3::new(x, y, 0.0));
+        Mesh::from_quads(&p, &[[0, 1, 4, 3], [1, 2, 5, 4]]).expect("valid strip")
+    }
+
+    #[test]
+    fn every_edit_moves_the_stamp_and_reads_do_not() {
+        let mut m = two_quads();
+        let s0 = m.edit_stamp();
+        let _ = (m.num_edges(), m.positions(), m.check_invariants());
+        assert_eq!(m.edit_stamp(), s0, "reads leave the stamp");
+        let v = m.vertex(4).expect("vertex");
+        let p = m.position(v);
+        m.set_position(v, p).expect("finite");
+        let s1 = m.edit_stamp();
+        assert_ne!(s1, s0, "an edit moves it, even one that keeps the value");
+        assert!(m.set_position(v, DVec3::NAN).is_err());
+        assert_eq!(m.edit_stamp(), s1, "a refused edit leaves it");
+        m.positions_mut();
+        assert_ne!(m.edit_stamp(), s1);
+    }
+
+    #[test]
+    fn a_clone_is_equal_with_a_stamp_of_its_own() {
+        let m = two_quads();
+        let c = m.clone();
+        assert_eq!(c, m, "the stamp is not part of the value");
+        assert_ne!(c.edit_stamp(), m.edit_stamp());
+        assert_ne!(two_quads().edit_stamp(), two_quads().edit_stamp());
+        let mut c2 = m.clone();
+        let s = c2.edit_stamp();
+        c2.compact(); // already compact: nothing changes, the stamp stays
+        assert_eq!(c2.edit_stamp(), s);
     }
 }

@@ -11,7 +11,7 @@
 //!    and in parallel (read-only, one rayon task per chunk): its region
 //!    `R(e)` = every corner of every face incident to either endpoint, and
 //!    its collapse check (pivot = lower-valence endpoint, else the other,
-//!    else refused), with the pivot's half-edge ring.
+//!    else refused), giving its plan.
 //! 3. Sequentially, in priority order: an entry whose region meets the
 //!    region of an entry already selected this round is *deferred* (pushed
 //!    back on the heap, to be re-examined on the updated mesh); otherwise a
@@ -37,7 +37,11 @@
 //! applied, nor on whether their checks ran in parallel: the parallel run
 //! equals the same algorithm run with `parallel = false` bit for bit (tested,
 //! and in debug builds every selected collapse is re-checked against the
-//! current mesh just before it is applied and must produce the same ring).
+//! current mesh just before it is applied and must produce the same plan).
+//! That argument is why a plan checked at the start of the round may be
+//! applied after its batch mates: it is re-based onto the mesh's current
+//! [`EditStamp`](quadmesh_core::EditStamp), the one place where a plan is
+//! not refused as stale (crate-private).
 //! The edits themselves run sequentially: applying them concurrently would
 //! need disjoint mutable access to one [`Mesh`]'s arrays, which its safe API
 //! cannot express (the workspace forbids `unsafe`); by the argument above
@@ -58,7 +62,7 @@ use quadmesh_core::{EdgeId, HalfedgeId, Mesh, VertexId};
 use rayon::prelude::*;
 
 use crate::clean::run_worklist;
-use crate::ops::{check_edge_collapse, do_edge_collapse};
+use crate::ops::{EdgeCollapsePlan, Pivot, Placement, do_edge_collapse, plan_edge_collapse};
 use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, priority_heap};
 use crate::record::OpRecord;
 
@@ -111,8 +115,7 @@ pub struct ParallelPoolScratch {
     stamp: Vec<u32>,
     window: Vec<(u64, EdgeId)>,
     deferred: Vec<u64>,
-    selected: Vec<(EdgeId, VertexId, u32, u32)>,
-    rings: Vec<HalfedgeId>,
+    selected: Vec<EdgeCollapsePlan>,
 }
 
 impl ParallelPoolScratch {
@@ -122,17 +125,16 @@ impl ParallelPoolScratch {
     }
 }
 
-/// One examined window entry: the pivot (if accepted), its region range and
-/// its ring range in the chunk's buffers.
-type Examined = (Option<VertexId>, (u32, u32), (u32, u32));
+/// One examined window entry: its plan (if accepted) and its region's range
+/// in the chunk's buffer.
+type Examined = (Option<EdgeCollapsePlan>, (u32, u32));
 
 /// The result of examining one window entry on the round's starting mesh.
 #[derive(Clone, Debug, Default)]
 struct Chunk {
-    /// Per entry: pivot (if accepted), region range, ring range.
+    /// Per entry: plan (if accepted), region range.
     entries: Vec<Examined>,
     regions: Vec<u32>,
-    rings: Vec<HalfedgeId>,
 }
 
 #[inline]
@@ -158,24 +160,8 @@ fn examine(mesh: &Mesh, e: EdgeId, out: &mut Chunk, ring: &mut Vec<HalfedgeId>) 
         out.regions.push(x.index() as u32);
     }
     let r1 = out.regions.len() as u32;
-    let (first, second) = if mesh.valence(s) <= mesh.valence(t) {
-        (s, t)
-    } else {
-        (t, s)
-    };
-    let pivot = if check_edge_collapse(mesh, e, first, ring).is_ok() {
-        Some(first)
-    } else if check_edge_collapse(mesh, e, second, ring).is_ok() {
-        Some(second)
-    } else {
-        None
-    };
-    let g0 = out.rings.len() as u32;
-    if pivot.is_some() {
-        out.rings.extend_from_slice(ring);
-    }
-    let g1 = out.rings.len() as u32;
-    out.entries.push((pivot, (r0, r1), (g0, g1)));
+    let plan = plan_edge_collapse(mesh, e, Pivot::LowerValence, ring).ok();
+    out.entries.push((plan, (r0, r1)));
 }
 
 fn examine_chunk(mesh: &Mesh, entries: &[(u64, EdgeId)]) -> Chunk {
@@ -212,7 +198,6 @@ pub fn pool_mesh_batched(
         window,
         deferred,
         selected,
-        rings,
     } = scratch;
     parent.clear();
     parent.extend(0..n as u32);
@@ -271,11 +256,10 @@ pub fn pool_mesh_batched(
             };
             // 3. greedy independent selection in priority order
             selected.clear();
-            rings.clear();
             deferred.clear();
             let mut k = 0;
-            for c in &chunks {
-                for &(pivot, (r0, r1), (g0, g1)) in &c.entries {
+            for c in chunks {
+                for (plan, (r0, r1)) in c.entries {
                     let key = window[k].0;
                     let e = window[k].1;
                     k += 1;
@@ -288,13 +272,12 @@ pub fn pool_mesh_batched(
                         deferred.push(key);
                         continue;
                     }
-                    let Some(u) = pivot else { continue };
+                    let Some(plan) = plan else { continue };
+                    debug_assert_eq!(plan.edge(), e);
                     for &w in region {
                         stamp[w as usize] = round;
                     }
-                    let a = rings.len() as u32;
-                    rings.extend_from_slice(&c.rings[g0 as usize..g1 as usize]);
-                    selected.push((e, u, a, rings.len() as u32));
+                    selected.push(plan);
                 }
             }
             stats.deferred += deferred.len();
@@ -303,26 +286,30 @@ pub fn pool_mesh_batched(
             }
             // 4. apply in priority order, then clean around all of them
             work.clear();
-            for &(e, u, a, b) in selected.iter() {
+            for plan in selected.drain(..) {
                 if !allow(mesh) {
                     break;
                 }
-                let [s, t] = mesh.edge_vertices(e);
-                let v = if u == s { t } else { s };
-                rec.begin();
-                rec.ring_a.clear();
-                rec.ring_a.extend_from_slice(&rings[a as usize..b as usize]);
+                // checked on the round's starting mesh; the collapses applied
+                // since lie outside its region (module docs)
+                let plan = plan.rebased(mesh);
                 #[cfg(debug_assertions)]
                 {
-                    let mut again = Vec::new();
-                    assert!(
-                        check_edge_collapse(mesh, e, u, &mut again).is_ok(),
-                        "independent collapse of {e:?} refused after its batch mates"
+                    let again = plan_edge_collapse(
+                        mesh,
+                        plan.edge(),
+                        Pivot::Vertex(plan.pivot()),
+                        &mut rec.ring_a,
                     );
-                    assert_eq!(again, rec.ring_a, "ring of {u:?} changed within its batch");
+                    assert_eq!(
+                        again.as_ref(),
+                        Ok(&plan),
+                        "independent collapse refused or changed after its batch mates"
+                    );
                 }
-                let pos = (mesh.position(u) + mesh.position(v)) * 0.5;
-                do_edge_collapse(mesh, u, v, pos, rec);
+                if do_edge_collapse(mesh, plan, Placement::Midpoint, rec).is_err() {
+                    continue; // the midpoint overflowed: skip the edge
+                }
                 merge(parent, rec);
                 stats.collapses += 1;
                 work.extend_from_slice(&rec.touched);
@@ -355,23 +342,18 @@ mod tests {
     use super::*;
     use crate::{PoolScratch, pool_mesh};
     use proptest::prelude::*;
+    use quadmesh_core::rng::SplitMix64;
     use quadmesh_core::testing::{
         MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, torus,
     };
 
-    fn lcg(n: usize, mut s: u64) -> Vec<f32> {
-        (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 40) as f32 / (1u64 << 24) as f32
-            })
-            .collect()
+    fn units(n: usize, seed: u64) -> Vec<f32> {
+        let mut r = SplitMix64::new(seed);
+        (0..n).map(|_| r.next_f32()).collect()
     }
 
     fn jittered(mut spec: MeshSpec, seed: u64) -> Mesh {
-        let units: Vec<f64> = lcg(3 * spec.positions.len(), seed)
+        let units: Vec<f64> = units(3 * spec.positions.len(), seed)
             .iter()
             .map(|&x| f64::from(x) * 2.0 - 1.0)
             .collect();
@@ -425,7 +407,7 @@ mod tests {
     #[test]
     fn window_one_is_the_sequential_pass() {
         for (k, mesh) in meshes().iter().enumerate() {
-            let prio = lcg(mesh.num_edges(), 10 + k as u64);
+            let prio = units(mesh.num_edges(), 10 + k as u64);
             let target = mesh.num_edges() * 11 / 20;
             let mut seq = mesh.clone();
             let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
@@ -448,7 +430,7 @@ mod tests {
     #[test]
     fn parallel_equals_its_single_thread_reference() {
         for (k, mesh) in meshes().iter().enumerate() {
-            let prio = lcg(mesh.num_edges(), 20 + k as u64);
+            let prio = units(mesh.num_edges(), 20 + k as u64);
             let target = mesh.num_edges() / 2;
             // small chunks so that even the small meshes run on several tasks
             for (window, divisor) in [(4096, 16), (64, 0), (4096, 0)] {
@@ -479,7 +461,7 @@ mod tests {
     #[test]
     fn wide_window_differs_from_sequential_but_reaches_the_target() {
         let mesh = jittered(cube_sphere(13, true), 1);
-        let prio = lcg(mesh.num_edges(), 5);
+        let prio = units(mesh.num_edges(), 5);
         let target = 1100;
         let mut seq = mesh.clone();
         let want = pool_mesh(&mut seq, &prio, target, &mut PoolScratch::new()).expect("pool");
@@ -499,7 +481,7 @@ mod tests {
             frac in 0.2f64..0.9,
         ) {
             let mesh = spec.mesh();
-            let prio = lcg(mesh.num_edges(), seed);
+            let prio = units(mesh.num_edges(), seed);
             let target = (mesh.num_edges() as f64 * frac) as usize;
             let par = BatchOptions { window: 32, window_divisor: 0, parallel: true, chunk: 2 };
             let ser = BatchOptions { parallel: false, ..par };
