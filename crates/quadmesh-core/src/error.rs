@@ -87,6 +87,30 @@ pub enum MeshError {
         /// What.
         kind: TopologyError,
     },
+    /// The input is larger than a [`ReadLimits`](crate::ReadLimits) allows
+    /// (decompressed bytes, vertices, faces or corners of one face). The
+    /// message says which limit, its value and how to raise it.
+    #[error("{at}{}", limit_message(*limit, *max, *announced))]
+    LimitExceeded {
+        /// The file, and the line where the limit was crossed (or the header
+        /// line announcing too many elements).
+        at: Source,
+        /// Which limit.
+        limit: ReadLimit,
+        /// The limit's value.
+        max: u64,
+        /// The count a file header announced, when the limit was hit by an
+        /// announcement rather than by reading that many.
+        announced: Option<u64>,
+    },
+    /// An environment variable meant to raise a read limit holds no number.
+    #[error("{var}={value:?} is not a count (expected e.g. 2000000000, 512M or 2G)")]
+    BadLimitSetting {
+        /// The variable.
+        var: &'static str,
+        /// Its value (at most 40 characters).
+        value: String,
+    },
     /// Writing a file failed.
     #[error("{}: cannot write: {source}", path.display())]
     Write {
@@ -115,10 +139,75 @@ impl MeshError {
     /// The line the error points at, if any.
     pub fn line(&self) -> Option<usize> {
         match self {
-            MeshError::Parse { at, .. } | MeshError::Topology { at, .. } => at.line,
+            MeshError::Parse { at, .. }
+            | MeshError::Topology { at, .. }
+            | MeshError::LimitExceeded { at, .. } => at.line,
             _ => None,
         }
     }
+}
+
+/// One of the limits of [`ReadLimits`](crate::ReadLimits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReadLimit {
+    /// Bytes of text (after decompression): `max_bytes`.
+    Bytes,
+    /// Vertices: `max_vertices`.
+    Vertices,
+    /// Faces: `max_faces`.
+    Faces,
+    /// Corners of one face: `max_face_corners`.
+    FaceCorners,
+}
+
+impl ReadLimit {
+    /// The command-line option of `quadmesh` that raises this limit.
+    pub fn flag(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes => "--max-mesh-bytes",
+            _ => "--max-mesh-elements",
+        }
+    }
+    /// The environment variable that raises this limit for every reader
+    /// (see [`ReadLimits::from_env`](crate::ReadLimits::from_env)).
+    pub fn env_var(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes => crate::io::ENV_MAX_BYTES,
+            _ => crate::io::ENV_MAX_ELEMENTS,
+        }
+    }
+    fn noun(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes => "bytes of text",
+            ReadLimit::Vertices => "vertices",
+            ReadLimit::Faces => "faces",
+            ReadLimit::FaceCorners => "corners in one face",
+        }
+    }
+}
+
+fn limit_message(limit: ReadLimit, max: u64, announced: Option<u64>) -> String {
+    let what = match (limit, announced) {
+        (ReadLimit::FaceCorners, Some(n)) => {
+            format!("a face announces {n} corners, more than the limit of {max}")
+        }
+        (_, Some(n)) => format!(
+            "the header announces {n} {}, more than the limit of {max}",
+            limit.noun()
+        ),
+        (ReadLimit::Bytes, None) => format!(
+            "the mesh text is larger than the limit of {max} bytes (counted after decompression)"
+        ),
+        (ReadLimit::FaceCorners, None) => {
+            format!("a face has more than the limit of {max} corners")
+        }
+        (_, None) => format!("more than the limit of {max} {}", limit.noun()),
+    };
+    format!(
+        "{what}; raise it with {} or the environment variable {}",
+        limit.flag(),
+        limit.env_var()
+    )
 }
 
 /// Why a file is not a text mesh.
@@ -167,11 +256,33 @@ pub enum ParseError {
         /// Vertices defined before this line.
         seen: usize,
     },
-    /// A face with fewer than 3 corners in the file.
+    /// An OBJ face with fewer than 3 corners.
     #[error("face has {corners} corners; a face needs at least 3")]
     TooFewCorners {
         /// Corners found.
         corners: usize,
+    },
+    /// An OFF face announcing fewer than 3 corners.
+    #[error("face announces {announced} corners; a face needs at least 3")]
+    AnnouncedTooFewCorners {
+        /// The count the face starts with.
+        announced: u64,
+    },
+    /// An OFF face listing fewer corners than it announces: the file ends
+    /// inside it, or it continues on a next line that does not complete it
+    /// (that line holds more values than the corners still missing, so it is
+    /// the next face). The error points at the face's first line.
+    #[error(
+        "face announces {announced} corners but lists {found}{}",
+        if *continued { " (the next line does not complete it)" } else { " before the file ends" }
+    )]
+    FaceCornerCount {
+        /// The count the face starts with.
+        announced: u64,
+        /// Corners listed (on its lines before the end or the next face).
+        found: usize,
+        /// Whether a next line was there but did not complete the face.
+        continued: bool,
     },
     /// An OFF header that is missing or malformed.
     #[error("bad OFF header: {what}")]
@@ -188,14 +299,6 @@ pub enum ParseError {
         found: usize,
         /// Which elements.
         what: &'static str,
-    },
-    /// A count so large it cannot be a real mesh (guards allocation).
-    #[error("{what} count {count} is too large")]
-    CountTooLarge {
-        /// Which count.
-        what: &'static str,
-        /// The value.
-        count: u64,
     },
 }
 

@@ -20,19 +20,129 @@
 //! the three coordinates (colours, normals) and after a face's corners
 //! (colours) are ignored. `4OFF`, `nOFF` and `OFF BINARY` are refused.
 
-use std::io::{Read, Write};
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use crate::build::{BuildOptions, LoadReport, PolygonSoup};
-use crate::error::{MeshError, NotTextReason, ParseError, Source};
+use crate::error::{MeshError, NotTextReason, ParseError, ReadLimit, Source};
 use crate::mesh::Mesh;
 
-/// Largest element count a file header may announce (guards allocation).
-const MAX_COUNT: u64 = 200_000_000;
-/// Largest corner count an OFF face line may announce.
-const MAX_FACE_CORNERS: u64 = 1 << 16;
+/// The environment variable that sets [`ReadLimits::max_bytes`] for every
+/// reader that takes no explicit limits (see [`ReadLimits::from_env`]).
+pub const ENV_MAX_BYTES: &str = "QUADMESH_MAX_MESH_BYTES";
+/// The environment variable that sets the element limits
+/// ([`ReadLimits::with_max_elements`]) for every reader that takes no
+/// explicit limits.
+pub const ENV_MAX_ELEMENTS: &str = "QUADMESH_MAX_MESH_ELEMENTS";
+
+/// How much a mesh file may hold before reading stops with
+/// [`MeshError::LimitExceeded`].
+///
+/// The readers stream: plain and gzip files are read (and inflated) a buffer
+/// at a time and parsed line by line, so memory while reading is the polygon
+/// soup itself plus one line, never the whole text. These limits bound what
+/// a hostile or broken file can make the reader hold: a gzip bomb stops at
+/// `max_bytes` of inflated text, and an OFF header's counts are checked
+/// before anything is allocated (nothing is ever preallocated beyond what the
+/// input's size can hold).
+///
+/// The defaults are generous for real data: 1 GiB of text is about 12 to 16
+/// million quads as OBJ (a soup of about 1 GiB and a mesh of about 1.5 GiB);
+/// 50 million vertices or faces; a million corners in one face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// Bytes of text, counted after decompression (default 1 GiB).
+    pub max_bytes: u64,
+    /// Vertices, read or announced by an OFF header (default 50,000,000).
+    pub max_vertices: u64,
+    /// Faces, read or announced (default 50,000,000).
+    pub max_faces: u64,
+    /// Corners of one face, read or announced (default 1,048,576).
+    pub max_face_corners: u64,
+}
+
+impl Default for ReadLimits {
+    fn default() -> Self {
+        ReadLimits {
+            max_bytes: 1 << 30,
+            max_vertices: 50_000_000,
+            max_faces: 50_000_000,
+            max_face_corners: 1 << 20,
+        }
+    }
+}
+
+impl ReadLimits {
+    /// No limits (for trusted input).
+    pub fn unlimited() -> Self {
+        ReadLimits {
+            max_bytes: u64::MAX,
+            max_vertices: u64::MAX,
+            max_faces: u64::MAX,
+            max_face_corners: u64::MAX,
+        }
+    }
+    /// These limits with every element limit (vertices, faces, corners of a
+    /// face) set to `n`: the meaning of `--max-mesh-elements` and of
+    /// `QUADMESH_MAX_MESH_ELEMENTS`.
+    pub fn with_max_elements(self, n: u64) -> Self {
+        ReadLimits {
+            max_vertices: n,
+            max_faces: n,
+            max_face_corners: n,
+            ..self
+        }
+    }
+    /// The defaults, with `QUADMESH_MAX_MESH_BYTES` (a byte count, see
+    /// [`ReadLimits::parse_count`]) and `QUADMESH_MAX_MESH_ELEMENTS` applied
+    /// when set. This is the one place the environment is read; the readers
+    /// without explicit limits ([`read_mesh`], [`read_mesh_with`],
+    /// [`read_soup`]) use it, so a user can raise the limits for every
+    /// command and library call at once.
+    pub fn from_env() -> Result<Self, MeshError> {
+        let mut limits = ReadLimits::default();
+        let get = |var: &'static str| -> Result<Option<u64>, MeshError> {
+            let Some(value) = std::env::var_os(var) else {
+                return Ok(None);
+            };
+            let text = value.to_string_lossy();
+            ReadLimits::parse_count(&text)
+                .map(Some)
+                .ok_or_else(|| MeshError::BadLimitSetting {
+                    var,
+                    value: text.chars().take(40).collect(),
+                })
+        };
+        if let Some(n) = get(ENV_MAX_BYTES)? {
+            limits.max_bytes = n;
+        }
+        if let Some(n) = get(ENV_MAX_ELEMENTS)? {
+            limits = limits.with_max_elements(n);
+        }
+        Ok(limits)
+    }
+    /// Parse a count for a limit: digits with an optional binary suffix `K`,
+    /// `M`, `G` or `T` (any case, optionally followed by `iB` or `B`), e.g.
+    /// `2000000`, `512M`, `2GiB`. `None` for anything else or on overflow.
+    pub fn parse_count(text: &str) -> Option<u64> {
+        let t = text.trim();
+        let digits_end = t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len());
+        let (digits, suffix) = t.split_at(digits_end);
+        let n: u64 = digits.parse().ok()?;
+        let shift = match suffix.to_ascii_lowercase().as_str() {
+            "" | "b" => 0,
+            "k" | "kb" | "kib" => 10,
+            "m" | "mb" | "mib" => 20,
+            "g" | "gb" | "gib" => 30,
+            "t" | "tb" | "tib" => 40,
+            _ => return None,
+        };
+        n.checked_mul(1u64 << shift)
+    }
+}
 
 /// A mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,7 +172,249 @@ impl MeshFormat {
     }
 }
 
-fn read_text(path: &Path) -> Result<(String, MeshFormat), MeshError> {
+/// Buffer size of the streaming readers.
+const BUF: usize = 1 << 16;
+
+/// The text of a mesh, one line at a time, from any byte stream (a file, a
+/// gzip decoder over one, or a string), counting bytes against
+/// [`ReadLimits::max_bytes`] and checking that the text is text.
+///
+/// Errors keep the priority the whole-file reader had: a broken gzip stream
+/// beats a NUL byte, which beats invalid UTF-8, which beats a parse error
+/// (whichever comes first in the file). So after the parser stops, [`finish`]
+/// reads the rest of the stream (a buffer at a time, in constant memory, up
+/// to the byte limit) looking for those.
+///
+/// [`finish`]: LineReader::finish
+struct LineReader<'a> {
+    inner: Box<dyn BufRead + 'a>,
+    /// The current line, with its ending; `range` is its text without it.
+    line: String,
+    range: (usize, usize),
+    /// Lines returned so far (the number of the current line).
+    line_no: usize,
+    /// Bytes consumed before the current line.
+    offset: u64,
+    max_bytes: u64,
+    /// Whether the bytes come through a gzip decoder (its errors are
+    /// [`NotTextReason::BadGzip`], not I/O errors).
+    gz: bool,
+    /// Whether to check for NUL bytes (not for a caller's `&str`).
+    check_text: bool,
+    at: &'a Source,
+    path: PathBuf,
+    /// First NUL byte and first invalid UTF-8 seen, as byte offsets.
+    nul: Option<u64>,
+    bad_utf8: Option<u64>,
+    /// The stream failed: a gzip error (`None` payload) or an I/O error.
+    failed: Option<MeshError>,
+    /// Incomplete UTF-8 sequence carried between [`finish`] chunks.
+    carry: Vec<u8>,
+}
+
+impl<'a> LineReader<'a> {
+    fn new(inner: Box<dyn BufRead + 'a>, gz: bool, at: &'a Source, limits: &ReadLimits) -> Self {
+        LineReader {
+            inner,
+            line: String::new(),
+            range: (0, 0),
+            line_no: 0,
+            offset: 0,
+            max_bytes: limits.max_bytes,
+            gz,
+            check_text: true,
+            at,
+            path: at.path.clone().unwrap_or_default(),
+            nul: None,
+            bad_utf8: None,
+            failed: None,
+            carry: Vec::new(),
+        }
+    }
+
+    fn stream_error(&self, source: std::io::Error) -> MeshError {
+        use std::io::ErrorKind::{InvalidData, InvalidInput, UnexpectedEof};
+        if self.gz && matches!(source.kind(), InvalidData | InvalidInput | UnexpectedEof) {
+            MeshError::NotText {
+                path: self.path.clone(),
+                reason: NotTextReason::BadGzip,
+            }
+        } else {
+            MeshError::Io {
+                path: self.path.clone(),
+                source,
+            }
+        }
+    }
+
+    fn too_many_bytes(&self, line: Option<usize>) -> MeshError {
+        MeshError::LimitExceeded {
+            at: self.at.at_line(line),
+            limit: ReadLimit::Bytes,
+            max: self.max_bytes,
+            announced: None,
+        }
+    }
+
+    /// A placeholder error that stops the parser; [`finish`] replaces it
+    /// with the real one.
+    ///
+    /// [`finish`]: LineReader::finish
+    fn not_text(&self) -> MeshError {
+        MeshError::NotText {
+            path: self.path.clone(),
+            reason: NotTextReason::BadGzip,
+        }
+    }
+
+    /// Move to the next line; its 1-based number, or `None` at the end of
+    /// the text. [`LineReader::text`] is then the line without its ending.
+    fn advance(&mut self) -> Result<Option<usize>, MeshError> {
+        if self.failed.is_some() || self.nul.is_some() || self.bad_utf8.is_some() {
+            return Err(self.not_text());
+        }
+        let mut buf = std::mem::take(&mut self.line).into_bytes();
+        self.offset += buf.len() as u64;
+        buf.clear();
+        self.range = (0, 0);
+        // One byte past the limit tells "exactly at the limit" from "over".
+        let room = self.max_bytes.saturating_sub(self.offset).saturating_add(1);
+        let res = (&mut self.inner).take(room).read_until(b'\n', &mut buf);
+        if let Err(e) = res {
+            self.failed = Some(self.stream_error(e));
+            return Err(self.not_text());
+        }
+        if buf.is_empty() {
+            return Ok(None);
+        }
+        self.line_no += 1;
+        if self.offset + buf.len() as u64 > self.max_bytes {
+            return Err(self.too_many_bytes(Some(self.line_no)));
+        }
+        if self.check_text
+            && let Some(k) = buf.iter().position(|&b| b == 0)
+        {
+            self.nul = Some(self.offset + k as u64);
+            self.offset += buf.len() as u64;
+            return Err(self.not_text());
+        }
+        let len = buf.len();
+        self.line = match String::from_utf8(buf) {
+            Ok(t) => t,
+            Err(e) => {
+                self.bad_utf8 = Some(self.offset + e.utf8_error().valid_up_to() as u64);
+                self.offset += len as u64;
+                return Err(self.not_text());
+            }
+        };
+        let mut end = self.line.len();
+        if self.line.ends_with('\n') {
+            end -= 1;
+            if self.line[..end].ends_with('\r') {
+                end -= 1;
+            }
+        }
+        let start = if self.line_no == 1 && self.line.starts_with('\u{feff}') {
+            '\u{feff}'.len_utf8()
+        } else {
+            0
+        };
+        self.range = (start, end);
+        Ok(Some(self.line_no))
+    }
+
+    /// The current line, without its line ending.
+    fn text(&self) -> &str {
+        &self.line[self.range.0..self.range.1]
+    }
+
+    /// The parser's result, or the error that takes priority over it: reads
+    /// the rest of the stream for a gzip error, a NUL byte or invalid UTF-8.
+    fn finish<T>(mut self, parsed: Result<T, MeshError>) -> Result<T, MeshError> {
+        if matches!(parsed, Err(MeshError::LimitExceeded { .. })) {
+            return parsed;
+        }
+        let mut limit_hit = false;
+        if self.failed.is_none() {
+            // (Empty after a NUL or invalid UTF-8, whose line is counted.)
+            self.offset += self.line.len() as u64;
+            self.line = String::new();
+            loop {
+                let chunk = match self.inner.fill_buf() {
+                    Ok(c) => c,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Err(e) => {
+                        self.failed = Some(self.stream_error(e));
+                        break;
+                    }
+                };
+                if chunk.is_empty() {
+                    if self.check_text && self.bad_utf8.is_none() && !self.carry.is_empty() {
+                        self.bad_utf8 = Some(self.offset - self.carry.len() as u64);
+                    }
+                    break;
+                }
+                let n = chunk.len();
+                if self.offset + n as u64 > self.max_bytes {
+                    limit_hit = true;
+                    break;
+                }
+                if self.check_text {
+                    if self.nul.is_none()
+                        && let Some(k) = chunk.iter().position(|&b| b == 0)
+                    {
+                        self.nul = Some(self.offset + k as u64);
+                    }
+                    if self.bad_utf8.is_none() {
+                        // Validate carry + chunk; keep an incomplete tail.
+                        let base = self.offset - self.carry.len() as u64;
+                        let mut data = std::mem::take(&mut self.carry);
+                        data.extend_from_slice(chunk);
+                        match std::str::from_utf8(&data) {
+                            Ok(_) => {}
+                            Err(e) if e.error_len().is_none() => {
+                                self.carry = data[e.valid_up_to()..].to_vec();
+                            }
+                            Err(e) => self.bad_utf8 = Some(base + e.valid_up_to() as u64),
+                        }
+                    }
+                }
+                self.offset += n as u64;
+                self.inner.consume(n);
+            }
+        }
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
+        let not_text = |reason| MeshError::NotText {
+            path: self.path.clone(),
+            reason,
+        };
+        if let Some(offset) = self.nul {
+            return Err(not_text(NotTextReason::NulByte {
+                offset: offset as usize,
+            }));
+        }
+        if let Some(offset) = self.bad_utf8 {
+            return Err(not_text(NotTextReason::InvalidUtf8 {
+                offset: offset as usize,
+            }));
+        }
+        match parsed {
+            Ok(_) if limit_hit => Err(self.too_many_bytes(None)),
+            other => other,
+        }
+    }
+}
+
+/// Open `path` as a stream of mesh text: checks the name and the size of a
+/// plain file against the byte limit; gzip (by its magic bytes) is inflated
+/// as it is read.
+fn open_text<'a>(
+    path: &Path,
+    at: &'a Source,
+    limits: &ReadLimits,
+) -> Result<(LineReader<'a>, MeshFormat, Option<u64>), MeshError> {
     let Some((format, _)) = MeshFormat::from_path(path) else {
         if path.is_dir() {
             return Err(MeshError::IsDirectory {
@@ -82,61 +434,80 @@ fn read_text(path: &Path) -> Result<(String, MeshFormat), MeshError> {
         path: path.to_path_buf(),
         source,
     };
-    let raw = std::fs::read(path).map_err(io)?;
-    let bytes = if raw.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::new();
-        flate2::read::MultiGzDecoder::new(raw.as_slice())
-            .read_to_end(&mut out)
-            .map_err(|_| MeshError::NotText {
-                path: path.to_path_buf(),
-                reason: NotTextReason::BadGzip,
-            })?;
-        out
+    let file = File::open(path).map_err(io)?;
+    let len = file.metadata().map(|m| m.len()).ok();
+    let mut file = BufReader::with_capacity(BUF, file);
+    let gz = file.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
+    if gz {
+        let decoder = flate2::bufread::MultiGzDecoder::new(file);
+        let reader = LineReader::new(
+            Box::new(BufReader::with_capacity(BUF, decoder)),
+            true,
+            at,
+            limits,
+        );
+        Ok((reader, format, None))
     } else {
-        raw
-    };
-    Ok((text_from_bytes(bytes, path)?, format))
-}
-
-fn text_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<String, MeshError> {
-    if let Some(offset) = bytes.iter().position(|&b| b == 0) {
-        return Err(MeshError::NotText {
-            path: path.to_path_buf(),
-            reason: NotTextReason::NulByte { offset },
-        });
+        if let Some(n) = len
+            && n > limits.max_bytes
+        {
+            return Err(MeshError::LimitExceeded {
+                at: at.clone(),
+                limit: ReadLimit::Bytes,
+                max: limits.max_bytes,
+                announced: None,
+            });
+        }
+        Ok((LineReader::new(Box::new(file), false, at, limits), format, len))
     }
-    String::from_utf8(bytes).map_err(|e| MeshError::NotText {
-        path: path.to_path_buf(),
-        reason: NotTextReason::InvalidUtf8 {
-            offset: e.utf8_error().valid_up_to(),
-        },
-    })
 }
 
-/// Read a file into a polygon soup (no topology validation yet).
+/// Read a file into a polygon soup (no topology validation yet), with the
+/// limits of [`ReadLimits::from_env`].
 pub fn read_soup(path: impl AsRef<Path>) -> Result<PolygonSoup, MeshError> {
+    read_soup_with_limits(path, &ReadLimits::from_env()?)
+}
+
+/// Read a file into a polygon soup within explicit limits.
+pub fn read_soup_with_limits(
+    path: impl AsRef<Path>,
+    limits: &ReadLimits,
+) -> Result<PolygonSoup, MeshError> {
     let path = path.as_ref();
-    let (text, format) = read_text(path)?;
     let src = Source::file(path);
-    let mut soup = match format {
-        MeshFormat::Obj => parse_obj(&text, &src)?,
-        MeshFormat::Off => parse_off(&text, &src)?,
+    let (mut reader, format, size) = open_text(path, &src, limits)?;
+    let parsed = match format {
+        MeshFormat::Obj => obj_soup(&mut reader, &src, limits),
+        MeshFormat::Off => off_soup(&mut reader, &src, limits, size),
     };
+    let mut soup = reader.finish(parsed)?;
     soup.path = Some(path.to_path_buf());
     Ok(soup)
 }
 
-/// Read and validate a pure-quad mesh from `.obj`, `.off`, `.obj.gz` or `.off.gz`.
+/// Read and validate a pure-quad mesh from `.obj`, `.off`, `.obj.gz` or
+/// `.off.gz`, with the limits of [`ReadLimits::from_env`].
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
     read_mesh_with(path, &BuildOptions::default()).map(|(m, _)| m)
 }
 
-/// Read and validate a mesh with explicit options; also returns the load report.
+/// Read and validate a mesh with explicit options, and the limits of
+/// [`ReadLimits::from_env`]; also returns the load report.
 pub fn read_mesh_with(
     path: impl AsRef<Path>,
     opts: &BuildOptions,
 ) -> Result<(Mesh, LoadReport), MeshError> {
-    let soup = read_soup(path)?;
+    read_mesh_with_limits(path, opts, &ReadLimits::from_env()?)
+}
+
+/// Read and validate a mesh with explicit options and limits; also returns
+/// the load report.
+pub fn read_mesh_with_limits(
+    path: impl AsRef<Path>,
+    opts: &BuildOptions,
+    limits: &ReadLimits,
+) -> Result<(Mesh, LoadReport), MeshError> {
+    let soup = read_soup_with_limits(path, limits)?;
     Mesh::from_soup(&soup, opts)
 }
 
@@ -155,14 +526,40 @@ fn parse_f64(at: &Source, line: usize, token: &str) -> Result<f64, MeshError> {
         .map_err(|_| bad_number(at, line, token))
 }
 
-/// Parse OBJ text. `at` names the file for errors. A leading byte-order
-/// mark is skipped.
+fn over_limit(at: &Source, line: usize, limit: ReadLimit, max: u64) -> MeshError {
+    MeshError::LimitExceeded {
+        at: at.at_line(Some(line)),
+        limit,
+        max,
+        announced: None,
+    }
+}
+
+/// A reader over text already in memory (no NUL check: a `&str` is text).
+fn str_reader<'a>(text: &'a str, at: &'a Source, limits: &ReadLimits) -> LineReader<'a> {
+    let mut r = LineReader::new(Box::new(text.as_bytes()), false, at, limits);
+    r.check_text = false;
+    r
+}
+
+/// Parse OBJ text with the default [`ReadLimits`]. `at` names the file for
+/// errors. A leading byte-order mark is skipped.
 pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let limits = ReadLimits::default();
+    let mut reader = str_reader(text, at, &limits);
+    let parsed = obj_soup(&mut reader, at, &limits);
+    reader.finish(parsed)
+}
+
+fn obj_soup(
+    lines: &mut LineReader<'_>,
+    at: &Source,
+    limits: &ReadLimits,
+) -> Result<PolygonSoup, MeshError> {
     let mut soup = PolygonSoup::new();
     let mut corners: Vec<u32> = Vec::with_capacity(8);
-    for (i, raw_line) in text.lines().enumerate() {
-        let line_no = i + 1;
+    while let Some(line_no) = lines.advance()? {
+        let raw_line = lines.text();
         let line = match raw_line.find('#') {
             Some(k) => &raw_line[..k],
             None => raw_line,
@@ -182,14 +579,9 @@ pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
                         kind: ParseError::MissingCoordinate { found },
                     });
                 }
-                if soup.positions.len() as u64 >= MAX_COUNT {
-                    return Err(MeshError::Parse {
-                        at: at.at_line(Some(line_no)),
-                        kind: ParseError::CountTooLarge {
-                            what: "vertex",
-                            count: MAX_COUNT,
-                        },
-                    });
+                if soup.positions.len() as u64 >= limits.max_vertices {
+                    let max = limits.max_vertices;
+                    return Err(over_limit(at, line_no, ReadLimit::Vertices, max));
                 }
                 soup.positions.push(DVec3::from_array(xyz));
                 soup.vertex_lines.push(line_no as u32);
@@ -217,6 +609,10 @@ pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
                             kind: ParseError::ZeroIndex,
                         });
                     };
+                    if corners.len() as u64 >= limits.max_face_corners {
+                        let max = limits.max_face_corners;
+                        return Err(over_limit(at, line_no, ReadLimit::FaceCorners, max));
+                    }
                     // Out-of-range positive indices are reported by validation
                     // (it names the face); clamp absurd values to u32::MAX - 1.
                     corners.push(resolved.min(u32::MAX as i64 - 1) as u32);
@@ -229,6 +625,10 @@ pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
                         },
                     });
                 }
+                if soup.num_faces() as u64 >= limits.max_faces {
+                    let max = limits.max_faces;
+                    return Err(over_limit(at, line_no, ReadLimit::Faces, max));
+                }
                 soup.push_face(&corners);
                 soup.face_lines.push(line_no as u32);
             }
@@ -239,78 +639,123 @@ pub fn parse_obj(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
     Ok(soup)
 }
 
-/// Parse OFF text (header `OFF`, counts line, vertices, faces `n i0 .. in-1`).
-/// A leading byte-order mark is skipped.
+/// Parse OFF text with the default [`ReadLimits`] (see the module docs for
+/// the accepted forms). A leading byte-order mark is skipped.
 pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // Tokens with their line numbers, comments removed.
-    let mut lines = text.lines().enumerate().filter_map(|(i, l)| {
-        let l = match l.find('#') {
-            Some(k) => &l[..k],
-            None => l,
+    let limits = ReadLimits::default();
+    let mut reader = str_reader(text, at, &limits);
+    let parsed = off_soup(&mut reader, at, &limits, Some(text.len() as u64));
+    reader.finish(parsed)
+}
+
+/// The part of a line before any comment, trimmed, as a byte range.
+fn content_range(line: &str) -> (usize, usize) {
+    let line = match line.find('#') {
+        Some(k) => &line[..k],
+        None => line,
+    };
+    let start = line.len() - line.trim_start().len();
+    (start, line.trim_end().len().max(start))
+}
+
+/// Move to the next line with something on it besides a comment; its number
+/// and that content, trimmed.
+fn next_content<'r>(lines: &'r mut LineReader<'_>) -> Result<Option<(usize, &'r str)>, MeshError> {
+    loop {
+        let Some(l) = lines.advance()? else {
+            return Ok(None);
         };
-        let l = l.trim();
-        (!l.is_empty()).then_some((i + 1, l))
-    });
+        let (s, e) = content_range(lines.text());
+        if s < e {
+            return Ok(Some((l, &lines.text()[s..e])));
+        }
+    }
+}
+
+/// Fewest bytes of OFF text a vertex (`0 0 0\n`) and a face (`3 0 1 2\n`)
+/// take: an announced count is only preallocated as far as the input could
+/// hold it.
+const MIN_VERTEX_BYTES: u64 = 6;
+const MIN_FACE_BYTES: u64 = 8;
+/// Preallocation when the input's size is unknown (gzip).
+const UNKNOWN_SIZE_RESERVE: u64 = 1 << 16;
+
+fn off_soup(
+    lines: &mut LineReader<'_>,
+    at: &Source,
+    limits: &ReadLimits,
+    size: Option<u64>,
+) -> Result<PolygonSoup, MeshError> {
     let header_err = |line, what| MeshError::Parse {
         at: at.at_line(line),
         kind: ParseError::BadHeader { what },
     };
-    let Some((hl, first)) = lines.next() else {
-        return Err(header_err(None, "empty file, expected `OFF`"));
-    };
-    let mut counts_tokens: Vec<&str> = Vec::new();
-    let mut counts_line = hl;
-    let keyword = first.split_ascii_whitespace().next().unwrap_or("");
-    let Some(prefix) = keyword.strip_suffix("OFF") else {
-        return Err(header_err(Some(hl), "first line must start with `OFF`"));
-    };
-    if !matches!(
-        prefix,
-        "" | "C" | "N" | "CN" | "NC" | "ST" | "STC" | "STN" | "STCN" | "STNC"
-    ) {
-        return Err(header_err(
-            Some(hl),
-            "only 3-D text OFF (OFF, COFF, NOFF, STOFF, ...) is supported",
-        ));
-    }
-    counts_tokens.extend(first[keyword.len()..].split_ascii_whitespace());
-    if counts_tokens.first() == Some(&"BINARY") {
-        return Err(header_err(Some(hl), "binary OFF is not supported"));
-    }
-    if counts_tokens.is_empty() {
-        let Some((l, c)) = lines.next() else {
-            return Err(header_err(Some(hl), "missing counts line"));
+    let (nv_tok, nf_tok, counts_line) = {
+        let Some((hl, first)) = next_content(lines)? else {
+            return Err(header_err(None, "empty file, expected `OFF`"));
         };
-        counts_line = l;
-        counts_tokens.extend(c.split_ascii_whitespace());
-    }
-    if counts_tokens.len() < 2 {
-        return Err(header_err(
-            Some(counts_line),
-            "counts line needs vertex and face counts",
-        ));
-    }
-    let parse_count = |t: &str, what| -> Result<usize, MeshError> {
+        let keyword = first.split_ascii_whitespace().next().unwrap_or("");
+        let Some(prefix) = keyword.strip_suffix("OFF") else {
+            return Err(header_err(Some(hl), "first line must start with `OFF`"));
+        };
+        if !matches!(
+            prefix,
+            "" | "C" | "N" | "CN" | "NC" | "ST" | "STC" | "STN" | "STCN" | "STNC"
+        ) {
+            return Err(header_err(
+                Some(hl),
+                "only 3-D text OFF (OFF, COFF, NOFF, STOFF, ...) is supported",
+            ));
+        }
+        let rest = &first[keyword.len()..];
+        let mut counts: Vec<String> = rest.split_ascii_whitespace().map(String::from).collect();
+        if counts.first().map(String::as_str) == Some("BINARY") {
+            return Err(header_err(Some(hl), "binary OFF is not supported"));
+        }
+        let mut counts_line = hl;
+        if counts.is_empty() {
+            let Some((l, c)) = next_content(lines)? else {
+                return Err(header_err(Some(hl), "missing counts line"));
+            };
+            counts_line = l;
+            counts = c.split_ascii_whitespace().take(2).map(String::from).collect();
+        }
+        if counts.len() < 2 {
+            return Err(header_err(
+                Some(counts_line),
+                "counts line needs vertex and face counts",
+            ));
+        }
+        let nf = counts.swap_remove(1);
+        let nv = counts.swap_remove(0);
+        (nv, nf, counts_line)
+    };
+    let parse_count = |t: &str, limit, max| -> Result<u64, MeshError> {
         let n: u64 = t.parse().map_err(|_| bad_number(at, counts_line, t))?;
-        if n > MAX_COUNT {
-            return Err(MeshError::Parse {
+        if n > max {
+            return Err(MeshError::LimitExceeded {
                 at: at.at_line(Some(counts_line)),
-                kind: ParseError::CountTooLarge { what, count: n },
+                limit,
+                max,
+                announced: Some(n),
             });
         }
-        Ok(n as usize)
+        Ok(n)
     };
-    let nv = parse_count(counts_tokens[0], "vertex")?;
-    let nf = parse_count(counts_tokens[1], "face")?;
+    let nv = parse_count(&nv_tok, ReadLimit::Vertices, limits.max_vertices)?;
+    let nf = parse_count(&nf_tok, ReadLimit::Faces, limits.max_faces)?;
+    // Preallocate no more than the input can hold.
+    let room = |per: u64| size.map_or(UNKNOWN_SIZE_RESERVE, |s| s / per) as usize;
     let mut soup = PolygonSoup::new();
-    soup.positions.reserve(nv.min(1 << 20));
-    for k in 0..nv {
-        let Some((l, text)) = lines.next() else {
+    let nv_res = (nv as usize).min(room(MIN_VERTEX_BYTES));
+    soup.positions.reserve_exact(nv_res);
+    soup.vertex_lines.reserve_exact(nv_res);
+    for k in 0..nv as usize {
+        let Some((l, text)) = next_content(lines)? else {
             return Err(MeshError::Parse {
                 at: at.at_line(None),
                 kind: ParseError::UnexpectedEof {
-                    expected: nv,
+                    expected: nv as usize,
                     found: k,
                     what: "vertices",
                 },
@@ -331,13 +776,17 @@ pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
         soup.positions.push(DVec3::from_array(xyz));
         soup.vertex_lines.push(l as u32);
     }
+    let nf_res = (nf as usize).min(room(MIN_FACE_BYTES));
+    soup.offsets.reserve_exact(nf_res);
+    soup.face_lines.reserve_exact(nf_res);
+    soup.corners.reserve_exact(nf_res.saturating_mul(3));
     let mut corners = Vec::with_capacity(8);
-    for k in 0..nf {
-        let Some((l, text)) = lines.next() else {
+    for k in 0..nf as usize {
+        let Some((l, text)) = next_content(lines)? else {
             return Err(MeshError::Parse {
                 at: at.at_line(None),
                 kind: ParseError::UnexpectedEof {
-                    expected: nf,
+                    expected: nf as usize,
                     found: k,
                     what: "faces",
                 },
@@ -346,27 +795,52 @@ pub fn parse_off(text: &str, at: &Source) -> Result<PolygonSoup, MeshError> {
         let mut tok = text.split_ascii_whitespace();
         let n_tok = tok.next().unwrap_or("");
         let n: u64 = n_tok.parse().map_err(|_| bad_number(at, l, n_tok))?;
-        if n > MAX_FACE_CORNERS {
+        if n > limits.max_face_corners {
+            return Err(MeshError::LimitExceeded {
+                at: at.at_line(Some(l)),
+                limit: ReadLimit::FaceCorners,
+                max: limits.max_face_corners,
+                announced: Some(n),
+            });
+        }
+        if n < 3 {
             return Err(MeshError::Parse {
                 at: at.at_line(Some(l)),
-                kind: ParseError::CountTooLarge {
-                    what: "face corner",
-                    count: n,
-                },
+                kind: ParseError::AnnouncedTooFewCorners { announced: n },
             });
         }
         corners.clear();
+        let index = |t: &str, line| -> Result<u32, MeshError> {
+            let i: u64 = t.parse().map_err(|_| bad_number(at, line, t))?;
+            Ok(i.min(u32::MAX as u64 - 1) as u32)
+        };
+        // The corners on the face's own line; values after them (a colour)
+        // are ignored.
         for t in tok.by_ref().take(n as usize) {
-            let i: u64 = t.parse().map_err(|_| bad_number(at, l, t))?;
-            corners.push(i.min(u32::MAX as u64 - 1) as u32);
+            corners.push(index(t, l)?);
         }
-        if corners.len() < 3 || (corners.len() as u64) < n {
-            return Err(MeshError::Parse {
+        // Faces may continue on the next lines (OFF is whitespace-separated;
+        // libigl reads it so): each such line must hold no more values than
+        // the corners still missing, else it is the next face.
+        while (corners.len() as u64) < n {
+            let short = |found, continued| MeshError::Parse {
                 at: at.at_line(Some(l)),
-                kind: ParseError::TooFewCorners {
-                    corners: corners.len(),
+                kind: ParseError::FaceCornerCount {
+                    announced: n,
+                    found,
+                    continued,
                 },
-            });
+            };
+            let found = corners.len();
+            let Some((l2, more)) = next_content(lines)? else {
+                return Err(short(found, false));
+            };
+            if more.split_ascii_whitespace().count() > n as usize - found {
+                return Err(short(found, true));
+            }
+            for t in more.split_ascii_whitespace() {
+                corners.push(index(t, l2)?);
+            }
         }
         soup.push_face(&corners);
         soup.face_lines.push(l as u32);

@@ -46,11 +46,12 @@ pub mod testing;
 
 pub use build::{BuildOptions, LoadReport, PolygonSoup};
 pub use edit::{EdgeMap, FaceMap, Remap, VertexMap};
-pub use error::{MeshError, NotTextReason, ParseError, Source, TopologyError};
+pub use error::{MeshError, NotTextReason, ParseError, ReadLimit, Source, TopologyError};
 pub use ids::{EdgeId, FaceId, HalfedgeId, VertexId};
 pub use invariants::Violation;
 pub use io::{
-    MeshFormat, parse_obj, parse_off, read_mesh, read_mesh_with, read_soup, write_mesh, write_obj,
+    ENV_MAX_BYTES, ENV_MAX_ELEMENTS, MeshFormat, ReadLimits, parse_obj, parse_off, read_mesh,
+    read_mesh_with, read_mesh_with_limits, read_soup, read_soup_with_limits, write_mesh, write_obj,
     write_off,
 };
 pub use mesh::{Loop, Mesh, Outgoing};

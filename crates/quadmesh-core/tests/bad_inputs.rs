@@ -19,6 +19,8 @@ enum Expect {
     /// A valid mesh or a parse/topology error (truncations that may end on a
     /// line boundary, random text).
     OkOrInvalid,
+    /// `MeshError::LimitExceeded` (a count beyond the default read limits).
+    TooLarge,
     /// `MeshError::IsDirectory`.
     Directory,
     /// A valid mesh or `MeshError::Io` (permission bits, which root ignores).
@@ -69,6 +71,7 @@ fn check(path: &Path, expect: Expect) {
                 Expect::Invalid | Expect::OkOrInvalid,
             ) => true,
             (Err(MeshError::IsDirectory { .. }), Expect::Directory) => true,
+            (Err(MeshError::LimitExceeded { .. }), Expect::TooLarge) => true,
             (Err(MeshError::Io { .. }), Expect::OkOrIo) => true,
             _ => false,
         };
@@ -222,7 +225,11 @@ fn bad_input_corpus() {
     .iter()
     .enumerate()
     {
-        c.add(&format!("huge_count{k}.off"), text.as_bytes(), Invalid);
+        // Counts beyond the default limits (k = 2, 3, 4, 5) are refused by
+        // the limit, before anything is allocated; huge indices by parsing
+        // or validation.
+        let expect = if k >= 2 { TooLarge } else { Invalid };
+        c.add(&format!("huge_count{k}.off"), text.as_bytes(), expect);
     }
     // One face with a hundred thousand corners (a hostile line; must stay fast).
     let big: String = std::iter::once("f".to_string())

@@ -7,8 +7,8 @@
 use std::path::{Path, PathBuf};
 
 use quadmesh_core::{
-    BuildOptions, DVec3, Mesh, MeshError, NotTextReason, ParseError, PolygonSoup, TopologyError,
-    read_mesh, read_mesh_with, write_mesh,
+    BuildOptions, DVec3, Mesh, MeshError, NotTextReason, ParseError, PolygonSoup, ReadLimit,
+    TopologyError, read_mesh, read_mesh_with, write_mesh,
 };
 
 /// A fresh folder of this test process, unique per `tag`.
@@ -144,11 +144,12 @@ fn parse_errors() {
     );
     c("huge_count.off", "OFF\n999999999999 1 0\n", Some(2), |e| {
         matches!(
-            e.parse(),
-            Some(ParseError::CountTooLarge {
-                what: "vertex",
-                count: 999_999_999_999
-            })
+            e,
+            MeshError::LimitExceeded {
+                limit: ReadLimit::Vertices,
+                announced: Some(999_999_999_999),
+                ..
+            }
         )
     });
     c("eof_vertices.off", "OFF\n4 1 0\n0 0 0\n", None, |e| {
@@ -194,13 +195,22 @@ fn parse_errors() {
         "off_short_face.off",
         &format!("{off_v}4 0 1 2\n"),
         Some(7),
-        |e| matches!(e.parse(), Some(ParseError::TooFewCorners { corners: 3 })),
+        |e| {
+            matches!(
+                e.parse(),
+                Some(ParseError::FaceCornerCount {
+                    announced: 4,
+                    found: 3,
+                    continued: false
+                })
+            )
+        },
     );
     c(
         "off_two_corners.off",
         &format!("{off_v}2 0 1\n"),
         Some(7),
-        |e| matches!(e.parse(), Some(ParseError::TooFewCorners { corners: 2 })),
+        |e| matches!(e.parse(), Some(ParseError::AnnouncedTooFewCorners { announced: 2 })),
     );
     c(
         "off_huge_arity.off",
@@ -208,11 +218,12 @@ fn parse_errors() {
         Some(7),
         |e| {
             matches!(
-                e.parse(),
-                Some(ParseError::CountTooLarge {
-                    what: "face corner",
+                e,
+                MeshError::LimitExceeded {
+                    limit: ReadLimit::FaceCorners,
+                    announced: Some(99_999_999),
                     ..
-                })
+                }
             )
         },
     );
