@@ -1,0 +1,121 @@
+//! Peak memory of the readers (issue 19, item 7): a gzip bomb stops at the
+//! byte limit without inflating the rest, and a header's counts reserve
+//! nothing the file cannot hold. Measured with the process's resident
+//! high-water mark (`VmHWM`), so this binary holds one test and runs its
+//! cases in sequence, each of them bounded by a margin far below what the
+//! old whole-file reader needed (it inflated every byte first: 200 MiB here).
+
+#![cfg(target_os = "linux")]
+
+use std::io::Write;
+use std::path::Path;
+
+use quadmesh_core::{MeshError, ParseError, ReadLimit, ReadLimits, read_soup_with_limits};
+
+const MIB: u64 = 1 << 20;
+
+fn vm_hwm() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        .expect("VmHWM")
+        * 1024
+}
+
+/// `members` gzip members, each 1 MiB of `line` repeated: a file of about a
+/// thousandth of the text it inflates to.
+fn bomb(path: &Path, line: &str, members: usize) {
+    let text = line.repeat(MIB as usize / line.len());
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    enc.write_all(text.as_bytes()).expect("gzip");
+    let member = enc.finish().expect("gzip");
+    std::fs::write(path, member.repeat(members)).expect("write bomb");
+}
+
+fn limit(which: ReadLimit) -> impl Fn(&MeshError) -> bool {
+    move |e| matches!(e, MeshError::LimitExceeded { limit, .. } if *limit == which)
+}
+
+fn ends_early(e: &MeshError) -> bool {
+    matches!(e.parse(), Some(ParseError::UnexpectedEof { .. }))
+}
+
+/// Read `path` within `limits`; it must fail with an error `is` accepts, and
+/// the peak resident memory may grow by at most `margin` bytes.
+fn refused_within(
+    path: &Path,
+    limits: &ReadLimits,
+    is: impl Fn(&MeshError) -> bool,
+    margin: u64,
+) {
+    let before = vm_hwm();
+    let res = read_soup_with_limits(path, limits);
+    let grew = vm_hwm().saturating_sub(before);
+    match res {
+        Err(e) if is(&e) => {}
+        other => panic!("{}: unexpected {other:?}", path.display()),
+    }
+    println!(
+        "{}: peak grew by {:.1} MiB",
+        path.file_name().unwrap_or_default().to_string_lossy(),
+        grew as f64 / MIB as f64
+    );
+    assert!(
+        grew <= margin,
+        "{}: peak memory grew by {:.1} MiB (margin {:.1} MiB)",
+        path.display(),
+        grew as f64 / MIB as f64,
+        margin as f64 / MIB as f64
+    );
+}
+
+#[test]
+fn reading_stays_within_the_limits_in_memory() {
+    let dir = std::env::temp_dir().join(format!("quadmesh-core-memory-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    // 200 MiB of comments in about 200 KiB, read with a 4 MiB limit: only a
+    // buffer and a line are held.
+    let comments = dir.join("comments.obj.gz");
+    bomb(
+        &comments,
+        "# padding padding padding padding padding padding\n",
+        200,
+    );
+    assert!(std::fs::metadata(&comments).expect("bomb").len() < MIB);
+    let four = ReadLimits {
+        max_bytes: 4 * MIB,
+        ..ReadLimits::default()
+    };
+    refused_within(&comments, &four, limit(ReadLimit::Bytes), 16 * MIB);
+    // 200 MiB of `v 0 0 0` lines, same limit: the soup holds the half
+    // million vertices read before the limit (about 14 MiB).
+    let vertices = dir.join("vertices.obj.gz");
+    bomb(&vertices, "v 0 0 0\n", 200);
+    refused_within(&vertices, &four, limit(ReadLimit::Bytes), 48 * MIB);
+    // The same with the vertex limit binding first.
+    let few = ReadLimits {
+        max_vertices: 100_000,
+        ..ReadLimits::default()
+    };
+    refused_within(&vertices, &few, limit(ReadLimit::Vertices), 16 * MIB);
+    // A 30-byte file announcing 2^31 vertices and faces, limits lifted: it
+    // ends early, having reserved no more than its size can hold.
+    let header = dir.join("header.off");
+    std::fs::write(&header, b"OFF\n2147483648 2147483648 0\n0 0 0\n").expect("write");
+    refused_within(&header, &ReadLimits::unlimited(), ends_early, 4 * MIB);
+    let header_gz = dir.join("header.off.gz");
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    enc.write_all(b"OFF\n2147483648 2147483648 0\n0 0 0\n")
+        .expect("gzip");
+    std::fs::write(&header_gz, enc.finish().expect("gzip")).expect("write");
+    refused_within(
+        &header_gz,
+        &ReadLimits::unlimited(),
+        ends_early,
+        8 * MIB,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
