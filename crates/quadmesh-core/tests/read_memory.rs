@@ -4,6 +4,8 @@
 //! high-water mark (`VmHWM`), so this binary holds one test and runs its
 //! cases in sequence, each of them bounded by a margin far below what the
 //! old whole-file reader needed (it inflated every byte first: 200 MiB here).
+//! The high-water mark only rises, so the cases run in order of the memory
+//! they need, smallest first.
 
 #![cfg(target_os = "linux")]
 
@@ -90,17 +92,6 @@ fn reading_stays_within_the_limits_in_memory() {
         ..ReadLimits::default()
     };
     refused_within(&comments, &four, limit(ReadLimit::Bytes), 16 * MIB);
-    // 200 MiB of `v 0 0 0` lines, same limit: the soup holds the half
-    // million vertices read before the limit (about 14 MiB).
-    let vertices = dir.join("vertices.obj.gz");
-    bomb(&vertices, "v 0 0 0\n", 200);
-    refused_within(&vertices, &four, limit(ReadLimit::Bytes), 48 * MIB);
-    // The same with the vertex limit binding first.
-    let few = ReadLimits {
-        max_vertices: 100_000,
-        ..ReadLimits::default()
-    };
-    refused_within(&vertices, &few, limit(ReadLimit::Vertices), 16 * MIB);
     // A 30-byte file announcing 2^31 vertices and faces, limits lifted: it
     // ends early, having reserved no more than its size can hold.
     let header = dir.join("header.off");
@@ -117,5 +108,16 @@ fn reading_stays_within_the_limits_in_memory() {
         ends_early,
         8 * MIB,
     );
+    // 200 MiB of `v 0 0 0` lines: with the vertex limit binding first (the
+    // soup holds 100,000 vertices, about 3 MiB), then with the 4 MiB byte
+    // limit (half a million vertices, about 14 MiB).
+    let vertices = dir.join("vertices.obj.gz");
+    bomb(&vertices, "v 0 0 0\n", 200);
+    let few = ReadLimits {
+        max_vertices: 100_000,
+        ..ReadLimits::default()
+    };
+    refused_within(&vertices, &few, limit(ReadLimit::Vertices), 16 * MIB);
+    refused_within(&vertices, &four, limit(ReadLimit::Bytes), 48 * MIB);
     let _ = std::fs::remove_dir_all(&dir);
 }
