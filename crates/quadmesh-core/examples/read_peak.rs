@@ -69,6 +69,7 @@ fn grid(n: u32) -> Mesh {
 fn child(path: &Path) {
     let before = vm_hwm();
     let limits = ReadLimits::default();
+    let start = std::time::Instant::now();
     let soup = match read_soup_with_limits(path, &limits) {
         Ok(s) => s,
         Err(e) => {
@@ -81,6 +82,7 @@ fn child(path: &Path) {
             return;
         }
     };
+    let parse_s = start.elapsed().as_secs_f64();
     let after_soup = vm_hwm();
     let opts = BuildOptions::default();
     let (mesh, _) = Mesh::from_soup(&soup, &opts).expect("grid reads back");
@@ -89,7 +91,7 @@ fn child(path: &Path) {
     let own = mesh_bytes(&mesh);
     let file = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
     println!(
-        "{:<14} {:>8.1} MiB file  mesh {:>7.1} MiB  peak after parse +{:>7.1} MiB ({:.2}x mesh)  after build +{:>7.1} MiB ({:.2}x mesh)",
+        "{:<14} {:>8.1} MiB file  mesh {:>7.1} MiB  peak after parse +{:>7.1} MiB ({:.2}x mesh)  after build +{:>7.1} MiB ({:.2}x mesh)  parse {:.2} s",
         name(path),
         mib(file),
         mib(own),
@@ -97,6 +99,7 @@ fn child(path: &Path) {
         (after_soup - before) as f64 / own as f64,
         mib(after_mesh - before),
         (after_mesh - before) as f64 / own as f64,
+        parse_s,
     );
 }
 

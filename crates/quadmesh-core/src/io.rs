@@ -535,6 +535,31 @@ fn over_limit(at: &Source, line: usize, limit: ReadLimit, max: u64) -> MeshError
     }
 }
 
+/// Make room for one more element, growing by doubling but never past `max`
+/// elements (a limit or an OFF header's count): the soup's arrays then never
+/// hold more than twice what was read, nor more than the limit allows.
+fn room_for_one<T>(v: &mut Vec<T>, max: u64) {
+    if v.len() == v.capacity() {
+        let len = v.len();
+        let left = usize::try_from(max).unwrap_or(usize::MAX).saturating_sub(len);
+        v.reserve_exact(len.max(1024).min(left).max(1));
+    }
+}
+
+fn push_vertex(soup: &mut PolygonSoup, xyz: [f64; 3], line: usize, max: u64) {
+    room_for_one(&mut soup.positions, max);
+    room_for_one(&mut soup.vertex_lines, max);
+    soup.positions.push(DVec3::from_array(xyz));
+    soup.vertex_lines.push(line as u32);
+}
+
+fn push_face(soup: &mut PolygonSoup, corners: &[u32], line: usize, max: u64) {
+    room_for_one(&mut soup.offsets, max.saturating_add(1));
+    room_for_one(&mut soup.face_lines, max);
+    soup.push_face(corners);
+    soup.face_lines.push(line as u32);
+}
+
 /// A reader over text already in memory (no NUL check: a `&str` is text).
 fn str_reader<'a>(text: &'a str, at: &'a Source, limits: &ReadLimits) -> LineReader<'a> {
     let mut r = LineReader::new(Box::new(text.as_bytes()), false, at, limits);
@@ -583,8 +608,7 @@ fn obj_soup(
                     let max = limits.max_vertices;
                     return Err(over_limit(at, line_no, ReadLimit::Vertices, max));
                 }
-                soup.positions.push(DVec3::from_array(xyz));
-                soup.vertex_lines.push(line_no as u32);
+                push_vertex(&mut soup, xyz, line_no, limits.max_vertices);
             }
             Some("f") => {
                 corners.clear();
@@ -629,8 +653,7 @@ fn obj_soup(
                     let max = limits.max_faces;
                     return Err(over_limit(at, line_no, ReadLimit::Faces, max));
                 }
-                soup.push_face(&corners);
-                soup.face_lines.push(line_no as u32);
+                push_face(&mut soup, &corners, line_no, limits.max_faces);
             }
             _ => {}
         }
@@ -773,8 +796,7 @@ fn off_soup(
                 kind: ParseError::MissingCoordinate { found },
             });
         }
-        soup.positions.push(DVec3::from_array(xyz));
-        soup.vertex_lines.push(l as u32);
+        push_vertex(&mut soup, xyz, l, nv);
     }
     let nf_res = (nf as usize).min(room(MIN_FACE_BYTES));
     soup.offsets.reserve_exact(nf_res);
@@ -842,8 +864,7 @@ fn off_soup(
                 corners.push(index(t, l2)?);
             }
         }
-        soup.push_face(&corners);
-        soup.face_lines.push(l as u32);
+        push_face(&mut soup, &corners, l, nf);
     }
     soup.path = at.path.clone();
     Ok(soup)
