@@ -1,7 +1,8 @@
 //! Peak memory of reading a mesh, against the mesh's own size.
 //!
 //! ```text
-//! cargo run -p quadmesh-core --example read_peak -- [GRID] [--bombs]
+//! cargo run -p quadmesh-core --example read_peak -- [GRID] [--bombs] [--keep]
+//! cargo run -p quadmesh-core --example read_peak -- child FILE
 //! ```
 //!
 //! Writes a GRID x GRID quad grid (default 1000: a million faces) as `.obj`,
@@ -12,7 +13,8 @@
 //! building the half-edge mesh, relative to the mesh's own heap size.
 //! `--bombs` adds gzip bombs read with the default [`ReadLimits`]: 2 GiB of
 //! comment lines and 2 GiB of `v 0 0 0` lines, each about 2 MB on disk; both
-//! must stop with the typed limit error. Linux only (reads `/proc`).
+//! must stop with the typed limit error. `--keep` keeps the folder; `child
+//! FILE` measures one file. Linux only (reads `/proc`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -127,10 +129,7 @@ fn main() {
         child(Path::new(&args[1]));
         return;
     }
-    let n: u32 = args
-        .iter()
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(1000);
+    let n: u32 = args.iter().find_map(|a| a.parse().ok()).unwrap_or(1000);
     let bombs = args.iter().any(|a| a == "--bombs");
     let dir = std::env::temp_dir().join(format!("quadmesh-read-peak-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
@@ -150,7 +149,11 @@ fn main() {
     drop(mesh);
     if bombs {
         let p = dir.join("comments.obj.gz");
-        bomb(&p, "# padding padding padding padding padding padding\n", 2048);
+        bomb(
+            &p,
+            "# padding padding padding padding padding padding\n",
+            2048,
+        );
         files.push(p);
         let p = dir.join("vertices.obj.gz");
         bomb(&p, "v 0 0 0\n", 2048);
@@ -165,5 +168,9 @@ fn main() {
             .expect("run child");
         assert!(status.success(), "{}: child failed", p.display());
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    if args.iter().any(|a| a == "--keep") {
+        println!("files kept in {}", dir.display());
+    } else {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

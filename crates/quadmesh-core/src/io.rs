@@ -1,9 +1,17 @@
 //! Reading and writing OBJ and OFF, plain or gzip-compressed.
 //!
-//! The OBJ reader is line-aware so every error names its line; it accepts
-//! `v`, `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn` corners, negative (relative)
-//! indices, comments, and ignores other statements (`vt`, `vn`, `o`, `g`,
-//! `s`, `usemtl`, ...).
+//! The readers stream: a file (through a gzip decoder when it starts with the
+//! gzip magic bytes, whatever its name) is read a buffer at a time and parsed
+//! a line at a time, so reading holds the polygon soup and one line, never
+//! the whole text. [`ReadLimits`] caps the inflated bytes and the element
+//! counts (see there for the defaults, and [`ReadLimits::from_env`] for the
+//! environment variables that raise them); crossing one is
+//! [`MeshError::LimitExceeded`], naming the file, the line, the limit and
+//! the option that raises it. Every error names its file and line.
+//!
+//! The OBJ reader accepts `v`, `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn`
+//! corners, negative (relative) indices, comments, and ignores other
+//! statements (`vt`, `vn`, `o`, `g`, `s`, `usemtl`, ...).
 //!
 //! ## Why not tobj
 //! tobj (a dependency of the tests only) is used as an oracle, not as the
@@ -15,10 +23,20 @@
 //! `tests/tobj_oracle.rs` checks that both agree on face arities and corner
 //! positions for files without groups.
 //!
-//! OFF: the header may be `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF` (and the
-//! like), with the counts on the same line or the next; extra values after
-//! the three coordinates (colours, normals) and after a face's corners
-//! (colours) are ignored. `4OFF`, `nOFF` and `OFF BINARY` are refused.
+//! ## OFF
+//! The header may be `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF` (and the like),
+//! with the counts on the same line or the next; `4OFF`, `nOFF` and
+//! `OFF BINARY` are refused. `#` starts a comment to the end of the line;
+//! blank lines are skipped anywhere. A vertex is one line: its first three
+//! values are the coordinates, the rest (colours, normals) is ignored. A face
+//! starts on a new line with its corner count `n`; its `n` corners are the
+//! next whitespace-separated values, and may continue on the following lines
+//! (as libigl reads them). Values after the last corner on the face's first
+//! line (a colour) are ignored; a continuation line must hold no more values
+//! than the corners still missing, otherwise it is the next face and the
+//! error says how many corners the face announced and how many it listed
+//! ([`ParseError::FaceCornerCount`]). Anything after the last face is not
+//! parsed (but must still be text).
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -458,7 +476,11 @@ fn open_text<'a>(
                 announced: None,
             });
         }
-        Ok((LineReader::new(Box::new(file), false, at, limits), format, len))
+        Ok((
+            LineReader::new(Box::new(file), false, at, limits),
+            format,
+            len,
+        ))
     }
 }
 
@@ -541,7 +563,9 @@ fn over_limit(at: &Source, line: usize, limit: ReadLimit, max: u64) -> MeshError
 fn room_for_one<T>(v: &mut Vec<T>, max: u64) {
     if v.len() == v.capacity() {
         let len = v.len();
-        let left = usize::try_from(max).unwrap_or(usize::MAX).saturating_sub(len);
+        let left = usize::try_from(max)
+            .unwrap_or(usize::MAX)
+            .saturating_sub(len);
         v.reserve_exact(len.max(1024).min(left).max(1));
     }
 }
@@ -741,7 +765,11 @@ fn off_soup(
                 return Err(header_err(Some(hl), "missing counts line"));
             };
             counts_line = l;
-            counts = c.split_ascii_whitespace().take(2).map(String::from).collect();
+            counts = c
+                .split_ascii_whitespace()
+                .take(2)
+                .map(String::from)
+                .collect();
         }
         if counts.len() < 2 {
             return Err(header_err(

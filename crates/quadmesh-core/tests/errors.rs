@@ -210,7 +210,12 @@ fn parse_errors() {
         "off_two_corners.off",
         &format!("{off_v}2 0 1\n"),
         Some(7),
-        |e| matches!(e.parse(), Some(ParseError::AnnouncedTooFewCorners { announced: 2 })),
+        |e| {
+            matches!(
+                e.parse(),
+                Some(ParseError::AnnouncedTooFewCorners { announced: 2 })
+            )
+        },
     );
     c(
         "off_huge_arity.off",

@@ -107,7 +107,12 @@ fn off_faces_continue_on_next_lines() {
         .collect();
     let one_token_per_line: String = q
         .iter()
-        .map(|f| format!("4\n# corners follow\n{}\n\n{}\n{} # third\n{}\n", f[0], f[1], f[2], f[3]))
+        .map(|f| {
+            format!(
+                "4\n# corners follow\n{}\n\n{}\n{} # third\n{}\n",
+                f[0], f[1], f[2], f[3]
+            )
+        })
         .collect();
     // COFF: colours after the coordinates and after one-line faces' corners.
     let coff_vertices: String = v.lines().map(|l| format!("{l} 0.5 0.5 0.5 1\n")).collect();
@@ -123,14 +128,23 @@ fn off_faces_continue_on_next_lines() {
         })
         .collect();
     let cases = [
-        ("after_count.off", format!("OFF\n8 6 12\n{v}{split_after_count}")),
+        (
+            "after_count.off",
+            format!("OFF\n8 6 12\n{v}{split_after_count}"),
+        ),
         ("mid_face.off", format!("OFF\n8 6 12\n{v}{split_mid}")),
         (
             "token_lines.off",
             format!("OFF\n# counts\n8 6 12\n{v}{one_token_per_line}"),
         ),
-        ("counts_on_header.off", format!("OFF 8 6 12\n{v}{split_mid}")),
-        ("coff.off", format!("COFF\n8 6 12\n{coff_vertices}{coff_faces}")),
+        (
+            "counts_on_header.off",
+            format!("OFF 8 6 12\n{v}{split_mid}"),
+        ),
+        (
+            "coff.off",
+            format!("COFF\n8 6 12\n{coff_vertices}{coff_faces}"),
+        ),
         (
             "crlf.off",
             format!("OFF\n8 6 12\n{v}{split_mid}").replace('\n', "\r\n"),
@@ -146,9 +160,12 @@ fn off_faces_continue_on_next_lines() {
     // A bad token on a continuation line names that line.
     let text = format!("OFF\n8 6 12\n{v}4 0 2\n3 x\n");
     let p = write(&dir, "bad_continuation.off", text.as_bytes());
-    refused(&p, &ReadLimits::default(), Some(12), |e| {
-        matches!(e.parse(), Some(ParseError::BadNumber { token }) if token == "x")
-    });
+    refused(
+        &p,
+        &ReadLimits::default(),
+        Some(12),
+        |e| matches!(e.parse(), Some(ParseError::BadNumber { token }) if token == "x"),
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -242,7 +259,11 @@ fn header_counts_are_checked_before_allocating() {
     ] {
         assert!(msg.contains(part), "{msg}");
     }
-    let gz = write(&dir, "many_vertices.off.gz", &gzip(&std::fs::read(&p).expect("read")));
+    let gz = write(
+        &dir,
+        "many_vertices.off.gz",
+        &gzip(&std::fs::read(&p).expect("read")),
+    );
     refused(&gz, &defaults, Some(2), |e| {
         is_limit(e, ReadLimit::Vertices, defaults.max_vertices, Some(nv))
     });
@@ -255,7 +276,11 @@ fn header_counts_are_checked_before_allocating() {
         is_limit(e, ReadLimit::Faces, defaults.max_faces, Some(nv))
     });
     let lifted = ReadLimits::unlimited();
-    for name in ["many_vertices.off", "many_vertices.off.gz", "many_faces.off"] {
+    for name in [
+        "many_vertices.off",
+        "many_vertices.off.gz",
+        "many_faces.off",
+    ] {
         refused(&dir.join(name), &lifted, None, |e| {
             matches!(e.parse(), Some(ParseError::UnexpectedEof { .. }))
         });
@@ -291,7 +316,10 @@ fn element_limits_stop_at_the_offending_line() {
         let msg = refused(&p, &three_corners, Some(5), |e| {
             is_limit(e, ReadLimit::FaceCorners, 3, None)
         });
-        assert!(msg.contains("a face has more than the limit of 3 corners"), "{msg}");
+        assert!(
+            msg.contains("a face has more than the limit of 3 corners"),
+            "{msg}"
+        );
     }
     let off = "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
     let p = write(&dir, "square.off", off.as_bytes());
@@ -301,7 +329,10 @@ fn element_limits_stop_at_the_offending_line() {
     let msg = refused(&p, &three_corners, Some(7), |e| {
         is_limit(e, ReadLimit::FaceCorners, 3, Some(4))
     });
-    assert!(msg.contains("a face announces 4 corners, more than the limit of 3"), "{msg}");
+    assert!(
+        msg.contains("a face announces 4 corners, more than the limit of 3"),
+        "{msg}"
+    );
     // Exactly at the limits is accepted.
     let exact = ReadLimits::default().with_max_elements(4);
     read_soup_with_limits(&p, &exact).expect("at the limits");
@@ -318,7 +349,11 @@ fn decompressed_bytes_are_capped() {
     let line = "# padding padding padding padding padding padding\n";
     let member = gzip(line.repeat(20_000).as_bytes());
     let bomb: Vec<u8> = member.repeat(200);
-    assert!(bomb.len() < 1 << 20, "the bomb is small: {} bytes", bomb.len());
+    assert!(
+        bomb.len() < 1 << 20,
+        "the bomb is small: {} bytes",
+        bomb.len()
+    );
     let p = write(&dir, "bomb.obj.gz", &bomb);
     let limits = ReadLimits {
         max_bytes: 4 << 20,
@@ -347,7 +382,9 @@ fn decompressed_bytes_are_capped() {
         max_bytes: 9_999,
         ..ReadLimits::default()
     };
-    refused(&plain, &tiny, None, |e| is_limit(e, ReadLimit::Bytes, 9_999, None));
+    refused(&plain, &tiny, None, |e| {
+        is_limit(e, ReadLimit::Bytes, 9_999, None)
+    });
     // Exactly at the limit is accepted, plain and gzip; one byte less is not.
     let cube = cube_off_one_line_faces();
     let n = cube.len() as u64;
@@ -454,8 +491,14 @@ fn environment_raises_and_lowers_the_limits() {
         assert!(out.status.success(), "{vars:?}: {text}");
         assert!(text.contains("1 passed"), "{vars:?}: {text}");
     };
-    run(&[("QUADMESH_MAX_MESH_BYTES", "100"), ("CHILD_EXPECT", "bytes")]);
-    run(&[("QUADMESH_MAX_MESH_ELEMENTS", "3"), ("CHILD_EXPECT", "elements")]);
+    run(&[
+        ("QUADMESH_MAX_MESH_BYTES", "100"),
+        ("CHILD_EXPECT", "bytes"),
+    ]);
+    run(&[
+        ("QUADMESH_MAX_MESH_ELEMENTS", "3"),
+        ("CHILD_EXPECT", "elements"),
+    ]);
     run(&[("QUADMESH_MAX_MESH_BYTES", "lots"), ("CHILD_EXPECT", "bad")]);
     run(&[("QUADMESH_MAX_MESH_BYTES", "1M"), ("CHILD_EXPECT", "ok")]);
 }

@@ -46,12 +46,7 @@ fn ends_early(e: &MeshError) -> bool {
 
 /// Read `path` within `limits`; it must fail with an error `is` accepts, and
 /// the peak resident memory may grow by at most `margin` bytes.
-fn refused_within(
-    path: &Path,
-    limits: &ReadLimits,
-    is: impl Fn(&MeshError) -> bool,
-    margin: u64,
-) {
+fn refused_within(path: &Path, limits: &ReadLimits, is: impl Fn(&MeshError) -> bool, margin: u64) {
     let before = vm_hwm();
     let res = read_soup_with_limits(path, limits);
     let grew = vm_hwm().saturating_sub(before);
@@ -102,12 +97,7 @@ fn reading_stays_within_the_limits_in_memory() {
     enc.write_all(b"OFF\n2147483648 2147483648 0\n0 0 0\n")
         .expect("gzip");
     std::fs::write(&header_gz, enc.finish().expect("gzip")).expect("write");
-    refused_within(
-        &header_gz,
-        &ReadLimits::unlimited(),
-        ends_early,
-        8 * MIB,
-    );
+    refused_within(&header_gz, &ReadLimits::unlimited(), ends_early, 8 * MIB);
     // 200 MiB of `v 0 0 0` lines: with the vertex limit binding first (the
     // soup holds 100,000 vertices, about 3 MiB), then with the 4 MiB byte
     // limit (half a million vertices, about 14 MiB).
