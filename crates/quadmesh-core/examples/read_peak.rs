@@ -12,8 +12,8 @@
 //! memory the read added, after parsing (the polygon soup) and after
 //! building the half-edge mesh, relative to the mesh's own heap size.
 //! `--bombs` adds gzip bombs read with the default [`ReadLimits`]: 2 GiB of
-//! comment lines and 2 GiB of `v 0 0 0` lines, each about 2 MB on disk; both
-//! must stop with the typed limit error. `--keep` keeps the folder; `child
+//! comment lines (about 6 MB on disk) and 2 GiB of `v 0 0 0` lines (about 3
+//! MB); both must stop with the typed limit error. `--keep` keeps the folder; `child
 //! FILE` measures one file. Linux only (reads `/proc`).
 
 use std::io::Write;
@@ -76,10 +76,13 @@ fn child(path: &Path) {
         Ok(s) => s,
         Err(e) => {
             let peak = vm_hwm();
+            let file = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
             println!(
-                "{:<14} refused after +{:.1} MiB peak: {e}",
+                "{:<14} {:>8.1} MiB file  refused after +{:.1} MiB peak in {:.2} s: {e}",
                 name(path),
-                mib(peak.saturating_sub(before))
+                mib(file),
+                mib(peak.saturating_sub(before)),
+                start.elapsed().as_secs_f64()
             );
             return;
         }
