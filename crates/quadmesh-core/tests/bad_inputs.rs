@@ -3,7 +3,11 @@
 //! unreadable file. Every case must give the expected kind of typed error
 //! (or a mesh that passes `check_invariants`), and never panic.
 
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::{cube_off, gzip};
 
 use quadmesh_core::{BuildOptions, MeshError, read_mesh_with, write_mesh};
 
@@ -100,46 +104,14 @@ fn bytes(seed: u64, n: usize) -> Vec<u8> {
         .collect()
 }
 
-fn gzip(data: &[u8]) -> Vec<u8> {
-    use std::io::Write;
-    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-    enc.write_all(data).expect("gzip");
-    enc.finish().expect("gzip")
-}
-
 fn cube_obj(scale: &str) -> String {
     let mut s = String::new();
     for i in 0..8 {
         let c = |b: i32| if b == 1 { scale } else { "0" };
         s += &format!("v {} {} {}\n", c(i & 1), c((i >> 1) & 1), c((i >> 2) & 1));
     }
-    for q in [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ] {
-        s += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
-    }
-    s
-}
-
-fn cube_off() -> String {
-    let mut s = String::from("OFF\n8 6 12\n");
-    for i in 0..8 {
-        s += &format!("{} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
-    }
-    for q in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        s += &format!("4 {} {} {} {}\n", q[0], q[1], q[2], q[3]);
+    for q in common::CUBE_QUADS {
+        s += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
     }
     s
 }

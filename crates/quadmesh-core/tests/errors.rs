@@ -4,26 +4,16 @@
 //! repairs and the accepted OBJ forms: orientation repair, unused vertices,
 //! gzip round trips, `v/vt/vn` corners, negative indices, comments, groups.
 
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::{gzip, temp_dir, write};
 
 use quadmesh_core::{
     BuildOptions, DVec3, Mesh, MeshError, NotTextReason, ParseError, PolygonSoup, ReadLimit,
     TopologyError, read_mesh, read_mesh_with, write_mesh,
 };
-
-/// A fresh folder of this test process, unique per `tag`.
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadmesh-core-{}-{}", std::process::id(), tag));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).expect("write test file");
-    p
-}
 
 /// The one helper of this file: reading `path` fails, `is` accepts the
 /// error, the error points at `line`, and its message names the file (and
@@ -406,14 +396,7 @@ fn two_cubes_sharing_a_corner() -> String {
         s += &format!("v {} {} {}\n", p.x, p.y, p.z);
     }
     // Outward quads of the cube with corners i = x + 2y + 4z (0-based).
-    let cube = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
+    let cube = common::CUBE_QUADS;
     for q in cube {
         s += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
     }
@@ -433,14 +416,7 @@ fn cube_obj(flip: [bool; 6]) -> String {
     for i in 0..8 {
         s += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
     }
-    let cube = [
-        [1, 3, 4, 2],
-        [5, 6, 8, 7],
-        [1, 2, 6, 5],
-        [3, 7, 8, 4],
-        [1, 5, 7, 3],
-        [2, 4, 8, 6],
-    ];
+    let cube = common::CUBE_QUADS.map(|q| q.map(|c| c + 1));
     for (q, f) in cube.iter().zip(flip) {
         let mut q = *q;
         if f {
@@ -659,13 +635,6 @@ fn file_errors() {
         matches!(e, MeshError::Io { .. })
     });
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-fn gzip(bytes: &[u8]) -> Vec<u8> {
-    use std::io::Write;
-    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-    enc.write_all(bytes).expect("gzip");
-    enc.finish().expect("gzip")
 }
 
 #[cfg(unix)]

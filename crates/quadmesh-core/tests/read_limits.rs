@@ -4,61 +4,16 @@
 //! counts announced by a header or read, corners of one face. Every input is
 //! made here, in a temporary folder.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::{CUBE_QUADS, cube_off, cube_vertices, gzip, gzip_bomb, temp_dir, write};
 
 use quadmesh_core::{
     BuildOptions, Mesh, MeshError, NotTextReason, ParseError, ReadLimit, ReadLimits, read_mesh,
     read_mesh_with_limits, read_soup_with_limits,
 };
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "quadmesh-core-limits-{}-{}",
-        std::process::id(),
-        tag
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).expect("write test file");
-    p
-}
-
-fn gzip(bytes: &[u8]) -> Vec<u8> {
-    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-    enc.write_all(bytes).expect("gzip");
-    enc.finish().expect("gzip")
-}
-
-/// The unit cube's corners, one `x y z` per line.
-fn cube_vertices() -> String {
-    (0..8)
-        .map(|i| format!("{} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1))
-        .collect()
-}
-
-/// The unit cube's quads, outward, 0-based.
-const CUBE_QUADS: [[u32; 4]; 6] = [
-    [0, 2, 3, 1],
-    [4, 5, 7, 6],
-    [0, 1, 5, 4],
-    [2, 6, 7, 3],
-    [0, 4, 6, 2],
-    [1, 3, 7, 5],
-];
-
-fn cube_off_one_line_faces() -> String {
-    let mut s = format!("OFF\n8 6 12\n{}", cube_vertices());
-    for q in CUBE_QUADS {
-        s += &format!("4 {} {} {} {}\n", q[0], q[1], q[2], q[3]);
-    }
-    s
-}
 
 /// Reading fails with an error `is` accepts, pointing at `line`, naming the
 /// file (and the line) in its message; returns the message.
@@ -89,12 +44,8 @@ fn refused(
 #[test]
 fn off_faces_continue_on_next_lines() {
     let dir = temp_dir("multiline");
-    let want = read_mesh(write(
-        &dir,
-        "one_line.off",
-        cube_off_one_line_faces().as_bytes(),
-    ))
-    .expect("one-line cube");
+    let want =
+        read_mesh(write(&dir, "one_line.off", cube_off().as_bytes())).expect("one-line cube");
     let v = cube_vertices();
     let q = CUBE_QUADS;
     let split_after_count: String = q
@@ -175,59 +126,42 @@ fn off_faces_continue_on_next_lines() {
 fn off_face_says_what_it_announced_and_what_it_listed() {
     let dir = temp_dir("announce");
     let square = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
-    let limits = ReadLimits::default();
-    let at_end = write(
-        &dir,
-        "at_end.off",
-        format!("OFF\n4 1 0\n{square}5 0 1 2 3\n").as_bytes(),
-    );
-    let msg = refused(&at_end, &limits, Some(7), |e| {
-        matches!(
-            e.parse(),
-            Some(ParseError::FaceCornerCount {
-                announced: 5,
-                found: 4,
-                continued: false
-            })
-        )
-    });
-    assert!(
-        msg.contains("face announces 5 corners but lists 4"),
-        "{msg}"
-    );
-    assert!(!msg.contains("has 4 corners"), "{msg}");
-    let then_next = write(
-        &dir,
-        "then_next_face.off",
-        format!("OFF\n4 2 0\n{square}5 0 1 2 3\n4 0 1 2 3\n").as_bytes(),
-    );
-    let msg = refused(&then_next, &limits, Some(7), |e| {
-        matches!(
-            e.parse(),
-            Some(ParseError::FaceCornerCount {
-                announced: 5,
-                found: 4,
-                continued: true
-            })
-        )
-    });
-    assert!(
-        msg.contains("face announces 5 corners but lists 4 (the next line does not complete it)"),
-        "{msg}"
-    );
-    let two = write(
-        &dir,
-        "two.off",
-        format!("OFF\n4 1 0\n{square}2 0 1\n").as_bytes(),
-    );
-    let msg = refused(&two, &limits, Some(7), |e| {
-        matches!(
-            e.parse(),
-            Some(ParseError::AnnouncedTooFewCorners { announced: 2 })
-        )
-    });
-    assert!(msg.contains("face announces 2 corners"), "{msg}");
+    let cases: [(&str, String, fn(&MeshError) -> bool, &str); 3] = [
+        (
+            "at_end.off",
+            format!("OFF\n4 1 0\n{square}5 0 1 2 3\n"),
+            |e| is_corner_count(e, 5, 4, false),
+            "face announces 5 corners but lists 4 before the file ends",
+        ),
+        (
+            "then_next_face.off",
+            format!("OFF\n4 2 0\n{square}5 0 1 2 3\n4 0 1 2 3\n"),
+            |e| is_corner_count(e, 5, 4, true),
+            "face announces 5 corners but lists 4 (the next line does not complete it)",
+        ),
+        (
+            "two.off",
+            format!("OFF\n4 1 0\n{square}2 0 1\n"),
+            |e| e.parse() == Some(&ParseError::AnnouncedTooFewCorners { announced: 2 }),
+            "face announces 2 corners; a face needs at least 3",
+        ),
+    ];
+    for (name, text, is, says) in cases {
+        let p = write(&dir, name, text.as_bytes());
+        let msg = refused(&p, &ReadLimits::default(), Some(7), is);
+        assert!(msg.contains(says), "{msg}");
+        assert!(!msg.contains("face has"), "{msg}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn is_corner_count(e: &MeshError, announced: u64, found: usize, continued: bool) -> bool {
+    e.parse()
+        == Some(&ParseError::FaceCornerCount {
+            announced,
+            found,
+            continued,
+        })
 }
 
 fn is_limit(e: &MeshError, which: ReadLimit, max: u64, ann: Option<u64>) -> bool {
@@ -347,8 +281,7 @@ fn element_limits_stop_at_the_offending_line() {
 fn decompressed_bytes_are_capped() {
     let dir = temp_dir("bomb");
     let line = "# padding padding padding padding padding padding\n";
-    let member = gzip(line.repeat(20_000).as_bytes());
-    let bomb: Vec<u8> = member.repeat(200);
+    let bomb = gzip_bomb(line, 200);
     assert!(
         bomb.len() < 1 << 20,
         "the bomb is small: {} bytes",
@@ -372,7 +305,7 @@ fn decompressed_bytes_are_capped() {
     // The line where the limit was crossed.
     assert_eq!(err.line(), Some((4 << 20) / line.len() + 1), "{err:?}");
     // Two members fit: read to the end (no faces, so not a mesh).
-    let small = write(&dir, "two.obj.gz", &member.repeat(2));
+    let small = write(&dir, "two.obj.gz", &gzip_bomb(line, 2));
     let soup = read_soup_with_limits(&small, &limits).expect("within the limit");
     assert_eq!(soup.num_faces(), 0);
     // A plain file over the limit is refused by its size, before reading.
@@ -386,7 +319,7 @@ fn decompressed_bytes_are_capped() {
         is_limit(e, ReadLimit::Bytes, 9_999, None)
     });
     // Exactly at the limit is accepted, plain and gzip; one byte less is not.
-    let cube = cube_off_one_line_faces();
+    let cube = cube_off();
     let n = cube.len() as u64;
     let gz = write(&dir, "cube.off.gz", &gzip(cube.as_bytes()));
     let plain = write(&dir, "cube.off", cube.as_bytes());
@@ -422,7 +355,7 @@ fn not_text_beats_a_parse_error_later_in_the_stream() {
             }
         )
     });
-    let mut off = cube_off_one_line_faces().into_bytes();
+    let mut off = cube_off().into_bytes();
     let at = off.len();
     off.extend_from_slice(b"trailing\xff\n");
     let p = write(&dir, "trailing.off", &off);
@@ -509,7 +442,7 @@ fn environment_raises_and_lowers_the_limits() {
 fn env_child() {
     let expect = std::env::var("CHILD_EXPECT").expect("run by the parent test");
     let dir = temp_dir(&format!("env-{expect}"));
-    let p = write(&dir, "cube.off", cube_off_one_line_faces().as_bytes());
+    let p = write(&dir, "cube.off", cube_off().as_bytes());
     let res = read_mesh(&p);
     match expect.as_str() {
         "bytes" => assert!(

@@ -9,8 +9,11 @@
 
 #![cfg(target_os = "linux")]
 
-use std::io::Write;
+mod common;
+
 use std::path::Path;
+
+use common::{gzip, gzip_bomb};
 
 use quadmesh_core::{MeshError, ParseError, ReadLimit, ReadLimits, read_soup_with_limits};
 
@@ -24,16 +27,6 @@ fn vm_hwm() -> u64 {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
         .expect("VmHWM")
         * 1024
-}
-
-/// `members` gzip members, each 1 MiB of `line` repeated: a file of about a
-/// thousandth of the text it inflates to.
-fn bomb(path: &Path, line: &str, members: usize) {
-    let text = line.repeat(MIB as usize / line.len());
-    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-    enc.write_all(text.as_bytes()).expect("gzip");
-    let member = enc.finish().expect("gzip");
-    std::fs::write(path, member.repeat(members)).expect("write bomb");
 }
 
 fn limit(which: ReadLimit) -> impl Fn(&MeshError) -> bool {
@@ -76,11 +69,8 @@ fn reading_stays_within_the_limits_in_memory() {
     // 200 MiB of comments in about 200 KiB, read with a 4 MiB limit: only a
     // buffer and a line are held.
     let comments = dir.join("comments.obj.gz");
-    bomb(
-        &comments,
-        "# padding padding padding padding padding padding\n",
-        200,
-    );
+    let line = "# padding padding padding padding padding padding\n";
+    std::fs::write(&comments, gzip_bomb(line, 200)).expect("write bomb");
     assert!(std::fs::metadata(&comments).expect("bomb").len() < MIB);
     let four = ReadLimits {
         max_bytes: 4 * MIB,
@@ -93,16 +83,13 @@ fn reading_stays_within_the_limits_in_memory() {
     std::fs::write(&header, b"OFF\n2147483648 2147483648 0\n0 0 0\n").expect("write");
     refused_within(&header, &ReadLimits::unlimited(), ends_early, 4 * MIB);
     let header_gz = dir.join("header.off.gz");
-    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-    enc.write_all(b"OFF\n2147483648 2147483648 0\n0 0 0\n")
-        .expect("gzip");
-    std::fs::write(&header_gz, enc.finish().expect("gzip")).expect("write");
+    std::fs::write(&header_gz, gzip(b"OFF\n2147483648 2147483648 0\n0 0 0\n")).expect("write");
     refused_within(&header_gz, &ReadLimits::unlimited(), ends_early, 8 * MIB);
     // 200 MiB of `v 0 0 0` lines: with the vertex limit binding first (the
     // soup holds 100,000 vertices, about 3 MiB), then with the 4 MiB byte
     // limit (half a million vertices, about 14 MiB).
     let vertices = dir.join("vertices.obj.gz");
-    bomb(&vertices, "v 0 0 0\n", 200);
+    std::fs::write(&vertices, gzip_bomb("v 0 0 0\n", 200)).expect("write bomb");
     let few = ReadLimits {
         max_vertices: 100_000,
         ..ReadLimits::default()
