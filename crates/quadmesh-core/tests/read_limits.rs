@@ -126,7 +126,9 @@ fn off_faces_continue_on_next_lines() {
 fn off_face_says_what_it_announced_and_what_it_listed() {
     let dir = temp_dir("announce");
     let square = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
-    let cases: [(&str, String, fn(&MeshError) -> bool, &str); 3] = [
+    // File name, text, the expected error, what its message says.
+    type Case = (&'static str, String, fn(&MeshError) -> bool, &'static str);
+    let cases: [Case; 3] = [
         (
             "at_end.off",
             format!("OFF\n4 1 0\n{square}5 0 1 2 3\n"),
