@@ -283,10 +283,12 @@ fn corpus(tag: &str) -> Corpus {
         b"OFF\n18446744073709551615 1 0\n",
         bad("too large"),
     );
+    // Beyond the default read limit of 50 million vertices (quadmesh-core's
+    // ReadLimits): refused at the header, before reading on.
     c.add(
         "count_2e8.off",
         b"OFF\n200000000 1 0\n0 0 0\n",
-        bad("file ends early"),
+        bad("is too large"),
     );
 
     // huge indices

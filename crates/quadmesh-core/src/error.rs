@@ -65,6 +65,13 @@ pub enum MeshError {
         /// What was wrong.
         reason: NotTextReason,
     },
+    /// The path is not a regular file (after following links): a FIFO, a
+    /// device or a socket.
+    #[error("{}: not a regular file (a FIFO, device or socket); only regular files are read", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+    },
     /// The file extension names no supported format.
     #[error("{}: unknown mesh format (expected .obj, .off, .obj.gz or .off.gz)", path.display())]
     UnknownFormat {
@@ -152,6 +159,8 @@ impl MeshError {
 pub enum ReadLimit {
     /// Bytes of text (after decompression): `max_bytes`.
     Bytes,
+    /// Bytes of one line: `max_line_bytes`.
+    LineBytes,
     /// Vertices: `max_vertices`.
     Vertices,
     /// Faces: `max_faces`.
@@ -164,7 +173,7 @@ impl ReadLimit {
     /// The command-line option of `quadmesh` that raises this limit.
     pub fn flag(self) -> &'static str {
         match self {
-            ReadLimit::Bytes => "--max-mesh-bytes",
+            ReadLimit::Bytes | ReadLimit::LineBytes => "--max-mesh-bytes",
             _ => "--max-mesh-elements",
         }
     }
@@ -172,13 +181,14 @@ impl ReadLimit {
     /// (see [`ReadLimits::from_env`](crate::ReadLimits::from_env)).
     pub fn env_var(self) -> &'static str {
         match self {
-            ReadLimit::Bytes => crate::io::ENV_MAX_BYTES,
+            ReadLimit::Bytes | ReadLimit::LineBytes => crate::io::ENV_MAX_BYTES,
             _ => crate::io::ENV_MAX_ELEMENTS,
         }
     }
     fn noun(self) -> &'static str {
         match self {
             ReadLimit::Bytes => "bytes of text",
+            ReadLimit::LineBytes => "bytes in one line",
             ReadLimit::Vertices => "vertices",
             ReadLimit::Faces => "faces",
             ReadLimit::FaceCorners => "corners in one face",
@@ -189,15 +199,18 @@ impl ReadLimit {
 fn limit_message(limit: ReadLimit, max: u64, announced: Option<u64>) -> String {
     let what = match (limit, announced) {
         (ReadLimit::FaceCorners, Some(n)) => {
-            format!("a face announces {n} corners, more than the limit of {max}")
+            format!("a face's corner count {n} is too large (the limit is {max})")
         }
-        (_, Some(n)) => format!(
-            "the header announces {n} {}, more than the limit of {max}",
-            limit.noun()
-        ),
-        (ReadLimit::Bytes, None) => format!(
+        (ReadLimit::Vertices, Some(n)) => {
+            format!("the header's vertex count {n} is too large (the limit is {max})")
+        }
+        (ReadLimit::Faces, Some(n)) => {
+            format!("the header's face count {n} is too large (the limit is {max})")
+        }
+        (ReadLimit::Bytes, _) => format!(
             "the mesh text is larger than the limit of {max} bytes (counted after decompression)"
         ),
+        (ReadLimit::LineBytes, _) => format!("a line is longer than the limit of {max} bytes"),
         (ReadLimit::FaceCorners, None) => {
             format!("a face has more than the limit of {max} corners")
         }

@@ -69,11 +69,15 @@ pub const ENV_MAX_ELEMENTS: &str = "QUADMESH_MAX_MESH_ELEMENTS";
 ///
 /// The defaults are generous for real data: 1 GiB of text is about 12 to 16
 /// million quads as OBJ (a soup of about 1 GiB and a mesh of about 1.5 GiB);
-/// 50 million vertices or faces; a million corners in one face.
+/// 64 MiB in one line (a face of a million `v/vt/vn` corners is under 32
+/// MiB); 50 million vertices or faces; a million corners in one face.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ReadLimits {
     /// Bytes of text, counted after decompression (default 1 GiB).
     pub max_bytes: u64,
+    /// Bytes of one line, its ending included (default 64 MiB): the reader
+    /// holds one line at a time, so this bounds a file of one endless line.
+    pub max_line_bytes: u64,
     /// Vertices, read or announced by an OFF header (default 50,000,000).
     pub max_vertices: u64,
     /// Faces, read or announced (default 50,000,000).
@@ -86,6 +90,7 @@ impl Default for ReadLimits {
     fn default() -> Self {
         ReadLimits {
             max_bytes: 1 << 30,
+            max_line_bytes: 1 << 26,
             max_vertices: 50_000_000,
             max_faces: 50_000_000,
             max_face_corners: 1 << 20,
@@ -98,9 +103,19 @@ impl ReadLimits {
     pub fn unlimited() -> Self {
         ReadLimits {
             max_bytes: u64::MAX,
+            max_line_bytes: u64::MAX,
             max_vertices: u64::MAX,
             max_faces: u64::MAX,
             max_face_corners: u64::MAX,
+        }
+    }
+    /// These limits with the text limit and the line limit set to `n`: the
+    /// meaning of `--max-mesh-bytes` and of `QUADMESH_MAX_MESH_BYTES`.
+    pub fn with_max_bytes(self, n: u64) -> Self {
+        ReadLimits {
+            max_bytes: n,
+            max_line_bytes: n,
+            ..self
         }
     }
     /// These limits with every element limit (vertices, faces, corners of a
@@ -135,7 +150,7 @@ impl ReadLimits {
                 })
         };
         if let Some(n) = get(ENV_MAX_BYTES)? {
-            limits.max_bytes = n;
+            limits = limits.with_max_bytes(n);
         }
         if let Some(n) = get(ENV_MAX_ELEMENTS)? {
             limits = limits.with_max_elements(n);
@@ -214,6 +229,7 @@ struct LineReader<'a> {
     /// Bytes consumed before the current line.
     offset: u64,
     max_bytes: u64,
+    max_line_bytes: u64,
     /// Whether the bytes come through a gzip decoder (its errors are
     /// [`NotTextReason::BadGzip`], not I/O errors).
     gz: bool,
@@ -239,6 +255,7 @@ impl<'a> LineReader<'a> {
             line_no: 0,
             offset: 0,
             max_bytes: limits.max_bytes,
+            max_line_bytes: limits.max_line_bytes,
             gz,
             check_text: true,
             at,
@@ -295,8 +312,12 @@ impl<'a> LineReader<'a> {
         self.offset += buf.len() as u64;
         buf.clear();
         self.range = (0, 0);
-        // One byte past the limit tells "exactly at the limit" from "over".
-        let room = self.max_bytes.saturating_sub(self.offset).saturating_add(1);
+        // One byte past a limit tells "exactly at the limit" from "over".
+        let room = self
+            .max_bytes
+            .saturating_sub(self.offset)
+            .min(self.max_line_bytes)
+            .saturating_add(1);
         let res = (&mut self.inner).take(room).read_until(b'\n', &mut buf);
         if let Err(e) = res {
             self.failed = Some(self.stream_error(e));
@@ -308,6 +329,14 @@ impl<'a> LineReader<'a> {
         self.line_no += 1;
         if self.offset + buf.len() as u64 > self.max_bytes {
             return Err(self.too_many_bytes(Some(self.line_no)));
+        }
+        if buf.len() as u64 > self.max_line_bytes {
+            return Err(MeshError::LimitExceeded {
+                at: self.at.at_line(Some(self.line_no)),
+                limit: ReadLimit::LineBytes,
+                max: self.max_line_bytes,
+                announced: None,
+            });
         }
         if self.check_text
             && let Some(k) = buf.iter().position(|&b| b == 0)
@@ -452,6 +481,13 @@ fn open_text<'a>(
         path: path.to_path_buf(),
         source,
     };
+    // Only regular files (after following links): opening a FIFO blocks
+    // until a writer comes, and a device (`/dev/zero`) never ends.
+    if !std::fs::metadata(path).map_err(io)?.is_file() {
+        return Err(MeshError::NotAFile {
+            path: path.to_path_buf(),
+        });
+    }
     let file = File::open(path).map_err(io)?;
     let len = file.metadata().map(|m| m.len()).ok();
     let mut file = BufReader::with_capacity(BUF, file);

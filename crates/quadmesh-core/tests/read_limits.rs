@@ -189,7 +189,7 @@ fn header_counts_are_checked_before_allocating() {
         is_limit(e, ReadLimit::Vertices, defaults.max_vertices, Some(nv))
     });
     for part in [
-        "the header announces 2147483648 vertices, more than the limit of 50000000",
+        "the header's vertex count 2147483648 is too large (the limit is 50000000)",
         "--max-mesh-elements",
         "QUADMESH_MAX_MESH_ELEMENTS",
     ] {
@@ -266,7 +266,7 @@ fn element_limits_stop_at_the_offending_line() {
         is_limit(e, ReadLimit::FaceCorners, 3, Some(4))
     });
     assert!(
-        msg.contains("a face announces 4 corners, more than the limit of 3"),
+        msg.contains("a face's corner count 4 is too large (the limit is 3)"),
         "{msg}"
     );
     // Exactly at the limits is accepted.
@@ -337,6 +337,77 @@ fn decompressed_bytes_are_capped() {
         };
         let err = read_soup_with_limits(p, &under).expect_err("one byte over");
         assert!(is_limit(&err, ReadLimit::Bytes, n - 1, None), "{err:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A file of one endless line (a comment without a newline, inflated from
+/// a gzip bomb) stops at the line limit: the reader holds one line at a time.
+#[test]
+fn one_endless_line_is_capped() {
+    let dir = temp_dir("line");
+    let text = format!("# {}", "a".repeat(4 << 20));
+    let p = write(&dir, "endless.obj.gz", &gzip(text.as_bytes()));
+    let limits = ReadLimits {
+        max_line_bytes: 1 << 20,
+        ..ReadLimits::default()
+    };
+    let msg = refused(&p, &limits, Some(1), |e| {
+        is_limit(e, ReadLimit::LineBytes, 1 << 20, None)
+    });
+    for part in [
+        "a line is longer than the limit of 1048576 bytes",
+        "--max-mesh-bytes",
+        "QUADMESH_MAX_MESH_BYTES",
+    ] {
+        assert!(msg.contains(part), "{msg}");
+    }
+    // A line exactly at the limit (its ending included) is read.
+    let cube = cube_off();
+    let longest = cube.lines().map(|l| l.len() + 1).max().unwrap_or(0) as u64;
+    let p = write(&dir, "cube.off", cube.as_bytes());
+    for (max, ok) in [(longest, true), (longest - 1, false)] {
+        let limits = ReadLimits {
+            max_line_bytes: max,
+            ..ReadLimits::default()
+        };
+        let res = read_soup_with_limits(&p, &limits);
+        assert_eq!(res.is_ok(), ok, "line limit {max}: {res:?}");
+    }
+    // `--max-mesh-bytes` sets both the text and the line limit.
+    let both = ReadLimits::default().with_max_bytes(1000);
+    assert_eq!((both.max_bytes, both.max_line_bytes), (1000, 1000));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Only regular files are read (after following links): a link to a device
+/// named like a mesh, or a FIFO, is refused before it is opened (opening a
+/// FIFO blocks until a writer comes; `/dev/zero` never ends).
+#[cfg(unix)]
+#[test]
+fn only_regular_files_are_read() {
+    let dir = temp_dir("special");
+    let limits = ReadLimits::default();
+    for (name, target) in [("null.obj", "/dev/null"), ("zero.off.gz", "/dev/zero")] {
+        let link = dir.join(name);
+        std::os::unix::fs::symlink(target, &link).expect("symlink");
+        let msg = refused(&link, &limits, None, |e| {
+            matches!(e, MeshError::NotAFile { .. })
+        });
+        assert!(msg.contains("not a regular file"), "{msg}");
+    }
+    let fifo = dir.join("pipe.obj");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if made {
+        refused(&fifo, &limits, None, |e| {
+            matches!(e, MeshError::NotAFile { .. })
+        });
+    } else {
+        println!("only_regular_files_are_read: no mkfifo here; the FIFO case is left out");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

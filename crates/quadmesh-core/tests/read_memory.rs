@@ -85,6 +85,20 @@ fn reading_stays_within_the_limits_in_memory() {
     let header_gz = dir.join("header.off.gz");
     std::fs::write(&header_gz, gzip(b"OFF\n2147483648 2147483648 0\n0 0 0\n")).expect("write");
     refused_within(&header_gz, &ReadLimits::unlimited(), ends_early, 8 * MIB);
+    // 200 MiB in one line (no newline), with a 1 MiB line limit: one line
+    // is held at a time.
+    let endless = dir.join("endless.obj.gz");
+    std::fs::write(&endless, gzip_bomb("# padding", 200)).expect("write bomb");
+    let one_mib_lines = ReadLimits {
+        max_line_bytes: MIB,
+        ..ReadLimits::default()
+    };
+    refused_within(
+        &endless,
+        &one_mib_lines,
+        limit(ReadLimit::LineBytes),
+        16 * MIB,
+    );
     // 200 MiB of `v 0 0 0` lines: with the vertex limit binding first (the
     // soup holds 100,000 vertices, about 3 MiB), then with the 4 MiB byte
     // limit (half a million vertices, about 14 MiB).
