@@ -7,7 +7,9 @@
 //! counts (see there for the defaults, and [`ReadLimits::from_env`] for the
 //! environment variables that raise them); crossing one is
 //! [`MeshError::LimitExceeded`], naming the file, the line, the limit and
-//! the option that raises it. Every error names its file and line.
+//! the option that raises it. Only regular files (after following links) are
+//! opened: a FIFO or a device is [`MeshError::NotAFile`]. Every error names
+//! its file and line.
 //!
 //! The OBJ reader accepts `v`, `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn`
 //! corners, negative (relative) indices, comments, and ignores other
@@ -48,7 +50,8 @@ use crate::build::{BuildOptions, LoadReport, PolygonSoup};
 use crate::error::{MeshError, NotTextReason, ParseError, ReadLimit, Source};
 use crate::mesh::Mesh;
 
-/// The environment variable that sets [`ReadLimits::max_bytes`] for every
+/// The environment variable that sets [`ReadLimits::max_bytes`] and
+/// [`ReadLimits::max_line_bytes`] ([`ReadLimits::with_max_bytes`]) for every
 /// reader that takes no explicit limits (see [`ReadLimits::from_env`]).
 pub const ENV_MAX_BYTES: &str = "QUADMESH_MAX_MESH_BYTES";
 /// The environment variable that sets the element limits
