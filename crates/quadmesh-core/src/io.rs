@@ -243,7 +243,7 @@ struct LineReader<'a> {
     /// First NUL byte and first invalid UTF-8 seen, as byte offsets.
     nul: Option<u64>,
     bad_utf8: Option<u64>,
-    /// The stream failed: a gzip error (`None` payload) or an I/O error.
+    /// The stream failed: a broken gzip stream or an I/O error.
     failed: Option<MeshError>,
     /// Incomplete UTF-8 sequence carried between [`finish`] chunks.
     carry: Vec<u8>,
