@@ -65,6 +65,13 @@ pub enum MeshError {
         /// What was wrong.
         reason: NotTextReason,
     },
+    /// The path is not a regular file (after following links): a FIFO, a
+    /// device or a socket.
+    #[error("{}: not a regular file (a FIFO, device or socket); only regular files are read", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+    },
     /// The file extension names no supported format.
     #[error("{}: unknown mesh format (expected .obj, .off, .obj.gz or .off.gz)", path.display())]
     UnknownFormat {
@@ -86,6 +93,30 @@ pub enum MeshError {
         at: Source,
         /// What.
         kind: TopologyError,
+    },
+    /// The input is larger than a [`ReadLimits`](crate::ReadLimits) allows
+    /// (decompressed bytes, vertices, faces or corners of one face). The
+    /// message says which limit, its value and how to raise it.
+    #[error("{at}{}", limit_message(*limit, *max, *announced))]
+    LimitExceeded {
+        /// The file, and the line where the limit was crossed (or the header
+        /// line announcing too many elements).
+        at: Source,
+        /// Which limit.
+        limit: ReadLimit,
+        /// The limit's value.
+        max: u64,
+        /// The count a file header announced, when the limit was hit by an
+        /// announcement rather than by reading that many.
+        announced: Option<u64>,
+    },
+    /// An environment variable meant to raise a read limit holds no number.
+    #[error("{var}={value:?} is not a count (expected e.g. 2000000000, 512M or 2G)")]
+    BadLimitSetting {
+        /// The variable.
+        var: &'static str,
+        /// Its value (at most 40 characters).
+        value: String,
     },
     /// Writing a file failed.
     #[error("{}: cannot write: {source}", path.display())]
@@ -115,10 +146,81 @@ impl MeshError {
     /// The line the error points at, if any.
     pub fn line(&self) -> Option<usize> {
         match self {
-            MeshError::Parse { at, .. } | MeshError::Topology { at, .. } => at.line,
+            MeshError::Parse { at, .. }
+            | MeshError::Topology { at, .. }
+            | MeshError::LimitExceeded { at, .. } => at.line,
             _ => None,
         }
     }
+}
+
+/// One of the limits of [`ReadLimits`](crate::ReadLimits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReadLimit {
+    /// Bytes of text (after decompression): `max_bytes`.
+    Bytes,
+    /// Bytes of one line: `max_line_bytes`.
+    LineBytes,
+    /// Vertices: `max_vertices`.
+    Vertices,
+    /// Faces: `max_faces`.
+    Faces,
+    /// Corners of one face: `max_face_corners`.
+    FaceCorners,
+}
+
+impl ReadLimit {
+    /// The command-line option of `quadmesh` that raises this limit.
+    pub fn flag(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes | ReadLimit::LineBytes => "--max-mesh-bytes",
+            _ => "--max-mesh-elements",
+        }
+    }
+    /// The environment variable that raises this limit for every reader
+    /// (see [`ReadLimits::from_env`](crate::ReadLimits::from_env)).
+    pub fn env_var(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes | ReadLimit::LineBytes => crate::io::ENV_MAX_BYTES,
+            _ => crate::io::ENV_MAX_ELEMENTS,
+        }
+    }
+    fn noun(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes => "bytes of text",
+            ReadLimit::LineBytes => "bytes in one line",
+            ReadLimit::Vertices => "vertices",
+            ReadLimit::Faces => "faces",
+            ReadLimit::FaceCorners => "corners in one face",
+        }
+    }
+}
+
+fn limit_message(limit: ReadLimit, max: u64, announced: Option<u64>) -> String {
+    let what = match (limit, announced) {
+        (ReadLimit::FaceCorners, Some(n)) => {
+            format!("a face's corner count {n} is too large (the limit is {max})")
+        }
+        (ReadLimit::Vertices, Some(n)) => {
+            format!("the header's vertex count {n} is too large (the limit is {max})")
+        }
+        (ReadLimit::Faces, Some(n)) => {
+            format!("the header's face count {n} is too large (the limit is {max})")
+        }
+        (ReadLimit::Bytes, _) => format!(
+            "the mesh text is larger than the limit of {max} bytes (counted after decompression)"
+        ),
+        (ReadLimit::LineBytes, _) => format!("a line is longer than the limit of {max} bytes"),
+        (ReadLimit::FaceCorners, None) => {
+            format!("a face has more than the limit of {max} corners")
+        }
+        (_, None) => format!("more than the limit of {max} {}", limit.noun()),
+    };
+    format!(
+        "{what}; raise it with {} or the environment variable {}",
+        limit.flag(),
+        limit.env_var()
+    )
 }
 
 /// Why a file is not a text mesh.
@@ -167,11 +269,33 @@ pub enum ParseError {
         /// Vertices defined before this line.
         seen: usize,
     },
-    /// A face with fewer than 3 corners in the file.
+    /// An OBJ face with fewer than 3 corners.
     #[error("face has {corners} corners; a face needs at least 3")]
     TooFewCorners {
         /// Corners found.
         corners: usize,
+    },
+    /// An OFF face announcing fewer than 3 corners.
+    #[error("face announces {announced} corners; a face needs at least 3")]
+    AnnouncedTooFewCorners {
+        /// The count the face starts with.
+        announced: u64,
+    },
+    /// An OFF face listing fewer corners than it announces: the file ends
+    /// inside it, or it continues on a next line that does not complete it
+    /// (that line holds more values than the corners still missing, so it is
+    /// the next face). The error points at the face's first line.
+    #[error(
+        "face announces {announced} corners but lists {found}{}",
+        if *continued { " (the next line does not complete it)" } else { " before the file ends" }
+    )]
+    FaceCornerCount {
+        /// The count the face starts with.
+        announced: u64,
+        /// Corners listed (on its lines before the end or the next face).
+        found: usize,
+        /// Whether a next line was there but did not complete the face.
+        continued: bool,
     },
     /// An OFF header that is missing or malformed.
     #[error("bad OFF header: {what}")]
@@ -188,14 +312,6 @@ pub enum ParseError {
         found: usize,
         /// Which elements.
         what: &'static str,
-    },
-    /// A count so large it cannot be a real mesh (guards allocation).
-    #[error("{what} count {count} is too large")]
-    CountTooLarge {
-        /// Which count.
-        what: &'static str,
-        /// The value.
-        count: u64,
     },
 }
 
