@@ -48,6 +48,10 @@ pub fn radial(mesh: &Mesh) -> Vec<f32> {
     out
 }
 
+/// Radii below this fraction of the mesh's extent (its farthest vertex from the centre) are
+/// taken as zero: the distance channel then reads the neutral 1.
+const RADIUS_NOISE: f64 = 1e-9;
+
 /// [`radial`] into a reused buffer (cleared first).
 pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
     out.clear();
@@ -94,7 +98,14 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
         m2 += 0.5 * a2.length() * d.length_squared();
         volume6 += d.dot(a2);
     }
-    let radius = if area_sum > 0.0 {
+    // A radius that is rounding noise against the mesh's own extent (every face centroid at
+    // the centre: a single face, or faces placed symmetrically) is no radius: dividing by it
+    // would turn the noise of a rigid motion into distances anywhere in [0, 16].
+    let extent = mesh
+        .vertices()
+        .map(|v| (p[v.index()] - centre).length())
+        .fold(0.0f64, f64::max);
+    let radius = if area_sum > 0.0 && (m2 / area_sum).sqrt() > RADIUS_NOISE * extent {
         (m2 / area_sum).sqrt()
     } else {
         0.0
