@@ -1,0 +1,155 @@
+//! The golden run: tiny deterministic trainings (the tiny data set of `common`, a fixed seed,
+//! a few epochs) whose printed figures are pinned to the digits the training loop prints:
+//! every epoch's learning rate, training loss and accuracy, test loss and accuracy, and the
+//! saved model's `eval`, `eval --tta 2` and `predict` (`--tta 0` and `2`) figures.
+//!
+//! Any change that alters what training, evaluation or prediction computes fails here until
+//! its author updates the pin below (the test prints the new lines) and re-measures the
+//! figures that depend on it: README's quick-preset figure and the run summaries under
+//! `docs/results/` (checked by `tests/figures.rs`).
+
+mod common;
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use quadmesh_train::{
+    EvalOptions, Task, TrainConfig, default_device, eval_with, predict_with, train,
+};
+
+/// The pinned lines of the classification run.
+const GOLDEN_CLASSIFICATION: &str = "\
+PIN";
+
+/// The pinned lines of the segmentation run.
+const GOLDEN_SEGMENTATION: &str = "\
+PIN";
+
+/// The tiny network and schedule: 2 levels of 8 channels, 2 variants, batch 4, the learning
+/// rate held for 2 epochs then decayed.
+fn golden_config(dir: &Path, root: &Path, task: Task, epochs: usize) -> TrainConfig {
+    let mut c = TrainConfig::quick();
+    c.seed = 11;
+    c.task = task;
+    c.epochs = epochs;
+    c.data.root = root.to_owned();
+    c.data.cache_dir = dir.join("cache");
+    c.augment.num_aug = 2;
+    c.model.channels = vec![8, 8];
+    c.model.pool_targets = vec![60, 40];
+    c.model.fc_hidden = 8;
+    c.model.norm_groups = 4;
+    c.optim.batch_size = 4;
+    c.optim.lr = 1e-2;
+    c.optim.niter = 2;
+    c.optim.niter_decay = 2;
+    c.run.out = dir.join(format!("{task:?}"));
+    c.run.progress = false;
+    c.run.verbose = false;
+    c.run.export_pooled = 0;
+    c
+}
+
+/// Trains `config` and prints what the pin holds.
+fn golden_lines(config: &TrainConfig, root: &Path) -> String {
+    let device = default_device();
+    let summary = run(config, &device);
+    let mut s = String::new();
+    for m in &summary.history {
+        writeln!(
+            s,
+            "epoch {} lr {:.2e} train_loss {:.4} train_acc {:.2}% test_loss {:.4} test_acc {:.2}%",
+            m.epoch,
+            m.lr,
+            m.train_loss,
+            100.0 * m.train_acc,
+            m.test_loss.expect("evaluated every epoch"),
+            100.0 * m.test_acc.expect("evaluated every epoch"),
+        )
+        .ok();
+    }
+    let last = config.run.out.join("last");
+    let tta = if config.task == Task::Classification {
+        &[0, 2][..]
+    } else {
+        &[0][..]
+    };
+    for &k in tta {
+        let options = EvalOptions { tta: k, seed: 5 };
+        let report = eval_with(&last, root, &options, &device).expect("eval");
+        writeln!(
+            s,
+            "eval tta {k}: loss {:.4} accuracy {:.2}%",
+            report.loss,
+            100.0 * report.confusion.accuracy()
+        )
+        .ok();
+        let meshes = [root.join("ring/test/m0.obj"), root.join("ball/test/m1.obj")];
+        let (meta, predictions) =
+            predict_with(&last, &meshes, &options, &device).expect("predict");
+        for p in &predictions {
+            let name = p
+                .path
+                .strip_prefix(root)
+                .expect("under the data root")
+                .display();
+            write!(s, "predict tta {k} {name}:").ok();
+            for (class, prob) in meta.classes.iter().zip(&p.probabilities) {
+                write!(s, " {class}={prob:.4}").ok();
+            }
+            if !p.edge_labels.is_empty() {
+                let ones = p.edge_labels.iter().filter(|&&l| l == 1).count();
+                write!(s, " {} edges, {ones} labelled 1", p.edge_labels.len()).ok();
+            }
+            writeln!(s).ok();
+        }
+    }
+    s
+}
+
+fn run(config: &TrainConfig, device: &quadmesh_train::Device) -> quadmesh_train::RunSummary {
+    let path = config.run.out.with_extension("toml");
+    std::fs::write(&path, config.to_toml()).expect("write config");
+    let args = quadmesh_train::TrainArgs {
+        config: Some(path),
+        ..quadmesh_train::TrainArgs::default()
+    };
+    train(&args, device).expect("train")
+}
+
+fn check(actual: &str, pinned: &str, what: &str) {
+    assert_eq!(
+        actual.trim_end(),
+        pinned.trim_end(),
+        "{what}: what training computes changed. If that is intended, pin these lines and \
+         re-measure the figures under docs/results/ and README:\n{actual}"
+    );
+}
+
+#[test]
+fn golden_classification_run() {
+    let dir = common::temp_dir("golden-cls");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let config = golden_config(&dir, &root, Task::Classification, 3);
+    check(
+        &golden_lines(&config, &root),
+        GOLDEN_CLASSIFICATION,
+        "classification",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn golden_segmentation_run() {
+    let dir = common::temp_dir("golden-seg");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let config = golden_config(&dir, &root, Task::Segmentation, 2);
+    check(
+        &golden_lines(&config, &root),
+        GOLDEN_SEGMENTATION,
+        "segmentation",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
