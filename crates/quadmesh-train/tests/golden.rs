@@ -19,14 +19,27 @@ use quadmesh_train::{
 
 /// The pinned lines of the classification run.
 const GOLDEN_CLASSIFICATION: &str = "\
-PIN";
+epoch 1 lr 1.00e-2 train_loss 0.7230 train_acc 50.00% test_loss 0.6981 test_acc 50.00%
+epoch 2 lr 1.00e-2 train_loss 0.6880 train_acc 50.00% test_loss 0.6878 test_acc 50.00%
+epoch 3 lr 6.67e-3 train_loss 0.6773 train_acc 50.00% test_loss 0.6693 test_acc 50.00%
+eval tta 0: loss 0.6693 accuracy 50.00%
+predict tta 0 ring/test/m0.obj: ball=0.4317 ring=0.5683
+predict tta 0 ball/test/m1.obj: ball=0.4516 ring=0.5484
+eval tta 2: loss 0.6694 accuracy 50.00%
+predict tta 2 ring/test/m0.obj: ball=0.4380 ring=0.5620
+predict tta 2 ball/test/m1.obj: ball=0.4630 ring=0.5370";
 
 /// The pinned lines of the segmentation run.
 const GOLDEN_SEGMENTATION: &str = "\
-PIN";
+epoch 1 lr 1.00e-2 train_loss 0.9723 train_acc 47.16% test_loss 0.8968 test_acc 52.17%
+epoch 2 lr 1.00e-2 train_loss 0.8303 train_acc 52.27% test_loss 0.8347 test_acc 47.83%
+eval tta 0: loss 0.8347 accuracy 47.83%
+predict tta 0 ring/test/m0.obj: 56 edges, 4 labelled 1
+predict tta 0 ball/test/m1.obj: 108 edges, 35 labelled 1";
 
-/// The tiny network and schedule: 2 levels of 8 channels, 2 variants, batch 4, the learning
-/// rate held for 2 epochs then decayed.
+/// The tiny network and schedule: 2 levels of 8 channels initialised `N(0, 0.2)` (so that
+/// its outputs, and the pinned losses, move from the first epoch on), 2 variants, batch 4,
+/// the learning rate held for 2 epochs then decayed.
 fn golden_config(dir: &Path, root: &Path, task: Task, epochs: usize) -> TrainConfig {
     let mut c = TrainConfig::quick();
     c.seed = 11;
@@ -40,6 +53,7 @@ fn golden_config(dir: &Path, root: &Path, task: Task, epochs: usize) -> TrainCon
     c.model.fc_hidden = 8;
     c.model.norm_groups = 4;
     c.optim.batch_size = 4;
+    c.model.init_std = 0.2;
     c.optim.lr = 1e-2;
     c.optim.niter = 2;
     c.optim.niter_decay = 2;
@@ -85,8 +99,7 @@ fn golden_lines(config: &TrainConfig, root: &Path) -> String {
         )
         .ok();
         let meshes = [root.join("ring/test/m0.obj"), root.join("ball/test/m1.obj")];
-        let (meta, predictions) =
-            predict_with(&last, &meshes, &options, &device).expect("predict");
+        let (meta, predictions) = predict_with(&last, &meshes, &options, &device).expect("predict");
         for p in &predictions {
             let name = p
                 .path
