@@ -61,7 +61,10 @@ fn train(args: &[String]) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let device = quadmesh_train::default_device();
-    match quadmesh_train::train(&parsed, &device) {
+    match parsed
+        .resolve()
+        .and_then(|config| quadmesh_train::train(&config, parsed.resume, &device))
+    {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {
                 println!("{line}");

@@ -23,7 +23,10 @@ pub fn run_train(args: &[String]) -> ExitCode {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    match train(&parsed, &default_device()) {
+    match parsed
+        .resolve()
+        .and_then(|config| train(&config, parsed.resume, &default_device()))
+    {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {
                 println!("{line}");

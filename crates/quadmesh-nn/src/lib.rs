@@ -5,8 +5,9 @@
 //! classification and segmentation networks. Its layers see no topology code: meshes enter as
 //! plain index arrays (an `E x 6` neighbour stencil per mesh, and per pooling layer a
 //! `group_of` partition), and the topology of pooling is delegated to a [`PoolTopology`]
-//! provider; the real one, [`MeshTopology`], runs quadmesh-ops' edge collapses in parallel
-//! across the meshes of a batch.
+//! provider. This crate is Burn and that trait only: the real provider (quadmesh-train's
+//! `MeshTopology`, quadmesh-ops' edge collapses in parallel across the meshes of a batch)
+//! lives above it.
 //!
 //! # Data layout
 //!
@@ -37,7 +38,6 @@ mod pool;
 mod segmenter;
 mod segments;
 mod stencil;
-mod topology;
 
 pub use block::{ResidualConv, ResidualConvConfig};
 pub use classifier::{MeshClassifier, MeshClassifierConfig, Readout};
@@ -48,7 +48,6 @@ pub use pool::{MeshPool, PoolOutput, PoolPlan, PoolPlanPart, PoolTopology, group
 pub use segmenter::{MeshSegmenter, MeshSegmenterConfig};
 pub use segments::RowSegments;
 pub use stencil::{STENCIL_WIDTH, StencilBatch};
-pub use topology::{MeshTopology, TopologyInputError};
 
 /// The CPU device this build's features select: flex (default) or ndarray.
 ///

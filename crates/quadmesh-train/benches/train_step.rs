@@ -1,14 +1,15 @@
 //! One training step of the paper's classifier, exactly as [`quadmesh_train::train()`] runs it.
 //!
-//! Network: `MeshClassifierConfig`'s defaults through [`Net::init`] with the paper's
+//! Network: `MeshClassifierConfig`'s defaults through [`quadmesh_train::Net::init`] with the paper's
 //! [`ModelConfig`] (channels 64-128-256-256, pool targets 1100-900-600-400, FC 100, group
 //! norms of 16, `N(0, 0.02)`), on the autodiff flex device, with Adam at the paper's
 //! settings. Batch: the 8 largest training meshes of the committed `data/zoo` (1,880-1,950
 //! edges, 1,917 on average; the zoo has no 2,000-edge meshes), unaugmented variants, features
 //! normalised with the batch's own statistics.
 //!
-//! One iteration = one step of the training loop: batch building (`make_batch`: normalised
-//! features, stencils, targets and mesh clones onto the device), a fresh `MeshTopology`
+//! One iteration = one step of the training loop (its [`Learner`] step): batch building
+//! (`make_batch`: normalised features, stencils and mesh clones onto the device), a fresh
+//! `MeshTopology`
 //! (quadmesh-ops' `pool_mesh`, parallel over the batch), forward, cross-entropy, reading the
 //! loss and the predictions back, backward, `GradientsParams` and the Adam step. The id
 //! starts with `train_step/`; `cargo xtask bench` divides its median by 8 for ms per mesh and
@@ -22,14 +23,12 @@
 use std::path::Path;
 
 use burn::nn::loss::CrossEntropyLossConfig;
-use burn::optim::{AdamConfig, GradientsParams};
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
-use quadmesh_nn::MeshTopology;
 use quadmesh_train::config::{ModelConfig, OptimConfig};
 use quadmesh_train::dataset::Dataset;
-use quadmesh_train::model::make_batch;
 use quadmesh_train::prep::{Prepared, feature_stats, make_variants};
-use quadmesh_train::{InputFeatures, Net, Task, default_device};
+use quadmesh_train::step::{Learner, TrainBatch, TrainStep};
+use quadmesh_train::{Model, ModelMeta, Task, default_device};
 
 /// Meshes per batch (paper: 8).
 const BATCH: usize = 8;
@@ -86,50 +85,51 @@ fn bench_step(c: &mut Criterion) {
     let data = zoo_batch();
     let edges: usize = data.iter().map(|p| p.variants[0].num_edges()).sum();
     let classes = 5;
-    let stats = feature_stats(&data).expect("stats");
     let ad = default_device().autodiff();
     ad.seed(0);
-    let net = Net::init(Task::Classification, &ModelConfig::default(), classes, &ad)
-        .expect("paper network");
-    net.materialize_params();
+    let config = ModelConfig::default();
+    let meta = ModelMeta {
+        task: Task::Classification,
+        classes: (0..classes).map(|k| format!("class{k}")).collect(),
+        model: config,
+        stats: feature_stats(&data).expect("stats"),
+        epoch: 0,
+        test_acc: None,
+    };
+    let model = Model::init(meta, &ad).expect("paper network");
+    model.net.materialize_params();
+    let mut slot = Some(model);
     let o = OptimConfig::default();
-    let mut optim = AdamConfig::new()
-        .with_beta_1(o.beta1)
-        .with_beta_2(o.beta2)
-        .with_epsilon(o.epsilon)
-        .init();
+    let mut optim = o.optimizer();
     let ce = CrossEntropyLossConfig::new().init(&ad);
     let items: Vec<_> = data
         .iter()
         .map(|p| (&p.variants[0], p.entry.class))
         .collect();
 
-    let mut net = Some(net);
     let mut group = c.benchmark_group("train_step");
     group.sample_size(10);
     group.sampling_mode(SamplingMode::Flat);
     group.throughput(Throughput::Elements(BATCH as u64));
     group.bench_function(format!("paper_8x{}_edges", edges / BATCH), |b| {
         b.iter(|| {
-            let model = net.take().expect("model is put back after every step");
-            let batch = make_batch(
-                &items,
-                Task::Classification,
-                &stats,
-                InputFeatures::Paper,
-                &ad,
-            )
-            .expect("batch");
-            let mut pooler = MeshTopology::new(batch.meshes);
-            let logits = model
-                .forward(batch.x, &batch.stencils, &mut pooler)
-                .expect("forward");
-            let loss = ce.forward(logits.clone(), batch.targets);
-            let value: f32 = loss.clone().into_scalar();
-            let pred: Vec<i64> = logits.argmax(1).into_data().iter::<i64>().collect();
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            net = Some(optim.step(o.lr, model, grads));
-            (value, pred)
+            let model = slot.take().expect("model is put back after every step");
+            let learner = Learner {
+                model: &model,
+                loss: &ce,
+                device: &ad,
+            };
+            let out = learner
+                .step(TrainBatch {
+                    items: items.clone(),
+                    epoch: 1,
+                    dropout_seed: 0,
+                })
+                .expect("step");
+            let Model { net, meta } = model;
+            let net = optim.step(o.lr, net, out.grads);
+            slot = Some(Model { net, meta });
+            (out.loss, out.right)
         })
     });
     group.finish();

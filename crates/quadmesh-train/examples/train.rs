@@ -7,8 +7,9 @@ fn main() {
         println!("{}", quadmesh_train::TRAIN_USAGE);
         return;
     }
-    let result = quadmesh_train::parse_train_args(&args)
-        .and_then(|a| quadmesh_train::train(&a, &quadmesh_train::default_device()));
+    let result = quadmesh_train::parse_train_args(&args).and_then(|a| {
+        quadmesh_train::train(&a.resolve()?, a.resume, &quadmesh_train::default_device())
+    });
     match result {
         Ok(s) => {
             let last = s.history.last();

@@ -100,8 +100,8 @@ pub fn parse_train_args(args: &[String]) -> Result<TrainArgs, TrainError> {
 }
 
 impl TrainArgs {
-    /// The configuration these arguments describe: the config file (or the quick preset),
-    /// then `--data`, `--task`, `--epochs`, `--out`, `--skip-bad`, then the overrides in
+    /// The configuration these arguments describe: the config file (or, for `--resume`, the
+    /// run folder's `config.toml`, else the quick preset), then `--data`, `--task`, `--epochs`, `--out`, `--skip-bad`, then the overrides in
     /// order.
     ///
     /// # Errors
@@ -110,6 +110,11 @@ impl TrainArgs {
     pub fn resolve(&self) -> Result<TrainConfig, TrainError> {
         let mut c = match &self.config {
             Some(p) => TrainConfig::load(p)?,
+            // A resumed run continues the configuration saved in its run folder.
+            None if self.resume => {
+                let out = self.out.clone().unwrap_or(TrainConfig::quick().run.out);
+                TrainConfig::load(&crate::RunDir::new(out).config_path())?
+            }
             None => TrainConfig::quick(),
         };
         if let Some(d) = &self.data {

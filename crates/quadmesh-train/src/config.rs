@@ -9,6 +9,9 @@
 
 use std::path::{Path, PathBuf};
 
+use burn::nn::Initializer;
+use burn::optim::{AdamConfig, AdamWConfig, ModuleOptimizer};
+use quadmesh_nn::{MeshClassifierConfig, MeshSegmenterConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::error::TrainError;
@@ -24,17 +27,47 @@ pub enum Task {
     Segmentation,
 }
 
-/// What the classifier's head reads (`model.readout`; [`quadmesh_nn::Readout`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ReadoutKind {
-    /// The paper's: the mean of the last level's pooled edges.
-    #[default]
-    Last,
-    /// The means of every level's edges before its pooling and of the last pooled edges.
-    Levels,
-    /// [`ReadoutKind::Levels`] with each mean's per-mesh maximum beside it.
-    LevelsMax,
+/// What the classifier's head reads (`model.readout`): quadmesh-nn's [`Readout`], spelt
+/// `last`, `levels` and `levels_max` in TOML and in `model.json` (see [`readout_spelling`]).
+pub use quadmesh_nn::Readout;
+
+/// The TOML/JSON spelling of [`Readout`] (`last`, `levels`, `levels_max`: the spelling of
+/// every config file and `model.json` written so far), for `#[serde(with)]`.
+pub mod readout_spelling {
+    use quadmesh_nn::Readout;
+    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
+
+    const NAMES: [&str; 3] = ["last", "levels", "levels_max"];
+
+    /// The spelling of `readout`.
+    #[must_use]
+    pub fn name(readout: Readout) -> &'static str {
+        match readout {
+            Readout::Last => NAMES[0],
+            Readout::Levels => NAMES[1],
+            Readout::LevelsMax => NAMES[2],
+        }
+    }
+
+    /// Writes the spelling.
+    ///
+    /// # Errors
+    /// The serializer's.
+    pub fn serialize<S: Serializer>(readout: &Readout, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(name(*readout))
+    }
+
+    /// Reads the spelling.
+    ///
+    /// # Errors
+    /// An unknown variant, naming the three spellings.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Readout, D::Error> {
+        let text = String::deserialize(d)?;
+        [Readout::Last, Readout::Levels, Readout::LevelsMax]
+            .into_iter()
+            .find(|r| name(*r) == text)
+            .ok_or_else(|| D::Error::unknown_variant(&text, &NAMES))
+    }
 }
 
 /// What the network reads of each edge (`model.features`).
@@ -173,7 +206,8 @@ pub struct ModelConfig {
     /// training (0: none, the paper's network).
     pub dropout: f64,
     /// Classification: what the head reads (`last`, the paper's; `levels`; `levels_max`).
-    pub readout: ReadoutKind,
+    #[serde(with = "readout_spelling")]
+    pub readout: Readout,
     /// What the network reads of each edge: `paper` (the 7 channels) or `radial` (those and
     /// 2 radial channels).
     pub features: InputFeatures,
@@ -288,7 +322,7 @@ impl Default for ModelConfig {
             norm_groups: 16,
             init_std: 0.02,
             dropout: 0.0,
-            readout: ReadoutKind::Last,
+            readout: Readout::Last,
             features: InputFeatures::Paper,
         }
     }
@@ -326,7 +360,64 @@ impl Default for RunConfig {
     }
 }
 
+impl ModelConfig {
+    /// The weight initialiser: `N(0, init_std)`.
+    #[must_use]
+    pub fn initializer(&self) -> Initializer {
+        Initializer::Normal {
+            mean: 0.0,
+            std: self.init_std,
+        }
+    }
+
+    /// quadmesh-nn's classifier config of this shape, for `num_classes` classes.
+    #[must_use]
+    pub fn classifier(&self, num_classes: usize) -> MeshClassifierConfig {
+        MeshClassifierConfig::new(num_classes)
+            .with_input_channels(self.features.channels())
+            .with_channels(self.channels.clone())
+            .with_pool_targets(self.pool_targets.clone())
+            .with_fc_hidden(self.fc_hidden)
+            .with_norm_groups(self.norm_groups)
+            .with_dropout(self.dropout)
+            .with_readout(self.readout)
+            .with_initializer(self.initializer())
+    }
+
+    /// quadmesh-nn's segmenter config of this shape (the first `levels - 1` pool targets),
+    /// for `num_parts` parts.
+    #[must_use]
+    pub fn segmenter(&self, num_parts: usize) -> MeshSegmenterConfig {
+        let levels = self.channels.len();
+        MeshSegmenterConfig::new(num_parts)
+            .with_input_channels(self.features.channels())
+            .with_channels(self.channels.clone())
+            .with_pool_targets(self.pool_targets[..levels.saturating_sub(1)].to_vec())
+            .with_norm_groups(self.norm_groups)
+            .with_initializer(self.initializer())
+    }
+}
+
 impl OptimConfig {
+    /// Burn's optimiser of this config: AdamW when `weight_decay > 0`, else Adam.
+    #[must_use]
+    pub fn optimizer(&self) -> ModuleOptimizer {
+        if self.weight_decay > 0.0 {
+            AdamWConfig::new()
+                .with_beta_1(self.beta1)
+                .with_beta_2(self.beta2)
+                .with_epsilon(self.epsilon)
+                .with_weight_decay(self.weight_decay as f32)
+                .init()
+        } else {
+            AdamConfig::new()
+                .with_beta_1(self.beta1)
+                .with_beta_2(self.beta2)
+                .with_epsilon(self.epsilon)
+                .init()
+        }
+    }
+
     /// Learning rate of 0-based `epoch`: the paper's lambda rule (eq. 12),
     /// `lr * (1 - max(0, epoch + 1 - niter) / (niter_decay + 1))`, never below 0.
     #[must_use]
@@ -432,6 +523,60 @@ impl TrainConfig {
         Ok(())
     }
 
+    /// Whether a run saved with `saved` may be continued with this config, and if not the
+    /// first key that differs.
+    ///
+    /// A resume may change only `epochs` (train on to another end), `run.progress` and
+    /// `run.verbose` (what is printed) and `run.out` (the run folder is where it is now).
+    /// Every other key changes what the remaining epochs compute or where their outputs go,
+    /// so it must equal the saved run's. The comparison destructures every struct without
+    /// `..`: a key added to the config does not compile here until it is placed on one side.
+    #[must_use]
+    pub fn resume_conflict(&self, saved: &TrainConfig) -> Option<&'static str> {
+        let TrainConfig {
+            seed,
+            task,
+            epochs: _,
+            data,
+            augment,
+            model,
+            optim,
+            run,
+        } = self;
+        let RunConfig {
+            out: _,
+            checkpoint_every,
+            keep_checkpoints,
+            eval_every,
+            final_tta,
+            export_pooled,
+            progress: _,
+            verbose: _,
+        } = run;
+        let s = &saved.run;
+        [
+            ("seed", *seed == saved.seed),
+            ("task", *task == saved.task),
+            ("data", *data == saved.data),
+            ("augment", *augment == saved.augment),
+            ("model", *model == saved.model),
+            ("optim", *optim == saved.optim),
+            (
+                "run.checkpoint_every",
+                *checkpoint_every == s.checkpoint_every,
+            ),
+            (
+                "run.keep_checkpoints",
+                *keep_checkpoints == s.keep_checkpoints,
+            ),
+            ("run.eval_every", *eval_every == s.eval_every),
+            ("run.final_tta", *final_tta == s.final_tta),
+            ("run.export_pooled", *export_pooled == s.export_pooled),
+        ]
+        .into_iter()
+        .find_map(|(key, same)| (!same).then_some(key))
+    }
+
     /// Checks ranges and consistency.
     ///
     /// # Errors
@@ -456,7 +601,7 @@ impl TrainConfig {
                 "dropout is on the classifier's head; the segmenter has none",
             );
         }
-        if self.model.readout != ReadoutKind::Last && self.task == Task::Segmentation {
+        if self.model.readout != Readout::Last && self.task == Task::Segmentation {
             return bad(
                 "model.readout",
                 "the readout is the classifier's head; the segmenter has none",

@@ -205,7 +205,7 @@ impl Dataset {
                 .to_owned();
             let index = classes.len();
             for split in [Split::Train, Split::Test] {
-                let sdir = dir.join(split.dir());
+                let sdir = dir.join(split.name());
                 if !sdir.is_dir() {
                     return Err(TrainError::MissingSplit {
                         path: dir.clone(),

@@ -5,32 +5,9 @@ use std::path::PathBuf;
 use quadmesh_core::MeshError;
 use quadmesh_nn::NnError;
 
-/// A split of the dataset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Split {
-    /// The `train/` folder.
-    Train,
-    /// The `test/` folder.
-    Test,
-}
-
-impl Split {
-    /// Folder name of the split.
-    #[must_use]
-    pub fn dir(self) -> &'static str {
-        match self {
-            Split::Train => "train",
-            Split::Test => "test",
-        }
-    }
-}
-
-impl std::fmt::Display for Split {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.dir())
-    }
-}
+/// A split of the dataset (`train/` or `test/`; the one type of the workspace, from
+/// quadmesh-ops' folder conversion).
+pub use quadmesh_ops::quadrangulate::Split;
 
 /// Everything that can go wrong loading data, training, evaluating or predicting.
 #[derive(Debug, thiserror::Error)]
@@ -213,11 +190,14 @@ pub enum TrainError {
         /// The run folder.
         path: PathBuf,
     },
-    /// The config given to `--resume` differs from the run's.
-    #[error("{}: the run was started with another configuration; resume without --config/overrides or start a new run", path.display())]
+    /// The config given to `--resume` differs from the run's (see
+    /// [`crate::TrainConfig::resume_conflict`]).
+    #[error("{}: the run was started with another configuration (`{key}` differs); resume without --config/overrides or start a new run", path.display())]
     ConfigMismatch {
         /// The run folder.
         path: PathBuf,
+        /// The first key that differs.
+        key: &'static str,
     },
     /// A folder that is neither a run folder nor a model folder.
     #[error("{}: not a model folder (expected model.bpk and model.json, or a run folder with best/)", path.display())]

@@ -10,10 +10,16 @@
 //!   cached on disk under a content hash.
 //! - [`config`]: one TOML file ([`TrainConfig`]), the paper's values as defaults, any key
 //!   overridable from the command line; [`args`] parses the command line.
-//! - [`train()`]: Adam with the paper's lambda schedule, cross-entropy, seeded and
-//!   deterministic; a run folder with metrics, atomic checkpoints, `--resume`, best and
-//!   last model, PNG plots, the confusion matrix and pooled meshes (see [`train`](mod@train)).
-//! - [`eval`] and [`predict`] for trained models.
+//! - [`model`]: [`Model`] (a network and its [`ModelMeta`]) with the one forward pass over a
+//!   batch that training, evaluation, test-time re-tessellation and prediction share;
+//!   [`MeshTopology`] answers the network's pooling with quadmesh-ops.
+//! - [`step`]: the training step and the validation step (burn-train's `TrainStep` /
+//!   `ValidStep` shape).
+//! - [`train()`]: the loop: Adam with the paper's lambda schedule, cross-entropy, seeded and
+//!   deterministic, `--resume` bit-identical.
+//! - [`run_dir`]: the run folder: every path and atomic write (config, metrics, checkpoints,
+//!   best and last model, plots, confusion matrices, pooled meshes, `summary.json`).
+//! - [`eval()`] and [`predict()`] for trained models.
 //!
 //! Library code takes a `&Device`; binaries pick one with [`default_device`].
 
@@ -23,23 +29,47 @@ pub mod average;
 pub mod config;
 pub mod dataset;
 mod error;
+mod eval;
 pub mod metrics;
 pub mod model;
 pub mod plot;
+mod predict;
 pub mod prep;
-pub mod train;
+pub mod run_dir;
+pub mod step;
+mod topology;
+mod train;
 
 pub use args::{TRAIN_USAGE, TrainArgs, parse_train_args};
-pub use config::{InputFeatures, ReadoutKind, Task, TrainConfig};
+pub use config::{InputFeatures, Readout, Task, TrainConfig};
 pub use error::{Split, TrainError};
+pub use eval::{EvalOptions, EvalReport, eval, eval_with};
 pub use metrics::{Confusion, EpochMetrics};
-pub use model::{ModelMeta, Net};
-pub use train::{
-    EvalOptions, EvalReport, Prediction, RunSummary, eval, eval_with, load_model, predict,
-    predict_with, train,
-};
+pub use model::{Model, ModelMeta, Net};
+pub use predict::{Prediction, predict, predict_with};
+pub use run_dir::{RunDir, SummaryFile};
+pub use topology::{MeshTopology, TopologyInputError};
+pub use train::{RunSummary, train};
 
 pub use burn::tensor::Device;
+
+/// Loads a model folder, or a run folder's `best/` (else `last/`): [`Model::load`] as a pair.
+///
+/// # Errors
+/// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`].
+pub fn load_model(dir: &std::path::Path, device: &Device) -> Result<(Net, ModelMeta), TrainError> {
+    let model = Model::load(dir, device)?;
+    Ok((model.net, model.meta))
+}
+
+/// Mixes a seed with a stream index (SplitMix64's finaliser): the seeds of epochs, steps and
+/// test-time re-tessellations.
+pub(crate) fn mix(a: u64, b: u64) -> u64 {
+    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
 
 /// The device this build's cargo features select: `wgpu` if enabled, else the flex CPU
 /// backend (default), else ndarray. For binaries; library code takes `&Device`.

@@ -1,20 +1,22 @@
-//! The network of a run, its metadata file and batching of variants into tensors.
+//! The network of a run, its metadata file, batching of variants into tensors, and the one
+//! forward pass over a batch ([`Model::forward`]) that training, evaluation, test-time
+//! re-tessellation and prediction share.
 
 use std::path::Path;
 
 use burn::module::Module;
-use burn::nn::Initializer;
+use burn::nn::loss::CrossEntropyLossConfig;
 use burn::prelude::*;
+use burn::tensor::activation::softmax;
 use quadmesh_core::Mesh;
-use quadmesh_nn::{
-    MeshClassifier, MeshClassifierConfig, MeshSegmenter, MeshSegmenterConfig, NnError,
-    PoolTopology, Readout, StencilBatch,
-};
+use quadmesh_nn::{MeshClassifier, MeshSegmenter, NnError, PoolTopology, StencilBatch};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{InputFeatures, ModelConfig, ReadoutKind, Task};
+use crate::config::{InputFeatures, ModelConfig, Task};
 use crate::error::TrainError;
 use crate::prep::{FEATURES, NormStats, Variant};
+use crate::run_dir::{find_model_dir, read_json, record_err};
+use crate::topology::MeshTopology;
 
 /// Everything needed to rebuild and use a trained model (`model.json` next to `model.bpk`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,10 +41,124 @@ impl ModelMeta {
     /// # Errors
     /// [`TrainError::Read`], [`TrainError::Json`].
     pub fn load(path: &Path) -> Result<Self, TrainError> {
-        let text = std::fs::read_to_string(path).map_err(TrainError::read(path))?;
-        serde_json::from_str(&text).map_err(|source| TrainError::Json {
-            path: path.to_owned(),
-            source,
+        read_json(path)
+    }
+}
+
+/// A network and what it needs to read a mesh: its task, classes, shape and the feature
+/// statistics it was trained with.
+#[derive(Debug)]
+pub struct Model {
+    /// The network (on a plain device for evaluation and prediction, on its autodiff
+    /// wrapper while training).
+    pub net: Net,
+    /// Task, classes, shape, feature statistics.
+    pub meta: ModelMeta,
+}
+
+/// What one forward pass over a batch gives.
+pub struct Forward {
+    /// Logits: `[B, classes]` for a classifier, `[N, classes]` for a segmenter.
+    pub logits: Tensor<2>,
+    /// Targets on the CPU: one class per mesh (classification) or per edge (segmentation).
+    pub target_values: Vec<i64>,
+    /// Each mesh of the batch after the last pooling layer (paper figure 23).
+    pub pooled: Vec<Mesh>,
+}
+
+impl Forward {
+    /// The targets as a tensor on the logits' device.
+    #[must_use]
+    pub fn targets(&self) -> Tensor<1, Int> {
+        let n = self.target_values.len();
+        Tensor::from_data(
+            TensorData::new(self.target_values.clone(), [n]),
+            &self.logits.device(),
+        )
+    }
+
+    /// The plain (unsmoothed) mean cross-entropy of the logits against the targets.
+    #[must_use]
+    pub fn loss(&self) -> f32 {
+        let ce = CrossEntropyLossConfig::new().init(&self.logits.device());
+        ce.forward(self.logits.clone(), self.targets())
+            .into_scalar()
+    }
+
+    /// The predicted class of every row (argmax of the logits).
+    #[must_use]
+    pub fn predictions(&self) -> Vec<i64> {
+        self.logits
+            .clone()
+            .argmax(1)
+            .into_data()
+            .iter::<i64>()
+            .collect()
+    }
+
+    /// The class probabilities of every row (softmax of the logits), row-major.
+    #[must_use]
+    pub fn probabilities(&self) -> Vec<f32> {
+        softmax(self.logits.clone(), 1)
+            .into_data()
+            .iter::<f32>()
+            .collect()
+    }
+}
+
+impl Model {
+    /// A fresh network for `meta` on `device` (see [`Net::init`]).
+    ///
+    /// # Errors
+    /// [`TrainError::Nn`] for an inconsistent shape.
+    pub fn init(meta: ModelMeta, device: &Device) -> Result<Self, TrainError> {
+        let net = Net::init(meta.task, &meta.model, meta.classes.len(), device)?;
+        Ok(Self { net, meta })
+    }
+
+    /// Loads a model folder: a folder with `model.bpk` and `model.json`, or a run folder (its
+    /// `best/`, else `last/`). The network is created on `device`.
+    ///
+    /// # Errors
+    /// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`].
+    pub fn load(dir: &Path, device: &Device) -> Result<Self, TrainError> {
+        let dir = find_model_dir(dir)?;
+        let model = Self::init(ModelMeta::load(&dir.join("model.json"))?, device)?;
+        let bpk = dir.join("model.bpk");
+        let net = model.net.try_load_file(&bpk).map_err(record_err(&bpk))?;
+        Ok(Self {
+            net,
+            meta: model.meta,
+        })
+    }
+
+    /// The one forward pass over a batch: the `(variant, class)` items become a batch on
+    /// `device` (features normalised with the model's statistics, in its input width), a
+    /// fresh [`MeshTopology`] pools their meshes, and the network runs; with
+    /// `dropout = Some(seed)` as a training step ([`Net::forward_train`]), else as
+    /// [`Net::forward`].
+    ///
+    /// # Errors
+    /// [`TrainError::Nn`] (an invalid stencil, a failed pooling), [`TrainError::Stats`].
+    pub fn forward(
+        &self,
+        items: &[(&Variant, usize)],
+        dropout: Option<u64>,
+        device: &Device,
+    ) -> Result<Forward, TrainError> {
+        let meta = &self.meta;
+        let batch = make_batch(items, meta.task, &meta.stats, meta.model.features, device)?;
+        let mut topology = MeshTopology::new(batch.meshes);
+        let logits = match dropout {
+            Some(seed) => self
+                .net
+                .forward_train(batch.x, &batch.stencils, &mut topology, seed)?,
+            None => self.net.forward(batch.x, &batch.stencils, &mut topology)?,
+        };
+        Ok(Forward {
+            logits,
+            target_values: batch.target_values,
+            pooled: topology.into_meshes(),
         })
     }
 }
@@ -68,39 +184,9 @@ impl Net {
         num_classes: usize,
         device: &Device,
     ) -> Result<Self, TrainError> {
-        let init = Initializer::Normal {
-            mean: 0.0,
-            std: model.init_std,
-        };
         Ok(match task {
-            Task::Classification => Net::Classifier(
-                MeshClassifierConfig::new(num_classes)
-                    .with_input_channels(model.features.channels())
-                    .with_channels(model.channels.clone())
-                    .with_pool_targets(model.pool_targets.clone())
-                    .with_fc_hidden(model.fc_hidden)
-                    .with_norm_groups(model.norm_groups)
-                    .with_dropout(model.dropout)
-                    .with_readout(match model.readout {
-                        ReadoutKind::Last => Readout::Last,
-                        ReadoutKind::Levels => Readout::Levels,
-                        ReadoutKind::LevelsMax => Readout::LevelsMax,
-                    })
-                    .with_initializer(init)
-                    .init(device)?,
-            ),
-            Task::Segmentation => {
-                let levels = model.channels.len();
-                Net::Segmenter(
-                    MeshSegmenterConfig::new(num_classes)
-                        .with_input_channels(model.features.channels())
-                        .with_channels(model.channels.clone())
-                        .with_pool_targets(model.pool_targets[..levels - 1].to_vec())
-                        .with_norm_groups(model.norm_groups)
-                        .with_initializer(init)
-                        .init(device)?,
-                )
-            }
+            Task::Classification => Net::Classifier(model.classifier(num_classes).init(device)?),
+            Task::Segmentation => Net::Segmenter(model.segmenter(num_classes).init(device)?),
         })
     }
 
@@ -177,9 +263,7 @@ pub struct Batch {
     pub x: Tensor<2>,
     /// Stencils of the batch.
     pub stencils: StencilBatch,
-    /// Targets: one class per mesh (classification) or per edge (segmentation).
-    pub targets: Tensor<1, Int>,
-    /// Target values on the CPU, in the order of `targets`.
+    /// Targets on the CPU: one class per mesh (classification) or per edge (segmentation).
     pub target_values: Vec<i64>,
     /// The meshes, for the pooling provider.
     pub meshes: Vec<Mesh>,
@@ -231,11 +315,9 @@ pub fn make_batch(
         }
     }
     let n = x.len() / width;
-    let nt = target_values.len();
     Ok(Batch {
         x: Tensor::from_data(TensorData::new(x, [n, width]), device),
         stencils: StencilBatch::new(&stencils, device)?,
-        targets: Tensor::from_data(TensorData::new(target_values.clone(), [nt]), device),
         target_values,
         meshes,
     })

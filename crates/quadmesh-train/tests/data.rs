@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
-use quadmesh_train::config::{AugmentConfig, InputFeatures, ReadoutKind, TrainConfig as Config};
+use quadmesh_train::config::{AugmentConfig, InputFeatures, Readout, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
 use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
@@ -359,7 +359,7 @@ fn regularisation_keys_are_validated() {
         }),
         ("model.readout", &|c: &mut Config| {
             (c.task, c.model.dropout) = (Task::Segmentation, 0.0);
-            c.model.readout = ReadoutKind::Levels;
+            c.model.readout = Readout::Levels;
         }),
     ] {
         match with(f) {
@@ -379,9 +379,9 @@ fn regularisation_keys_are_validated() {
         (5, 0.25, 0.05)
     );
     for (text, readout) in [
-        ("last", ReadoutKind::Last),
-        ("levels", ReadoutKind::Levels),
-        ("levels_max", ReadoutKind::LevelsMax),
+        ("last", Readout::Last),
+        ("levels", Readout::Levels),
+        ("levels_max", Readout::LevelsMax),
     ] {
         c.set("model.readout", text).expect("set");
         assert_eq!(c.model.readout, readout);

@@ -6,9 +6,14 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use quadmesh_train::{
-    EpochMetrics, EvalOptions, InputFeatures, Net, ReadoutKind, Task, TrainArgs, TrainConfig,
-    TrainError, default_device, eval, eval_with, load_model, predict, predict_with, train,
+    Device, EpochMetrics, EvalOptions, InputFeatures, Net, Readout, RunSummary, Task, TrainArgs,
+    TrainConfig, TrainError, default_device, eval, eval_with, load_model, predict, predict_with,
 };
+
+/// Trains as `args` describe, as the command line does: resolved, then trained.
+fn train(args: &TrainArgs, device: &Device) -> Result<RunSummary, TrainError> {
+    quadmesh_train::train(&args.resolve()?, args.resume, device)
+}
 
 /// A tiny config on the tiny dataset: 2 levels of 8 channels, 2 variants, batch 4.
 fn tiny_args(root: &Path, out: &Path, task: Task, epochs: usize) -> TrainArgs {
@@ -323,11 +328,11 @@ fn multi_level_readout_trains_and_reloads() {
     let out = dir.join("run");
     let device = default_device();
     let args = tiny_args_with(&root, &out, Task::Classification, 2, |c| {
-        c.model.readout = ReadoutKind::LevelsMax;
+        c.model.readout = Readout::LevelsMax;
     });
     let summary = train(&args, &device).expect("train");
     let (net, meta) = load_model(&out.join("last"), &device).expect("load");
-    assert_eq!(meta.model.readout, ReadoutKind::LevelsMax);
+    assert_eq!(meta.model.readout, Readout::LevelsMax);
     let Net::Classifier(c) = &net else {
         panic!("a classifier")
     };

@@ -121,13 +121,7 @@ fn golden_lines(config: &TrainConfig, root: &Path) -> String {
 }
 
 fn run(config: &TrainConfig, device: &quadmesh_train::Device) -> quadmesh_train::RunSummary {
-    let path = config.run.out.with_extension("toml");
-    std::fs::write(&path, config.to_toml()).expect("write config");
-    let args = quadmesh_train::TrainArgs {
-        config: Some(path),
-        ..quadmesh_train::TrainArgs::default()
-    };
-    train(&args, device).expect("train")
+    train(config, false, device).expect("train")
 }
 
 fn check(actual: &str, pinned: &str, what: &str) {

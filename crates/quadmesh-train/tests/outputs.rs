@@ -2,9 +2,7 @@
 
 use quadmesh_train::config::OptimConfig;
 use quadmesh_train::plot::{Image, Series, crc32, line_plot};
-use quadmesh_train::{
-    Confusion, InputFeatures, ReadoutKind, Task, TrainConfig, TrainError, parse_train_args,
-};
+use quadmesh_train::{Confusion, InputFeatures, Readout, Task, TrainArgs, TrainConfig, TrainError};
 
 #[test]
 fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
@@ -40,7 +38,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     (want.optim.niter, want.optim.niter_decay) = (125, 125);
     want.optim.label_smoothing = 0.1;
     want.run.out = "runs/psb-quad".into();
-    want.model.readout = ReadoutKind::Levels;
+    want.model.readout = Readout::Levels;
     want.model.features = InputFeatures::Radial;
     want.run.final_tta = 32;
     want.run.progress = false;
@@ -104,52 +102,51 @@ fn lambda_schedule_matches_equation_12() {
     assert_eq!(o.lr_at(5000), 0.0);
 }
 
+/// The arguments resolve in order: the config (the quick preset without one), then the
+/// flags, then the overrides; a resumed run's base is its own `config.toml`.
 #[test]
-fn train_arguments_parse() {
-    let args: Vec<String> = [
-        "--config",
-        "c.toml",
-        "--data=d",
-        "--task",
-        "segmentation",
-        "--epochs",
-        "3",
-        "--out",
-        "o",
-        "--resume",
-        "--set",
-        "optim.lr=1e-4",
-        "seed=3",
-    ]
-    .map(String::from)
-    .to_vec();
-    let a = parse_train_args(&args).expect("parse");
-    assert_eq!(a.config.as_deref(), Some("c.toml".as_ref()));
-    assert_eq!(a.data.as_deref(), Some("d".as_ref()));
-    assert_eq!(a.task, Some(Task::Segmentation));
-    assert_eq!(a.epochs, Some(3));
-    assert!(a.resume);
+fn train_arguments_resolve() {
     assert_eq!(
-        a.overrides,
-        [
-            ("optim.lr".into(), "1e-4".into()),
-            ("seed".into(), "3".into())
-        ]
+        TrainArgs::default().resolve().expect("quick"),
+        TrainConfig::quick()
     );
-    for bad in [
-        &["--epochs", "x"][..],
-        &["--bogus"],
-        &["--out"],
-        &["--task", "cut"],
-    ] {
-        let v: Vec<String> = bad.iter().map(|s| (*s).to_owned()).collect();
-        assert!(
-            matches!(parse_train_args(&v), Err(TrainError::Args { .. })),
-            "{bad:?}"
-        );
-    }
-    let a = parse_train_args(&[]).expect("empty");
-    assert_eq!(a.resolve().expect("quick"), TrainConfig::quick());
+    let a = TrainArgs {
+        data: Some("d".into()),
+        task: Some(Task::Segmentation),
+        epochs: Some(3),
+        out: Some("o".into()),
+        overrides: vec![
+            ("optim.lr".into(), "1e-4".into()),
+            ("seed".into(), "3".into()),
+        ],
+        ..TrainArgs::default()
+    };
+    let c = a.resolve().expect("resolve");
+    assert_eq!(c.data.root, std::path::PathBuf::from("d"));
+    assert_eq!(
+        (c.task, c.epochs, c.optim.lr, c.seed),
+        (Task::Segmentation, 3, 1e-4, 3)
+    );
+    assert_eq!(c.run.out, std::path::PathBuf::from("o"));
+    let dir = std::env::temp_dir().join(format!("quadmesh-train-{}-resolve", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let mut saved = TrainConfig::quick();
+    saved.seed = 9;
+    saved.run.out = dir.clone();
+    std::fs::write(dir.join("config.toml"), saved.to_toml()).expect("write");
+    let resume = TrainArgs {
+        out: Some(dir.clone()),
+        epochs: Some(7),
+        resume: true,
+        ..TrainArgs::default()
+    };
+    let c = resume.resolve().expect("resume resolves");
+    assert_eq!((c.seed, c.epochs), (9, 7));
+    assert_eq!(c.resume_conflict(&saved), None);
+    let mut other = c.clone();
+    other.optim.lr *= 2.0;
+    assert_eq!(other.resume_conflict(&saved), Some("optim"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

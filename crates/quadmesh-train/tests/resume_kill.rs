@@ -39,7 +39,10 @@ fn child_train() {
         resume,
         ..TrainArgs::default()
     };
-    if let Err(e) = train(&args, &default_device()) {
+    if let Err(e) = args
+        .resolve()
+        .and_then(|config| train(&config, args.resume, &default_device()))
+    {
         eprintln!("error: {e}");
         std::process::exit(1);
     }

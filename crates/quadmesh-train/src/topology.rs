@@ -1,13 +1,16 @@
 //! The real topology half of MeshPool: quadmesh-ops' edge collapses on the
 //! CPU, in parallel across the meshes of a batch.
+//!
+//! It lives here, above quadmesh-nn, so that quadmesh-nn is Burn and its
+//! [`PoolTopology`] trait only: the network asks the trait, this crate answers
+//! with the topology crates.
 
 use quadmesh_core::Mesh;
 use quadmesh_features::stencil_into;
 use quadmesh_ops::{PoolOutcome, PoolScratch, pool_mesh};
 use rayon::prelude::*;
 
-use crate::error::{BoxError, NnError};
-use crate::pool::{PoolPlanPart, PoolTopology};
+use quadmesh_nn::{BoxError, NnError, PoolPlanPart, PoolTopology};
 
 /// A [`PoolTopology`] over a batch of meshes: each pooling layer collapses
 /// the cheapest edges of every mesh with [`pool_mesh`] (paper Algorithm 1),

@@ -1,13 +1,17 @@
 //! MeshPool and MeshUnpool with the real topology provider ([`MeshTopology`]):
 //! quadmesh-ops' edge collapses on real quad meshes.
 
-mod common;
-
 use burn::prelude::*;
-use common::{Rng, test_device};
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{cube_sphere, torus};
-use quadmesh_nn::{MeshClassifierConfig, MeshPool, MeshTopology, StencilBatch};
+use quadmesh_nn::{MeshClassifierConfig, MeshPool, StencilBatch};
+use quadmesh_train::MeshTopology;
+use rand::{Rng as _, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn test_device() -> Device {
+    quadmesh_train::default_device()
+}
 
 fn meshes() -> Vec<Mesh> {
     vec![
@@ -17,8 +21,8 @@ fn meshes() -> Vec<Mesh> {
     ]
 }
 
-fn random_rows(rng: &mut Rng, n: usize, c: usize, device: &Device) -> (Tensor<2>, Vec<f32>) {
-    let v: Vec<f32> = rng.normals(n * c).into_iter().map(|x| x as f32).collect();
+fn random_rows(rng: &mut ChaCha8Rng, n: usize, c: usize, device: &Device) -> (Tensor<2>, Vec<f32>) {
+    let v: Vec<f32> = (0..n * c).map(|_| rng.random_range(-2.0..2.0)).collect();
     (
         Tensor::<1>::from_floats(v.as_slice(), device).reshape([n, c]),
         v,
@@ -44,7 +48,7 @@ fn stencils_of(meshes: &[Mesh], device: &Device) -> StencilBatch {
 #[test]
 fn pooled_meshes_are_valid_and_features_are_group_means() {
     let device = test_device();
-    let mut rng = Rng::new(7);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
     let input = meshes();
     let c = 5;
     let n: usize = input.iter().map(Mesh::num_edges).sum();

@@ -1,0 +1,119 @@
+//! Prediction of single mesh files with a trained model.
+
+use std::path::{Path, PathBuf};
+
+use burn::prelude::*;
+
+use crate::config::Task;
+use crate::error::TrainError;
+use crate::eval::{EvalOptions, argmax, refuse_tta_for_segmenter, tta_augment};
+use crate::mix;
+use crate::model::{Model, ModelMeta};
+use crate::prep::make_variants;
+use crate::step::{Evaluator, ValidStep};
+
+/// The prediction for one mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prediction {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// Predicted class name (classification) or `None` (segmentation).
+    pub class: Option<String>,
+    /// Class probabilities (classification), in the order of the model's classes.
+    pub probabilities: Vec<f32>,
+    /// Per-edge labels (segmentation), in the mesh's edge order.
+    pub edge_labels: Vec<u32>,
+}
+
+/// Predicts each mesh file with a trained model (model or run folder).
+///
+/// # Errors
+/// The errors of [`crate::load_model`] and of reading the meshes.
+pub fn predict(
+    model_dir: &Path,
+    meshes: &[PathBuf],
+    device: &Device,
+) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
+    predict_with(model_dir, meshes, &EvalOptions::default(), device)
+}
+
+/// [`predict`] with options: with `options.tta = K` a class prediction is the mean of the
+/// class probabilities over the mesh and K re-tessellations of it, as [`crate::eval_with`]
+/// scores a test mesh. Each mesh's re-tessellations are seeded by `options.seed` alone, so a
+/// mesh gets the same probabilities wherever it stands in the list (and the same as
+/// `eval_with` gives the only test mesh of a data folder).
+///
+/// # Errors
+/// As [`predict`]; [`TrainError::InvalidConfig`] (`tta`) for test-time re-tessellation with
+/// a segmenter.
+pub fn predict_with(
+    model_dir: &Path,
+    meshes: &[PathBuf],
+    options: &EvalOptions,
+    device: &Device,
+) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
+    let model = Model::load(model_dir, device)?;
+    refuse_tta_for_segmenter(&model.meta, options)?;
+    let evaluator = Evaluator {
+        model: &model,
+        device,
+    };
+    let out = meshes
+        .iter()
+        .map(|path| predict_one(&evaluator, path, options))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((model.meta, out))
+}
+
+/// The prediction for the mesh file `path`.
+fn predict_one(
+    evaluator: &Evaluator<'_>,
+    path: &Path,
+    options: &EvalOptions,
+) -> Result<Prediction, TrainError> {
+    let meta = &evaluator.model.meta;
+    let mesh = quadmesh_core::read_mesh(path)?;
+    let mut variants = make_variants(&mesh, None, None, 1, 0)?;
+    if options.tta > 0 {
+        let extra = make_variants(
+            &variants[0].mesh,
+            None,
+            Some(&tta_augment()),
+            options.tta,
+            mix(options.seed, 1),
+        )?;
+        variants.extend(extra);
+    }
+    match meta.task {
+        Task::Classification => {
+            let mut mean = vec![0.0f64; meta.classes.len()];
+            for v in &variants {
+                let p = evaluator.step(&[(v, 0usize)][..])?.probabilities();
+                for (dst, src) in mean.iter_mut().zip(p) {
+                    *dst += f64::from(src) / variants.len() as f64;
+                }
+            }
+            let probabilities: Vec<f32> = mean.iter().map(|&p| p as f32).collect();
+            Ok(Prediction {
+                path: path.to_owned(),
+                class: meta.classes.get(argmax(&probabilities)).cloned(),
+                probabilities,
+                edge_labels: Vec::new(),
+            })
+        }
+        Task::Segmentation => {
+            let labels = evaluator
+                .step(&[(&variants[0], 0usize)][..])?
+                .predictions()
+                .into_iter()
+                .map(|l| l.max(0) as u32)
+                .collect();
+            Ok(Prediction {
+                path: path.to_owned(),
+                class: None,
+                probabilities: Vec::new(),
+                edge_labels: labels,
+            })
+        }
+    }
+}

@@ -1,0 +1,469 @@
+//! The run folder: every path in it and every write to it.
+//!
+//! ```text
+//! <out>/config.toml          the resolved configuration (every key)
+//! <out>/metrics.jsonl        one EpochMetrics object per line
+//! <out>/metrics.csv          the same as CSV
+//! <out>/checkpoints/epoch-NNNNN/{model.bpk, optim.bpk, state.json[, average.bpk]}
+//! <out>/checkpoints/latest   name of the newest complete checkpoint
+//! <out>/best/{model.bpk, model.json}   weights of the best test accuracy
+//! <out>/last/{model.bpk, model.json}   weights after the last epoch
+//! <out>/plots/loss.png       training loss per epoch (paper figure 21)
+//! <out>/plots/accuracy.png   train (blue) and test (orange) accuracy (paper figure 22)
+//! <out>/confusion.csv, confusion.txt   on the test split after the last epoch (table 3)
+//! <out>/confusion-tta.txt    with `run.final_tta` test-time re-tessellations
+//! <out>/pooled/<class>-<mesh>-{input,pooled}.obj   last-pooling-layer meshes (figure 23)
+//! <out>/summary.json         the final epoch's figures ([`crate::RunSummary::to_file`])
+//! ```
+//! Every file is written to a temporary name and renamed; a checkpoint folder is renamed
+//! into place only when complete, and `latest` is updated after it, so a run killed at any
+//! moment resumes from the last complete checkpoint.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::optim::ModuleOptimizer;
+use quadmesh_core::{Mesh, write_mesh};
+use serde::{Deserialize, Serialize};
+
+use crate::config::TrainConfig;
+use crate::dataset::mesh_stem;
+use crate::error::TrainError;
+use crate::metrics::{Confusion, EpochMetrics};
+use crate::model::{Model, Net};
+use crate::plot::{COLORS, Series, line_plot};
+use crate::prep::{NormStats, Prepared, write_atomic};
+
+/// Checkpoint state besides the weights (`state.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct TrainState {
+    pub epoch: usize,
+    pub history: Vec<EpochMetrics>,
+    pub best: Option<(usize, f64)>,
+    pub stats: NormStats,
+    pub classes: Vec<String>,
+    /// Epochs in the weight average (`optim.average_last`); its mean is `average.bpk`.
+    #[serde(default)]
+    pub averaged: usize,
+}
+
+/// What a checkpoint holds: the raw weights, the weight average (if one is running), the
+/// optimiser state and the rest of the training state.
+pub(crate) struct Checkpoint<'a> {
+    pub net: &'a Net,
+    pub average: Option<&'a Net>,
+    pub optim: &'a ModuleOptimizer,
+    pub state: &'a TrainState,
+}
+
+/// `summary.json` of a run folder: the final epoch's figures, per class as well.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SummaryFile {
+    /// How the figures were produced (a command line), when known.
+    #[serde(default)]
+    pub command: Option<String>,
+    /// The commit of the code that produced them, when known.
+    #[serde(default)]
+    pub commit: Option<String>,
+    /// Where the figures come from when they were not written by the run itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    /// The run's seed.
+    pub seed: u64,
+    /// The final epoch.
+    pub epoch: usize,
+    /// Class names.
+    pub classes: Vec<String>,
+    /// Training accuracy of the final epoch, 0..=1.
+    pub train_acc: f64,
+    /// Training loss of the final epoch.
+    #[serde(default)]
+    pub train_loss: Option<f64>,
+    /// Test accuracy of the final model, one pass per test mesh, 0..=1.
+    pub test_acc: f64,
+    /// Test loss of the final model.
+    #[serde(default)]
+    pub test_loss: Option<f64>,
+    /// Per class: the final model's test accuracy on that class, 0..=1.
+    #[serde(default)]
+    pub class_test_acc: Vec<f64>,
+    /// With `run.final_tta = K`: `(K, test accuracy with K re-tessellations per test mesh)`.
+    #[serde(default)]
+    pub tta: Option<(usize, f64)>,
+    /// Best one-pass test accuracy and its epoch (for reference only).
+    #[serde(default)]
+    pub best: Option<(usize, f64)>,
+    /// Trainable parameters.
+    #[serde(default)]
+    pub parameters: usize,
+}
+
+/// A run folder (see the module docs).
+#[derive(Debug)]
+pub struct RunDir {
+    root: PathBuf,
+}
+
+/// The two model folders of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelSlot {
+    /// `best/`: the weights of the best test accuracy so far.
+    Best,
+    /// `last/`: the weights after the latest checkpointed epoch.
+    Last,
+}
+
+impl ModelSlot {
+    fn name(self) -> &'static str {
+        match self {
+            ModelSlot::Best => "best",
+            ModelSlot::Last => "last",
+        }
+    }
+}
+
+impl RunDir {
+    /// The run folder at `root` (nothing is read or written).
+    #[must_use]
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Self { root: root.into() }
+    }
+
+    /// Starts a new run in `config.run.out`: refuses a folder that already holds a run,
+    /// creates the folder and writes `config.toml`.
+    ///
+    /// # Errors
+    /// [`TrainError::RunExists`]; [`TrainError::Write`].
+    pub fn create(config: &TrainConfig) -> Result<Self, TrainError> {
+        let run = Self::new(&config.run.out);
+        if run.config_path().exists() || run.latest_path().exists() {
+            return Err(TrainError::RunExists { path: run.root });
+        }
+        mkdir(&run.root)?;
+        mkdir(&run.checkpoints())?;
+        write_text(&run.config_path(), &config.to_toml())?;
+        Ok(run)
+    }
+
+    /// Opens the run in `config.run.out` to continue it with `config`: its saved
+    /// `config.toml` must agree with `config` ([`TrainConfig::resume_conflict`]). Returns the
+    /// folder and its newest complete checkpoint.
+    ///
+    /// # Errors
+    /// [`TrainError::Read`] (no `config.toml`), [`TrainError::ConfigMismatch`],
+    /// [`TrainError::NoCheckpoint`]; [`TrainError::Write`].
+    pub fn resume(config: &TrainConfig) -> Result<(Self, PathBuf), TrainError> {
+        let run = Self::new(&config.run.out);
+        let saved = TrainConfig::load(&run.config_path())?;
+        if let Some(key) = config.resume_conflict(&saved) {
+            return Err(TrainError::ConfigMismatch {
+                path: run.root,
+                key,
+            });
+        }
+        let name =
+            std::fs::read_to_string(run.latest_path()).map_err(|_| TrainError::NoCheckpoint {
+                path: run.root.clone(),
+            })?;
+        let checkpoint = run.checkpoints().join(name.trim());
+        mkdir(&run.root)?;
+        mkdir(&run.checkpoints())?;
+        Ok((run, checkpoint))
+    }
+
+    /// The folder.
+    #[must_use]
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `config.toml`.
+    #[must_use]
+    pub fn config_path(&self) -> PathBuf {
+        self.root.join("config.toml")
+    }
+
+    /// `checkpoints/`.
+    #[must_use]
+    pub fn checkpoints(&self) -> PathBuf {
+        self.root.join("checkpoints")
+    }
+
+    /// `checkpoints/latest`.
+    #[must_use]
+    pub fn latest_path(&self) -> PathBuf {
+        self.checkpoints().join("latest")
+    }
+
+    /// `best/` or `last/`.
+    #[must_use]
+    pub fn model_dir(&self, slot: ModelSlot) -> PathBuf {
+        self.root.join(slot.name())
+    }
+
+    /// Saves `model` as `best/` or `last/` (`model.bpk` + `model.json`), atomically.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`], [`TrainError::Record`], [`TrainError::Json`].
+    pub fn save_model(&self, slot: ModelSlot, model: &Model) -> Result<(), TrainError> {
+        let dst = self.model_dir(slot);
+        let tmp = dst.with_extension("tmp");
+        let _ = std::fs::remove_dir_all(&tmp);
+        mkdir(&tmp)?;
+        let bpk = tmp.join("model.bpk");
+        model
+            .net
+            .valid()
+            .save_file(&bpk)
+            .map_err(record_err(&bpk))?;
+        write_json(&tmp.join("model.json"), &model.meta)?;
+        replace_dir(&tmp, &dst)
+    }
+
+    /// Writes checkpoint `epoch-NNNNN` (complete before it is renamed into place), points
+    /// `latest` at it and keeps the newest `keep` checkpoints.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`], [`TrainError::Record`], [`TrainError::Json`],
+    /// [`TrainError::Read`].
+    pub(crate) fn save_checkpoint(
+        &self,
+        checkpoint: &Checkpoint<'_>,
+        keep: usize,
+    ) -> Result<(), TrainError> {
+        let dir = self.checkpoints();
+        let name = format!("epoch-{:05}", checkpoint.state.epoch);
+        let tmp = dir.join(format!(".{name}.tmp"));
+        let _ = std::fs::remove_dir_all(&tmp);
+        mkdir(&tmp)?;
+        let bpk = tmp.join("model.bpk");
+        checkpoint
+            .net
+            .valid()
+            .save_file(&bpk)
+            .map_err(record_err(&bpk))?;
+        let opk = tmp.join("optim.bpk");
+        checkpoint.optim.save(&opk).map_err(record_err(&opk))?;
+        if let Some(mean) = checkpoint.average {
+            let apk = tmp.join("average.bpk");
+            mean.clone().save_file(&apk).map_err(record_err(&apk))?;
+        }
+        write_json(&tmp.join("state.json"), checkpoint.state)?;
+        replace_dir(&tmp, &dir.join(&name))?;
+        write_text(&self.latest_path(), &name)?;
+        let all = self.checkpoint_dirs()?;
+        if all.len() > keep {
+            for p in &all[..all.len() - keep] {
+                let _ = std::fs::remove_dir_all(p);
+            }
+        }
+        Ok(())
+    }
+
+    /// The checkpoint folders, oldest first.
+    fn checkpoint_dirs(&self) -> Result<Vec<PathBuf>, TrainError> {
+        let dir = self.checkpoints();
+        let mut all: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(TrainError::read(&dir))?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| {
+                p.is_dir()
+                    && p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with("epoch-"))
+            })
+            .collect();
+        all.sort();
+        Ok(all)
+    }
+
+    /// Restores the raw weights, the optimiser and the state of checkpoint `dir` into the
+    /// freshly initialised `net` and `optim`.
+    ///
+    /// # Errors
+    /// [`TrainError::Record`], [`TrainError::Read`], [`TrainError::Json`].
+    pub(crate) fn load_checkpoint(
+        dir: &Path,
+        net: Net,
+        optim: ModuleOptimizer,
+    ) -> Result<(Net, ModuleOptimizer, TrainState), TrainError> {
+        let bpk = dir.join("model.bpk");
+        let net = net.try_load_file(&bpk).map_err(record_err(&bpk))?;
+        let opk = dir.join("optim.bpk");
+        let optim = optim.load(&opk).map_err(record_err(&opk))?;
+        let state: TrainState = read_json(&dir.join("state.json"))?;
+        Ok((net, optim, state))
+    }
+
+    /// The weight average of checkpoint `dir`, loaded into `template`.
+    ///
+    /// # Errors
+    /// [`TrainError::Record`].
+    pub(crate) fn load_average(dir: &Path, template: Net) -> Result<Net, TrainError> {
+        let apk = dir.join("average.bpk");
+        template.try_load_file(&apk).map_err(record_err(&apk))
+    }
+
+    /// Writes `metrics.jsonl`, `metrics.csv` and the two plots of `history`.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`].
+    pub fn write_metrics(&self, history: &[EpochMetrics]) -> Result<(), TrainError> {
+        let mut jsonl = String::new();
+        let mut csv = format!("{}\n", EpochMetrics::CSV_HEADER);
+        for m in history {
+            jsonl.push_str(&serde_json::to_string(m).unwrap_or_default());
+            jsonl.push('\n');
+            csv.push_str(&m.csv_row());
+            csv.push('\n');
+        }
+        write_text(&self.root.join("metrics.jsonl"), &jsonl)?;
+        write_text(&self.root.join("metrics.csv"), &csv)?;
+        let plots = self.root.join("plots");
+        mkdir(&plots)?;
+        let series = |f: &dyn Fn(&EpochMetrics) -> Option<f64>| -> Vec<(f64, f64)> {
+            history
+                .iter()
+                .filter_map(|m| f(m).map(|v| (m.epoch as f64, v)))
+                .collect()
+        };
+        let loss = series(&|m| Some(m.train_loss));
+        let train_acc = series(&|m| Some(m.train_acc));
+        let test_acc = series(&|m| m.test_acc);
+        let img = line_plot(
+            &[Series {
+                points: &loss,
+                color: COLORS[0],
+            }],
+            640,
+            400,
+            None,
+        );
+        write_atomic(&plots.join("loss.png"), &img.to_png())?;
+        let img = line_plot(
+            &[
+                Series {
+                    points: &train_acc,
+                    color: COLORS[0],
+                },
+                Series {
+                    points: &test_acc,
+                    color: COLORS[1],
+                },
+            ],
+            640,
+            400,
+            Some((0.0, 1.0)),
+        );
+        write_atomic(&plots.join("accuracy.png"), &img.to_png())
+    }
+
+    /// Writes `confusion.csv` and `confusion.txt`.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`].
+    pub fn write_confusion(&self, confusion: &Confusion) -> Result<(), TrainError> {
+        write_text(&self.root.join("confusion.csv"), &confusion.to_csv())?;
+        write_text(&self.root.join("confusion.txt"), &confusion.to_table())
+    }
+
+    /// Writes `confusion-tta.txt`.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`].
+    pub fn write_confusion_tta(&self, confusion: &Confusion) -> Result<(), TrainError> {
+        write_text(&self.root.join("confusion-tta.txt"), &confusion.to_table())
+    }
+
+    /// Writes `summary.json`.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`], [`TrainError::Json`].
+    pub fn write_summary(&self, summary: &SummaryFile) -> Result<(), TrainError> {
+        write_json(&self.root.join("summary.json"), summary)
+    }
+
+    /// Writes `pooled/<class>-<mesh>-input.obj` and `-pooled.obj` for each `(index into
+    /// test, last pooled mesh)`.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`], [`TrainError::Mesh`].
+    pub fn export_pooled(
+        &self,
+        test: &[Prepared],
+        classes: &[String],
+        pooled: &[(usize, Mesh)],
+    ) -> Result<(), TrainError> {
+        if pooled.is_empty() {
+            return Ok(());
+        }
+        let dir = self.root.join("pooled");
+        mkdir(&dir)?;
+        for (i, m) in pooled {
+            let Some(p) = test.get(*i) else { continue };
+            let class = classes.get(p.entry.class).map_or("?", String::as_str);
+            let stem = format!("{class}-{}", mesh_stem(&p.entry.path));
+            write_mesh(&p.variants[0].mesh, dir.join(format!("{stem}-input.obj")))?;
+            write_mesh(m, dir.join(format!("{stem}-pooled.obj")))?;
+        }
+        Ok(())
+    }
+}
+
+/// The model folder `dir` names: `dir` itself when it holds `model.bpk` and `model.json`,
+/// else a run folder's `best/`, else its `last/`.
+///
+/// # Errors
+/// [`TrainError::NotAModel`].
+pub(crate) fn find_model_dir(dir: &Path) -> Result<PathBuf, TrainError> {
+    [dir.to_owned(), dir.join("best"), dir.join("last")]
+        .into_iter()
+        .find(|d| d.join("model.bpk").is_file() && d.join("model.json").is_file())
+        .ok_or_else(|| TrainError::NotAModel {
+            path: dir.to_owned(),
+        })
+}
+
+pub(crate) fn record_err(path: &Path) -> impl FnOnce(burn::store::RecordError) -> TrainError + '_ {
+    move |source| TrainError::Record {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), TrainError> {
+    write_atomic(path, text.as_bytes())
+}
+
+fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), TrainError> {
+    let text = serde_json::to_string_pretty(value).map_err(|source| TrainError::Json {
+        path: path.to_owned(),
+        source,
+    })?;
+    write_text(path, &text)
+}
+
+pub(crate) fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, TrainError> {
+    let text = std::fs::read_to_string(path).map_err(TrainError::read(path))?;
+    serde_json::from_str(&text).map_err(|source| TrainError::Json {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+fn mkdir(path: &Path) -> Result<(), TrainError> {
+    std::fs::create_dir_all(path).map_err(TrainError::write(path))
+}
+
+/// Replaces folder `dst` by the complete folder `tmp` (rename; the old one is removed).
+fn replace_dir(tmp: &Path, dst: &Path) -> Result<(), TrainError> {
+    let old = dst.with_extension("old");
+    if dst.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+        std::fs::rename(dst, &old).map_err(TrainError::write(dst))?;
+    }
+    std::fs::rename(tmp, dst).map_err(TrainError::write(dst))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}

@@ -1,0 +1,147 @@
+//! The headline figures of README.md and docs/RESULTS.md are the run summaries committed
+//! under docs/results/ (`summary.json` of a run folder, or the documented figures of runs
+//! that cannot be repeated here, each with its command and commit): a figure that changes in
+//! the text without its summary, or in a summary without the text, fails here.
+
+use std::path::{Path, PathBuf};
+
+use quadmesh_train::SummaryFile;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The file's text with every run of whitespace as one space (prose wraps anywhere).
+fn prose(path: &str) -> String {
+    let text = std::fs::read_to_string(repo().join(path)).expect("the document reads");
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn summary(name: &str) -> SummaryFile {
+    let path = repo().join("docs/results").join(name);
+    let text = std::fs::read_to_string(&path).expect("the summary reads");
+    let s: SummaryFile = serde_json::from_str(&text).expect("the summary parses");
+    assert!(
+        s.command.is_some() && s.commit.is_some(),
+        "{name}: a committed summary names its command and commit"
+    );
+    s
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1}", 100.0 * x)
+}
+
+fn assert_says(text: &str, doc: &str, phrase: &str) {
+    assert!(
+        text.contains(phrase),
+        "{doc} does not say `{phrase}`: its figure disagrees with docs/results/"
+    );
+}
+
+/// "a, b and c" of a list of names.
+fn and_list(names: &[&str]) -> String {
+    match names {
+        [] => String::new(),
+        [one] => (*one).to_owned(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// README's quick-preset paragraph: the final epoch's train and test accuracy of
+/// `docs/results/quick-s0.json`, and each class's test accuracy (classes of equal accuracy
+/// listed together, best first).
+#[test]
+fn readme_quick_preset_figures_are_the_committed_summary() {
+    let s = summary("quick-s0.json");
+    assert_eq!(s.seed, 0);
+    let readme = prose("README.md");
+    assert_says(
+        &readme,
+        "README.md",
+        &format!(
+            "seed {}: {}% train and **{}% test** accuracy",
+            s.seed,
+            pct(s.train_acc),
+            pct(s.test_acc)
+        ),
+    );
+    assert_eq!(s.class_test_acc.len(), s.classes.len());
+    let mut rates: Vec<f64> = s.class_test_acc.clone();
+    rates.sort_by(|a, b| b.total_cmp(a));
+    rates.dedup();
+    let groups: Vec<String> = rates
+        .iter()
+        .map(|&r| {
+            let names: Vec<&str> = s
+                .classes
+                .iter()
+                .zip(&s.class_test_acc)
+                .filter(|(_, a)| **a == r)
+                .map(|(c, _)| c.as_str())
+                .collect();
+            format!("{} {:.0}%", and_list(&names), 100.0 * r)
+        })
+        .collect();
+    assert_says(
+        &readme,
+        "README.md",
+        &format!("per class: {}", groups.join(", ")),
+    );
+}
+
+/// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds of
+/// the final test accuracy, one pass and with 32 test-time re-tessellations, and RESULTS'
+/// per-seed figures.
+#[test]
+fn psb_quad_headline_figures_are_the_committed_summaries() {
+    let runs: Vec<SummaryFile> = (0..3)
+        .map(|seed| summary(&format!("psb-quad-radial-ls01-s{seed}.json")))
+        .collect();
+    let one: Vec<f64> = runs.iter().map(|s| s.test_acc).collect();
+    let tta: Vec<f64> = runs
+        .iter()
+        .map(|s| {
+            let (k, a) = s.tta.expect("scored with test-time re-tessellation");
+            assert_eq!(k, 32);
+            a
+        })
+        .collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let seeds = |v: &[f64]| v.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
+    let (one_mean, tta_mean) = (pct(mean(&one)), pct(mean(&tta)));
+
+    let readme = prose("README.md");
+    assert_says(
+        &readme,
+        "README.md",
+        &format!("{tta_mean}% mean of 3 seeds with 32 test-time re-tessellations per test mesh"),
+    );
+    assert_says(&readme, "README.md", &format!("{one_mean}% with one pass"));
+
+    let results = prose("docs/RESULTS.md");
+    let doc = "docs/RESULTS.md";
+    assert_says(
+        &results,
+        doc,
+        &format!("**{tta_mean}% final-epoch test accuracy when the final model averages"),
+    );
+    assert_says(&results, doc, &format!("{}, mean of 3 seeds", seeds(&tta)));
+    assert_says(
+        &results,
+        doc,
+        &format!(
+            "**{one_mean}% with one forward pass per test mesh** ({};",
+            seeds(&one)
+        ),
+    );
+    assert_says(
+        &results,
+        doc,
+        &format!(
+            "**{one_mean}%** ({}) | **{tta_mean}%** ({})",
+            seeds(&one),
+            seeds(&tta)
+        ),
+    );
+}
