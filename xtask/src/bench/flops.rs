@@ -12,7 +12,7 @@
 use std::path::Path;
 
 use quadmesh_train::config::ModelConfig;
-use quadmesh_train::{ReadoutKind, Task, TrainConfig};
+use quadmesh_train::{Readout, Task, TrainConfig};
 
 use super::error::BenchError;
 
@@ -61,9 +61,9 @@ impl FlopModel {
         let last = model.channels.last().copied().unwrap_or(input_channels);
         let levels_sum = model.channels.iter().sum::<usize>() + last;
         let readout = match model.readout {
-            ReadoutKind::Last => last,
-            ReadoutKind::Levels => levels_sum,
-            ReadoutKind::LevelsMax => 2 * levels_sum,
+            Readout::Last => last,
+            Readout::Levels => levels_sum,
+            Readout::LevelsMax => 2 * levels_sum,
         };
         Self {
             input_channels,
