@@ -199,6 +199,24 @@ pub enum TrainError {
         /// The first key that differs.
         key: &'static str,
     },
+    /// A class folder of the data that the model has no class of.
+    #[error("{}: class `{class}` is not one of the model's classes ({known})", path.display())]
+    UnknownClass {
+        /// The class folder.
+        path: PathBuf,
+        /// Its name.
+        class: String,
+        /// The model's classes, comma-separated.
+        known: String,
+    },
+    /// More test-time re-tessellations than [`crate::MAX_TTA`].
+    #[error("--tta {tta}: at most {max} test-time re-tessellations per mesh (every one is held in memory)")]
+    TooManyTta {
+        /// The number asked for.
+        tta: usize,
+        /// The bound.
+        max: usize,
+    },
     /// A folder that is neither a run folder nor a model folder.
     #[error("{}: not a model folder (expected model.bpk and model.json, or a run folder with best/)", path.display())]
     NotAModel {

@@ -38,6 +38,11 @@ pub struct EvalOptions {
 /// Meshes per evaluation batch of `eval` (training evaluates with `optim.batch_size`).
 const EVAL_BATCH: usize = 8;
 
+/// The most test-time re-tessellations per mesh `eval --tta` and `predict --tta` accept:
+/// every re-tessellation of every mesh is held in memory at once (about 150 KB for a mesh of
+/// 2,000 edges, so 64 of each of the 76 psb-quad test meshes take about 0.7 GB).
+pub const MAX_TTA: usize = 64;
+
 /// Evaluates `evaluator`'s model on variant 0 of every prepared mesh, `batch_size` at a time.
 ///
 /// The model must live on a plain (non-autodiff) device (`net.valid()` of the training
@@ -149,8 +154,11 @@ pub fn eval_with(
     device: &Device,
 ) -> Result<EvalReport, TrainError> {
     let model = Model::load(model_dir, device)?;
-    refuse_tta_for_segmenter(&model.meta, options)?;
-    let ds = Dataset::scan(data, 0)?;
+    check_tta(&model.meta, options)?;
+    let mut ds = Dataset::scan(data, 0)?;
+    if model.meta.task == Task::Classification {
+        match_classes(&mut ds, &model.meta.classes)?;
+    }
     let settings = PrepSettings {
         augment: AugmentConfig::default(),
         num_aug: 1,
@@ -174,11 +182,44 @@ pub fn eval_with(
     Ok(evaluate(&evaluator, &test, EVAL_BATCH, &[])?.0)
 }
 
-/// Test-time re-tessellation replaces the labelled edges: refused for a segmenter.
-pub(crate) fn refuse_tta_for_segmenter(
-    meta: &ModelMeta,
-    options: &EvalOptions,
-) -> Result<(), TrainError> {
+/// Matches the data's classes to the model's by name: every entry's class becomes the
+/// model's index of its class folder's name, so a data folder may hold any subset of the
+/// model's classes, in any order.
+///
+/// # Errors
+/// [`TrainError::UnknownClass`] for a class folder whose name the model does not know (it has
+/// no output to score it against), naming the folder and the model's classes.
+fn match_classes(ds: &mut Dataset, classes: &[String]) -> Result<(), TrainError> {
+    let index = ds
+        .classes
+        .iter()
+        .map(|name| {
+            classes
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| TrainError::UnknownClass {
+                    path: ds.root.join(name),
+                    class: name.clone(),
+                    known: classes.join(", "),
+                })
+        })
+        .collect::<Result<Vec<usize>, _>>()?;
+    for e in ds.train.iter_mut().chain(&mut ds.test) {
+        e.class = index[e.class];
+    }
+    ds.classes = classes.to_vec();
+    Ok(())
+}
+
+/// Refuses test-time re-tessellation beyond [`MAX_TTA`], and for a segmenter (it replaces
+/// the labelled edges).
+pub(crate) fn check_tta(meta: &ModelMeta, options: &EvalOptions) -> Result<(), TrainError> {
+    if options.tta > MAX_TTA {
+        return Err(TrainError::TooManyTta {
+            tta: options.tta,
+            max: MAX_TTA,
+        });
+    }
     if options.tta > 0 && meta.task == Task::Segmentation {
         return Err(TrainError::InvalidConfig {
             field: "tta",

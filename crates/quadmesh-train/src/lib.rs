@@ -43,7 +43,7 @@ mod train;
 pub use args::{TRAIN_USAGE, TrainArgs, parse_train_args};
 pub use config::{InputFeatures, Readout, Task, TrainConfig};
 pub use error::{Split, TrainError};
-pub use eval::{EvalOptions, EvalReport, eval, eval_with};
+pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with};
 pub use metrics::{Confusion, EpochMetrics};
 pub use model::{Model, ModelMeta, Net};
 pub use predict::{Prediction, predict, predict_with};

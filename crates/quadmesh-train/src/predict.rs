@@ -6,7 +6,7 @@ use burn::prelude::*;
 
 use crate::config::Task;
 use crate::error::TrainError;
-use crate::eval::{EvalOptions, argmax, refuse_tta_for_segmenter, tta_augment};
+use crate::eval::{EvalOptions, argmax, check_tta, tta_augment};
 use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::make_variants;
@@ -53,7 +53,7 @@ pub fn predict_with(
     device: &Device,
 ) -> Result<(ModelMeta, Vec<Prediction>), TrainError> {
     let model = Model::load(model_dir, device)?;
-    refuse_tta_for_segmenter(&model.meta, options)?;
+    check_tta(&model.meta, options)?;
     let evaluator = Evaluator {
         model: &model,
         device,
