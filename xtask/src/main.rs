@@ -1,6 +1,7 @@
 //! Project automation. Run as `cargo xtask <command>`:
 //!
-//! - `train [ARGS]`: train the classifier on the embedded dataset in `data/`.
+//! - `train [ARGS]`: `quadmesh train [ARGS]` from the workspace root (by default the quick
+//!   preset on the embedded dataset in `data/zoo`); `cargo xtask train --help` lists the flags.
 //! - `bench [-- CRITERION ARGS]`: run the criterion benches and write
 //!   `docs/benchmarks.json` and the table in `docs/BENCHMARKS.md`
 //!   (`--collect-only` re-reads existing results).
@@ -8,19 +9,34 @@
 //!   `data/zoo`) bit-identically from its seed.
 //! - `help`: this list.
 
+use std::ffi::OsString;
 use std::process::ExitCode;
 
 mod bench;
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let args: Vec<OsString> = std::env::args_os().skip(1).collect();
+    // `train` takes its arguments as given (non-UTF-8 paths included); the other commands'
+    // arguments are text.
+    if args.first().is_some_and(|a| a == "train") {
+        return train(&args[1..]);
+    }
+    let args: Vec<String> = match args.into_iter().map(OsString::into_string).collect() {
+        Ok(a) => a,
+        Err(bad) => {
+            eprintln!(
+                "error: argument `{}` is not valid UTF-8",
+                bad.to_string_lossy()
+            );
+            return ExitCode::from(2);
+        }
+    };
     match args.first().map(String::as_str) {
-        Some("train") => train(&args[1..]),
         Some("bench") => bench::run(&args[1..]),
         Some("gen-data") => gen_data(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <command>\n\ncommands:\n  train [ARGS]   train on the embedded dataset in data/\n  bench          run the benchmarks, write docs/BENCHMARKS.md\n  gen-data [OUT] regenerate the embedded dataset (default data/zoo)"
+                "usage: cargo xtask <command>\n\ncommands:\n  train [ARGS]   quadmesh train from the workspace root (default: data/zoo)\n  bench          run the benchmarks, write docs/BENCHMARKS.md\n  gen-data [OUT] regenerate the embedded dataset (default data/zoo)"
             );
             ExitCode::SUCCESS
         }
@@ -38,42 +54,16 @@ fn workspace_root() -> std::path::PathBuf {
         .unwrap_or_default()
 }
 
-/// `cargo xtask train [ARGS]`: relative paths (data, run folder, config) are
-/// taken from the workspace root, so the command works from any folder.
-fn train(args: &[String]) -> ExitCode {
-    let parsed = match quadmesh_train::parse_train_args(args) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!(
-                "error: {e}\n\nusage: cargo xtask {}",
-                quadmesh_train::TRAIN_USAGE
-            );
-            return ExitCode::from(2);
-        }
-    };
+/// `cargo xtask train [ARGS]`: `quadmesh train` (quadmesh-cli parses the arguments) with
+/// the workspace root as the current folder, so that relative paths (data, run folder,
+/// config) are taken from it and the command works from any folder. Without arguments it
+/// trains the quick preset on `data/zoo` into `runs/train`.
+fn train(args: &[OsString]) -> ExitCode {
     if let Err(e) = std::env::set_current_dir(workspace_root()) {
         eprintln!("error: cannot enter the workspace root: {e}");
         return ExitCode::FAILURE;
     }
-    // A read-only or full output folder is reported before preprocessing.
-    if let Err(e) = parsed.check_output() {
-        eprintln!("error: {e}");
-        return ExitCode::FAILURE;
-    }
-    let device = quadmesh_train::default_device();
-    match quadmesh_train::train(&parsed, &device) {
-        Ok(summary) => {
-            if let Some(line) = summary.final_line() {
-                println!("{line}");
-            }
-            println!("run folder: {}", summary.out.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    quadmesh_cli::run_train("cargo xtask train", args.iter().cloned())
 }
 
 fn gen_data(args: &[String]) -> ExitCode {

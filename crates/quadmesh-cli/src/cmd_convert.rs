@@ -8,97 +8,54 @@
 //! genus, minimum corner angle, share of non-convex quads, time. Any failure
 //! prints one line naming the file and makes the exit status non-zero.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
-use quadmesh_ops::quadrangulate::{
-    ConvertError, ConvertJob, ConvertOptions, FileReport, Method, convert_file, convert_tree,
-};
+use quadmesh_ops::quadrangulate::{ConvertOptions, Method};
 use quadmesh_ops::simplify::SimplifyStatus;
 
-const USAGE: &str = "usage: quadmesh convert IN OUT [--target-edges N] [--method split|pair]";
+use crate::convert_tree::{ConvertJob, FileError, FileReport, convert_file, convert_tree};
 
-/// A command-line mistake.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum ArgsError {
-    /// `IN` or `OUT` is missing.
-    MissingPath,
-    /// A third positional argument.
-    UnexpectedArgument(String),
-    /// An option without its value.
-    MissingValue(&'static str),
-    /// `--target-edges` is not a positive integer.
-    BadTarget(String),
-    /// `--method` is neither `split` nor `pair`.
-    BadMethod(String),
-    /// An unknown option.
-    UnknownOption(String),
-}
-
-impl fmt::Display for ArgsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ArgsError::MissingPath => write!(f, "missing IN or OUT; {USAGE}"),
-            ArgsError::UnexpectedArgument(a) => write!(f, "unexpected argument `{a}`; {USAGE}"),
-            ArgsError::MissingValue(o) => write!(f, "{o} needs a value; {USAGE}"),
-            ArgsError::BadTarget(v) => {
-                write!(f, "--target-edges `{v}` is not a positive integer")
-            }
-            ArgsError::BadMethod(v) => write!(f, "--method `{v}`: expected split or pair"),
-            ArgsError::UnknownOption(o) => write!(f, "unknown option `{o}`; {USAGE}"),
-        }
-    }
-}
-
-impl std::error::Error for ArgsError {}
-
-/// Parsed arguments of `quadmesh convert`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ConvertArgs {
-    /// Input file or folder.
+/// The arguments of `quadmesh convert`.
+#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
+pub struct ConvertCmd {
+    /// Input mesh file (.obj, .off, optionally .gz) or data set folder
+    /// (`<class>/<id>.off.gz` or `<class>/{train,test}/*.obj`)
+    #[arg(value_name = "IN")]
     pub input: PathBuf,
-    /// Output file or folder.
+    /// Output mesh file, or the output folder of a data set
+    /// (`OUT/<class>/{train,test}/<id>.obj`)
+    #[arg(value_name = "OUT")]
     pub output: PathBuf,
-    /// Method and target.
-    pub options: ConvertOptions,
+    /// Simplify each mesh to about N edges
+    #[arg(long, value_name = "N", value_parser = positive)]
+    pub target_edges: Option<usize>,
+    /// How faces become quads: `pair` (triangle pairing) or `split` (every n-gon into n
+    /// quads)
+    #[arg(long, value_name = "split|pair", default_value = "pair", value_parser = method)]
+    pub method: Method,
 }
 
-/// Parse the arguments that follow `convert`.
-pub fn parse_args(args: &[String]) -> Result<ConvertArgs, ArgsError> {
-    let mut paths = Vec::new();
-    let mut options = ConvertOptions::default();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--target-edges" => {
-                let v = it.next().ok_or(ArgsError::MissingValue("--target-edges"))?;
-                let n = v
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|&n| n > 0)
-                    .ok_or_else(|| ArgsError::BadTarget(v.clone()))?;
-                options.target_edges = Some(n);
-            }
-            "--method" => {
-                let v = it.next().ok_or(ArgsError::MissingValue("--method"))?;
-                options.method =
-                    Method::from_name(v).ok_or_else(|| ArgsError::BadMethod(v.clone()))?;
-            }
-            o if o.starts_with("--") => return Err(ArgsError::UnknownOption(o.to_string())),
-            p if paths.len() < 2 => paths.push(PathBuf::from(p)),
-            p => return Err(ArgsError::UnexpectedArgument(p.to_string())),
+impl ConvertCmd {
+    /// The method and target.
+    pub fn options(&self) -> ConvertOptions {
+        ConvertOptions {
+            method: self.method,
+            target_edges: self.target_edges,
         }
     }
-    let (Some(output), Some(input)) = (paths.pop(), paths.pop()) else {
-        return Err(ArgsError::MissingPath);
-    };
-    Ok(ConvertArgs {
-        input,
-        output,
-        options,
-    })
+}
+
+fn positive(v: &str) -> Result<usize, String> {
+    v.parse::<usize>()
+        .ok()
+        .filter(|&n| n > 0)
+        .ok_or_else(|| format!("`{v}` is not a positive integer"))
+}
+
+fn method(v: &str) -> Result<Method, String> {
+    Method::from_name(v).ok_or_else(|| format!("`{v}`: expected split or pair"))
 }
 
 fn status(r: &FileReport) -> &'static str {
@@ -185,21 +142,15 @@ fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
     }
 }
 
-/// Run `quadmesh convert` with the arguments that follow `convert`.
-pub fn run(args: &[String]) -> ExitCode {
-    let args = match parse_args(args) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+/// Run `quadmesh convert`.
+pub fn run(args: &ConvertCmd) -> ExitCode {
+    let options = args.options();
     if args.input.is_dir() {
-        let on_done = |job: &ConvertJob, r: &Result<FileReport, ConvertError>| match r {
+        let on_done = |job: &ConvertJob, r: &Result<FileReport, FileError>| match r {
             Ok(rep) => println!("{}", line(&job.input, rep)),
             Err(e) => eprintln!("error: {e}"),
         };
-        match convert_tree(&args.input, &args.output, &args.options, &on_done) {
+        match convert_tree(&args.input, &args.output, &options, &on_done) {
             Ok(tree) => {
                 let ok: Vec<&FileReport> = tree
                     .results
@@ -219,7 +170,7 @@ pub fn run(args: &[String]) -> ExitCode {
             }
         }
     } else {
-        match convert_file(&args.input, Some(&args.output), &args.options) {
+        match convert_file(&args.input, Some(&args.output), &options) {
             Ok(rep) => {
                 println!("{}", line(&args.input, &rep));
                 ExitCode::SUCCESS
@@ -229,57 +180,5 @@ pub fn run(args: &[String]) -> ExitCode {
                 ExitCode::FAILURE
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn check(args: &[&str], expected: Result<(&str, &str, Method, Option<usize>), ArgsError>) {
-        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        let got = parse_args(&args);
-        match (got, expected) {
-            (Ok(a), Ok((i, o, m, t))) => {
-                assert_eq!(a.input, PathBuf::from(i));
-                assert_eq!(a.output, PathBuf::from(o));
-                assert_eq!((a.options.method, a.options.target_edges), (m, t));
-            }
-            (Err(e), Err(x)) => assert_eq!(e, x),
-            (g, x) => panic!("{args:?}: got {g:?}, expected {x:?}"),
-        }
-    }
-
-    #[test]
-    fn parse_cases() {
-        check(
-            &["a.off", "b.obj"],
-            Ok(("a.off", "b.obj", Method::Pair, None)),
-        );
-        check(
-            &["a", "--target-edges", "1800", "b", "--method", "split"],
-            Ok(("a", "b", Method::Split, Some(1800))),
-        );
-        check(&["a"], Err(ArgsError::MissingPath));
-        check(
-            &["a", "b", "c"],
-            Err(ArgsError::UnexpectedArgument("c".into())),
-        );
-        check(
-            &["a", "b", "--target-edges"],
-            Err(ArgsError::MissingValue("--target-edges")),
-        );
-        check(
-            &["a", "b", "--target-edges", "0"],
-            Err(ArgsError::BadTarget("0".into())),
-        );
-        check(
-            &["a", "b", "--method", "x"],
-            Err(ArgsError::BadMethod("x".into())),
-        );
-        check(
-            &["a", "b", "--fast"],
-            Err(ArgsError::UnknownOption("--fast".into())),
-        );
     }
 }

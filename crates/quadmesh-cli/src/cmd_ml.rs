@@ -4,26 +4,105 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::{ArgMatches, Args, Parser};
 use quadmesh_core::{Mesh, read_mesh};
 use quadmesh_train::{
-    EvalOptions, TRAIN_USAGE, default_device, eval_with, parse_train_args, predict_with, train,
+    EvalOptions, Task, TrainArgs, default_device, eval_with, predict_with, train,
 };
 
-/// `quadmesh train [ARGS]` (see `TRAIN_USAGE`).
-pub fn run_train(args: &[String]) -> ExitCode {
-    let parsed = match parse_train_args(args) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("error: {e}\n\nusage: quadmesh {TRAIN_USAGE}");
-            return ExitCode::from(2);
+/// What `train --help` says after the flags.
+const TRAIN_NOTES: &str = "\
+Without --config the quick preset (configs/quick.toml) is used; configs/paper.toml holds the
+paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels; the
+--set and bare KEY=VALUE overrides are applied in the order given, after everything else.
+A mesh file that cannot be loaded stops the run with an error naming it; with --skip-bad
+(data.skip_bad = true) bad files are left out, one line each on stderr, and counted.";
+
+/// The arguments of `quadmesh train` (and `cargo xtask train`). Everything optional falls
+/// back to the config file, then to the quick preset.
+#[derive(Debug, Clone, Default, PartialEq, Parser)]
+#[command(after_help = TRAIN_NOTES)]
+pub struct TrainCmd {
+    /// A TOML config (missing keys take the paper's defaults)
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Dataset root (`data.root`)
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// The task
+    #[arg(long, value_name = "classification|segmentation", value_parser = task)]
+    pub task: Option<Task>,
+    /// Number of epochs
+    #[arg(long, value_name = "N")]
+    pub epochs: Option<usize>,
+    /// The run folder (`run.out`)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in the run folder from its last checkpoint
+    #[arg(long)]
+    pub resume: bool,
+    /// Leave out mesh files that cannot be loaded, reporting each (`data.skip_bad`)
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Set a config key, e.g. `--set optim.lr=1e-4` or `--set model.channels=[16,32]`
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = key_value)]
+    pub set: Vec<(String, String)>,
+    /// The same as `--set KEY=VALUE`
+    #[arg(value_name = "KEY=VALUE", value_parser = key_value)]
+    pub overrides: Vec<(String, String)>,
+}
+
+fn task(v: &str) -> Result<Task, String> {
+    v.parse()
+        .map_err(|e: quadmesh_train::TrainError| e.to_string())
+}
+
+fn key_value(v: &str) -> Result<(String, String), String> {
+    let (k, val) = v
+        .split_once('=')
+        .ok_or_else(|| format!("`{v}`: expected KEY=VALUE"))?;
+    Ok((k.trim().to_owned(), val.trim().to_owned()))
+}
+
+impl TrainCmd {
+    /// The library's arguments. `matches` (the matches of these arguments) gives the order
+    /// of the `--set` and bare `KEY=VALUE` overrides among each other; without it the
+    /// `--set` ones come first.
+    pub fn to_args(&self, matches: Option<&ArgMatches>) -> TrainArgs {
+        let mut overrides: Vec<(usize, (String, String))> = Vec::new();
+        for (id, values) in [("set", &self.set), ("overrides", &self.overrides)] {
+            let at: Vec<usize> = matches
+                .and_then(|m| m.indices_of(id))
+                .map(Iterator::collect)
+                .unwrap_or_default();
+            for (k, v) in values.iter().enumerate() {
+                let index = at.get(k).copied().unwrap_or(usize::MAX);
+                overrides.push((index, v.clone()));
+            }
         }
-    };
+        // A stable sort: without indices the order within each kind is kept.
+        overrides.sort_by_key(|(i, _)| *i);
+        TrainArgs {
+            config: self.config.clone(),
+            data: self.data.clone(),
+            task: self.task,
+            epochs: self.epochs,
+            out: self.out.clone(),
+            resume: self.resume,
+            skip_bad: self.skip_bad,
+            overrides: overrides.into_iter().map(|(_, kv)| kv).collect(),
+        }
+    }
+}
+
+/// `quadmesh train`: check the run folder can be written, train, print the summary.
+pub fn run_train(args: &TrainArgs) -> ExitCode {
     // A read-only or full output folder is reported before preprocessing.
-    if let Err(e) = parsed.check_output() {
+    if let Err(e) = args.check_output() {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    match train(&parsed, &default_device()) {
+    match train(args, &default_device()) {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {
                 println!("{line}");
@@ -38,22 +117,50 @@ pub fn run_train(args: &[String]) -> ExitCode {
     }
 }
 
+/// Test-time re-tessellation flags of `eval` and `predict`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Args)]
+pub struct TtaArgs {
+    /// Average each mesh's prediction over it and K re-tessellations of it
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub tta: usize,
+    /// Seed of the test-time re-tessellations
+    #[arg(long = "tta-seed", value_name = "S")]
+    pub tta_seed: Option<u64>,
+}
+
+impl TtaArgs {
+    /// The library's options (the default seed where none is given).
+    pub fn options(&self) -> EvalOptions {
+        let default = EvalOptions::default();
+        EvalOptions {
+            tta: self.tta,
+            seed: self.tta_seed.unwrap_or(default.seed),
+        }
+    }
+}
+
+/// The arguments of `quadmesh eval`.
+#[derive(Debug, Clone, PartialEq, Eq, Args)]
+pub struct EvalCmd {
+    /// A model folder, or a run folder (its best model)
+    #[arg(value_name = "MODEL_OR_RUN_DIR")]
+    pub model: PathBuf,
+    /// A data set folder (`<class>/{train,test}/...`); its test split is scored
+    #[arg(value_name = "DATA_DIR")]
+    pub data: PathBuf,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub tta: TtaArgs,
+}
+
 /// `quadmesh eval MODEL DATA [--tta K] [--tta-seed S]`: loss and confusion matrix on a data
 /// folder; with `--tta K` each test mesh's prediction is the mean over it and K
 /// re-tessellations of it.
-pub fn run_eval(args: &[String]) -> ExitCode {
-    const USAGE: &str = "usage: quadmesh eval MODEL_OR_RUN_DIR DATA_DIR [--tta K] [--tta-seed S]";
-    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
-        return ExitCode::from(2);
-    };
-    let [model, data] = positional.as_slice() else {
-        eprintln!("{USAGE}");
-        return ExitCode::from(2);
-    };
+pub fn run_eval(args: &EvalCmd) -> ExitCode {
     match eval_with(
-        Path::new(model),
-        Path::new(data),
-        &options,
+        &args.model,
+        &args.data,
+        &args.tta.options(),
         &default_device(),
     ) {
         Ok(report) => {
@@ -68,28 +175,34 @@ pub fn run_eval(args: &[String]) -> ExitCode {
     }
 }
 
+/// The arguments of `quadmesh predict`.
+#[derive(Debug, Clone, PartialEq, Eq, Args)]
+pub struct PredictCmd {
+    /// A model folder, or a run folder (its best model)
+    #[arg(value_name = "MODEL_OR_RUN_DIR")]
+    pub model: PathBuf,
+    /// The mesh files
+    #[arg(value_name = "MESH", required = true)]
+    pub meshes: Vec<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub tta: TtaArgs,
+}
+
 /// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S]`: class and probabilities per
 /// mesh (with `--tta K` the mean over the mesh and K re-tessellations of it); for a
 /// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured edges next to
 /// each mesh.
-pub fn run_predict(args: &[String]) -> ExitCode {
-    const USAGE: &str = "usage: quadmesh predict MODEL_OR_RUN_DIR MESH... [--tta K] [--tta-seed S]";
-    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
-        return ExitCode::from(2);
-    };
-    let Some((model, meshes)) = positional.split_first().filter(|(_, m)| !m.is_empty()) else {
-        eprintln!("{USAGE}");
-        return ExitCode::from(2);
-    };
-    let paths: Vec<PathBuf> = meshes.iter().map(PathBuf::from).collect();
+pub fn run_predict(args: &PredictCmd) -> ExitCode {
     let device = default_device();
-    let (meta, predictions) = match predict_with(Path::new(model), &paths, &options, &device) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    let (meta, predictions) =
+        match predict_with(&args.model, &args.meshes, &args.tta.options(), &device) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
     let mut status = ExitCode::SUCCESS;
     for p in &predictions {
         if let Some(class) = &p.class {
@@ -129,41 +242,6 @@ pub fn run_predict(args: &[String]) -> ExitCode {
         }
     }
     status
-}
-
-/// Splits `--tta K` / `--tta-seed S` (also `--flag=V`) from the positional arguments; on a
-/// usage error prints it with `usage` and returns `None`.
-fn split_tta_flags(args: &[String], usage: &str) -> Option<(Vec<String>, EvalOptions)> {
-    let mut positional = Vec::new();
-    let mut options = EvalOptions::default();
-    let mut it = args.iter();
-    while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
-            _ => (arg.as_str(), None),
-        };
-        if !flag.starts_with("--") {
-            positional.push(arg.clone());
-            continue;
-        }
-        if flag != "--tta" && flag != "--tta-seed" {
-            eprintln!("error: unknown flag `{flag}`\n{usage}");
-            return None;
-        }
-        let Some(value) = inline
-            .or_else(|| it.next().cloned())
-            .and_then(|v| v.parse::<u64>().ok())
-        else {
-            eprintln!("error: `{flag}` needs a non-negative integer\n{usage}");
-            return None;
-        };
-        if flag == "--tta" {
-            options.tta = usize::try_from(value).unwrap_or(usize::MAX);
-        } else {
-            options.seed = value;
-        }
-    }
-    Some((positional, options))
 }
 
 fn seg_path(mesh: &Path) -> PathBuf {

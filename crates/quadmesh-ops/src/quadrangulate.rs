@@ -21,11 +21,11 @@
 //!   always pure quad.
 //!
 //! [`convert`] adds simplification to a target edge count with the
-//! geometric priority of [`simplify()`](crate::simplify::simplify); [`convert_file`] and
-//! [`convert_tree`] do it for one file and for a whole data set folder.
+//! geometric priority of [`simplify()`](crate::simplify::simplify) (files and data set
+//! folders are converted by the `quadmesh convert` command of quadmesh-cli).
 
+mod convert;
 mod matching;
-mod tree;
 
 use std::collections::HashSet;
 use std::fmt;
@@ -33,10 +33,7 @@ use std::fmt;
 use glam::DVec3;
 use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, Violation};
 
-pub use tree::{
-    ConvertError, ConvertErrorKind, ConvertJob, ConvertOptions, ConvertReport, FileReport, Split,
-    TreeReport, convert, convert_file, convert_tree, read_polygon_mesh, tree_jobs,
-};
+pub use convert::{ConvertError, ConvertOptions, ConvertReport, convert, read_polygon_mesh};
 
 use matching::{WeightedEdge, match_graph};
 

@@ -1,13 +1,10 @@
-//! Quadrangulation: split, pairing, conversion and folder layouts.
-
-use std::path::{Path, PathBuf};
+//! Quadrangulation: split, pairing and conversion (folder layouts: quadmesh-cli's tests).
 
 use proptest::prelude::*;
 use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::quadrangulate::{
-    ConvertErrorKind, ConvertOptions, Method, Split, convert, convert_file, convert_tree,
-    pair_triangles, quad_quality, quadrangulate, split_to_quads, tree_jobs,
+    ConvertOptions, Method, convert, pair_triangles, quad_quality, quadrangulate, split_to_quads,
 };
 
 // ----- fixtures ------------------------------------------------------------
@@ -369,94 +366,6 @@ fn convert_simplifies_to_the_target() {
         assert_eq!((rep.genus, out.euler_characteristic()), (1, 0), "{method}");
         assert!(rep.quad_counts[1] > rep.counts[1]);
     }
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadmesh-quad-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn write_off(path: &Path, mesh: &Mesh) {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).expect("dir");
-    }
-    quadmesh_core::write_mesh(mesh, path).expect("write");
-}
-
-#[test]
-fn tree_layouts_and_split_rule() {
-    let root = temp_dir("layout");
-    let tri = tetrahedron();
-    // psb-tri layout: ids 1..=11, numeric order decides the split.
-    for id in 1..=11 {
-        write_off(&root.join("in/Cup").join(format!("{id}.off")), &tri);
-    }
-    // train/test layout is kept.
-    write_off(&root.join("in/Ant/train/a.obj"), &tri);
-    write_off(&root.join("in/Ant/test/b.obj"), &tri);
-    let out = root.join("out");
-    let jobs = tree_jobs(&root.join("in"), &out).expect("layout");
-    let summary: Vec<(String, Split, String)> = jobs
-        .iter()
-        .map(|j| (j.class.clone(), j.split, j.id.clone()))
-        .collect();
-    let mut expected = vec![
-        ("Ant".to_string(), Split::Train, "a".to_string()),
-        ("Ant".to_string(), Split::Test, "b".to_string()),
-    ];
-    for id in 1..=11 {
-        let split = if id % 5 == 0 {
-            Split::Test
-        } else {
-            Split::Train
-        };
-        expected.push(("Cup".to_string(), split, id.to_string()));
-    }
-    assert_eq!(summary, expected);
-    assert_eq!(jobs[0].output, out.join("Ant/train/a.obj"));
-    assert_eq!(jobs[6].output, out.join("Cup/test/5.obj"));
-
-    let opts = ConvertOptions::default();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let rep = convert_tree(&root.join("in"), &out, &opts, &|_, _| {
-        done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    })
-    .expect("tree");
-    assert_eq!(rep.failures(), 0);
-    assert_eq!(done.into_inner(), jobs.len());
-    for j in &jobs {
-        let m = quadmesh_core::read_mesh(&j.output).expect("written mesh is pure quad");
-        m.check_invariants().expect("valid");
-        assert_eq!(m.euler_characteristic(), 2);
-    }
-    let _ = std::fs::remove_dir_all(&root);
-}
-
-#[test]
-fn conversion_errors_name_the_file() {
-    let root = temp_dir("errors");
-    let missing = root.join("missing.off");
-    let err = convert_file(&missing, None, &ConvertOptions::default()).expect_err("missing");
-    assert_eq!(err.path, missing);
-    assert!(matches!(err.kind, ConvertErrorKind::Read(_)));
-    assert!(err.to_string().contains("missing.off"), "{err}");
-    // Three triangles on one edge: not manifold.
-    let bad = root.join("bad.obj");
-    std::fs::write(
-        &bad,
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
-    )
-    .expect("write");
-    let err = convert_file(&bad, None, &ConvertOptions::default()).expect_err("non-manifold");
-    assert!(
-        matches!(&err.kind, ConvertErrorKind::Read(e) if e.topology().is_some()),
-        "{err}"
-    );
-    let err = tree_jobs(&root, &root.join("out")).expect_err("no meshes");
-    assert!(matches!(err.kind, ConvertErrorKind::NoMeshes));
-    let _ = std::fs::remove_dir_all(&root);
 }
 
 // ----- properties ------------------------------------------------------------

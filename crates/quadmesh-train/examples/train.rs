@@ -1,14 +1,11 @@
-//! Trains from the command line: `cargo run -p quadmesh-train --example train -- [ARGS]`
-//! (the same arguments as `cargo xtask train`; see `quadmesh_train::TRAIN_USAGE`).
+//! The library's training entry point: trains the quick preset (`configs/quick.toml`) on
+//! `data/zoo` into `runs/train`, from the workspace root:
+//! `cargo run -p quadmesh-train --example train`. With arguments, use `quadmesh train` (or
+//! `cargo xtask train`): only quadmesh-cli parses the command line.
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{}", quadmesh_train::TRAIN_USAGE);
-        return;
-    }
-    let result = quadmesh_train::parse_train_args(&args)
-        .and_then(|a| quadmesh_train::train(&a, &quadmesh_train::default_device()));
+    let args = quadmesh_train::TrainArgs::default();
+    let result = quadmesh_train::train(&args, &quadmesh_train::default_device());
     match result {
         Ok(s) => {
             let last = s.history.last();

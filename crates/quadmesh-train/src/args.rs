@@ -1,4 +1,5 @@
-//! Command-line arguments of `train` (hand-rolled; no argument-parser dependency).
+//! The arguments of a training run. Parsing them from argv is quadmesh-cli's job (the only
+//! crate that parses argv); this is what the parsed flags mean.
 
 use std::path::PathBuf;
 
@@ -32,72 +33,6 @@ pub struct TrainArgs {
 /// Size of the probe file [`TrainArgs::check_output`] writes: about one checkpoint of the
 /// quick preset (its model, Adam state and metrics take about 1.4 MB).
 pub const PROBE_BYTES: usize = 1 << 20;
-
-/// Usage text of the train arguments.
-pub const TRAIN_USAGE: &str = "\
-train [--config FILE] [--data DIR] [--task classification|segmentation] [--epochs N]
-      [--out DIR] [--resume] [--skip-bad] [--set KEY=VALUE]... [KEY=VALUE]...
-  Without --config the quick preset (configs/quick.toml) is used; configs/paper.toml holds
-  the paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels.
-  A mesh file that cannot be loaded stops the run with an error naming it; with --skip-bad
-  (data.skip_bad = true) bad files are left out, one line each on stderr, and counted.";
-
-/// Parses train arguments (without the program or subcommand name).
-///
-/// # Errors
-/// [`TrainError::Args`] for an unknown flag, a missing or malformed value, and
-/// [`TrainError::Args`] for a bad task name.
-pub fn parse_train_args(args: &[String]) -> Result<TrainArgs, TrainError> {
-    let mut out = TrainArgs::default();
-    let mut it = args.iter();
-    let err = |arg: &str, reason| TrainError::Args {
-        arg: arg.to_owned(),
-        reason,
-    };
-    while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
-            _ => (arg.as_str(), None),
-        };
-        let mut value = |name: &str| -> Result<String, TrainError> {
-            match &inline {
-                Some(v) => Ok(v.clone()),
-                None => it.next().cloned().ok_or_else(|| err(name, "needs a value")),
-            }
-        };
-        match flag {
-            "--config" => out.config = Some(PathBuf::from(value(flag)?)),
-            "--data" => out.data = Some(PathBuf::from(value(flag)?)),
-            "--out" => out.out = Some(PathBuf::from(value(flag)?)),
-            "--task" => out.task = Some(value(flag)?.parse()?),
-            "--epochs" => {
-                let v = value(flag)?;
-                out.epochs = Some(
-                    v.parse()
-                        .map_err(|_| err(&v, "--epochs needs a whole number"))?,
-                );
-            }
-            "--resume" => out.resume = true,
-            "--skip-bad" => out.skip_bad = true,
-            "--set" => {
-                let v = value(flag)?;
-                let (k, val) = v
-                    .split_once('=')
-                    .ok_or_else(|| err(&v, "--set needs KEY=VALUE"))?;
-                out.overrides
-                    .push((k.trim().to_owned(), val.trim().to_owned()));
-            }
-            _ if !arg.starts_with('-') && arg.contains('=') => {
-                if let Some((k, v)) = arg.split_once('=') {
-                    out.overrides
-                        .push((k.trim().to_owned(), v.trim().to_owned()));
-                }
-            }
-            _ => return Err(err(arg, "unknown argument (see `train --help`)")),
-        }
-    }
-    Ok(out)
-}
 
 impl TrainArgs {
     /// The configuration these arguments describe: the config file (or the quick preset),

@@ -29,7 +29,7 @@ pub mod plot;
 pub mod prep;
 pub mod train;
 
-pub use args::{TRAIN_USAGE, TrainArgs, parse_train_args};
+pub use args::TrainArgs;
 pub use config::{InputFeatures, ReadoutKind, Task, TrainConfig};
 pub use error::{Split, TrainError};
 pub use metrics::{Confusion, EpochMetrics};

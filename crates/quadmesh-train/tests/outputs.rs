@@ -1,10 +1,8 @@
-//! Config, arguments, metrics, confusion matrix and PNG output.
+//! Config, metrics, confusion matrix and PNG output.
 
 use quadmesh_train::config::OptimConfig;
 use quadmesh_train::plot::{Image, Series, crc32, line_plot};
-use quadmesh_train::{
-    Confusion, InputFeatures, ReadoutKind, Task, TrainConfig, TrainError, parse_train_args,
-};
+use quadmesh_train::{Confusion, InputFeatures, ReadoutKind, Task, TrainConfig, TrainError};
 
 #[test]
 fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
@@ -104,51 +102,10 @@ fn lambda_schedule_matches_equation_12() {
     assert_eq!(o.lr_at(5000), 0.0);
 }
 
+/// (Parsing the flags is quadmesh-cli's test.)
 #[test]
-fn train_arguments_parse() {
-    let args: Vec<String> = [
-        "--config",
-        "c.toml",
-        "--data=d",
-        "--task",
-        "segmentation",
-        "--epochs",
-        "3",
-        "--out",
-        "o",
-        "--resume",
-        "--set",
-        "optim.lr=1e-4",
-        "seed=3",
-    ]
-    .map(String::from)
-    .to_vec();
-    let a = parse_train_args(&args).expect("parse");
-    assert_eq!(a.config.as_deref(), Some("c.toml".as_ref()));
-    assert_eq!(a.data.as_deref(), Some("d".as_ref()));
-    assert_eq!(a.task, Some(Task::Segmentation));
-    assert_eq!(a.epochs, Some(3));
-    assert!(a.resume);
-    assert_eq!(
-        a.overrides,
-        [
-            ("optim.lr".into(), "1e-4".into()),
-            ("seed".into(), "3".into())
-        ]
-    );
-    for bad in [
-        &["--epochs", "x"][..],
-        &["--bogus"],
-        &["--out"],
-        &["--task", "cut"],
-    ] {
-        let v: Vec<String> = bad.iter().map(|s| (*s).to_owned()).collect();
-        assert!(
-            matches!(parse_train_args(&v), Err(TrainError::Args { .. })),
-            "{bad:?}"
-        );
-    }
-    let a = parse_train_args(&[]).expect("empty");
+fn default_arguments_resolve_to_the_quick_preset() {
+    let a = quadmesh_train::TrainArgs::default();
     assert_eq!(a.resolve().expect("quick"), TrainConfig::quick());
 }
 

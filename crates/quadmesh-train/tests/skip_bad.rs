@@ -7,7 +7,7 @@ use std::path::Path;
 
 use quadmesh_train::config::DataConfig;
 use quadmesh_train::dataset::Dataset;
-use quadmesh_train::{Split, Task, TrainArgs, TrainError, parse_train_args};
+use quadmesh_train::{Split, Task, TrainArgs, TrainError};
 
 fn data(root: &Path, skip_bad: bool, max_per_class: usize) -> DataConfig {
     DataConfig {
@@ -117,12 +117,12 @@ fn a_split_with_only_bad_files_is_an_error_naming_it() {
 
 #[test]
 fn the_flag_and_the_config_key() {
-    let args: Vec<String> = ["--skip-bad", "--epochs", "1"]
-        .iter()
-        .map(|s| (*s).to_owned())
-        .collect();
-    let a = parse_train_args(&args).expect("parse");
-    assert!(a.skip_bad);
+    // `--skip-bad --epochs 1` (the flag's parsing is quadmesh-cli's test)
+    let a = TrainArgs {
+        skip_bad: true,
+        epochs: Some(1),
+        ..TrainArgs::default()
+    };
     assert!(a.resolve().expect("resolve").data.skip_bad);
     assert!(
         !TrainArgs::default()
@@ -131,7 +131,10 @@ fn the_flag_and_the_config_key() {
             .data
             .skip_bad
     );
-    let a = parse_train_args(&["data.skip_bad=true".to_owned()]).expect("parse");
+    let a = TrainArgs {
+        overrides: vec![("data.skip_bad".to_owned(), "true".to_owned())],
+        ..TrainArgs::default()
+    };
     assert!(a.resolve().expect("resolve").data.skip_bad);
     let c = quadmesh_train::TrainConfig::from_toml("[data]\nskip_bad = true\n", "c.toml".as_ref())
         .expect("config");

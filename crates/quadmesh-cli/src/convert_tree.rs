@@ -1,84 +1,27 @@
-//! Conversion of one mesh, one file or a whole data set folder to simplified
-//! pure-quad meshes.
+//! The file side of `quadmesh convert`: one mesh file, or every mesh of a data set folder,
+//! read, converted with [`quadmesh_ops::quadrangulate::convert`] and written. Walking the
+//! input folder, probing the output folder and writing the results is application I/O, so
+//! it lives here and not in the operator crate.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use quadmesh_core::{BuildOptions, LoadReport, Mesh, MeshError, quality_report, write_mesh};
+use quadmesh_core::{LoadReport, MeshError, write_mesh};
+use quadmesh_ops::quadrangulate::{
+    ConvertError, ConvertOptions, ConvertReport, convert, read_polygon_mesh,
+};
+use quadmesh_train::Split;
 use rayon::prelude::*;
 
-use crate::simplify::{
-    GeometricPriority, SimplifyError, SimplifyOptions, SimplifyOutcome, simplify,
-};
-
-use super::{Method, QuadrangulateError, QuadrangulateReport, quadrangulate};
-
-/// What [`convert`] does.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ConvertOptions {
-    /// How faces become quads.
-    pub method: Method,
-    /// Simplify to at most this many edges (`None`: no simplification).
-    pub target_edges: Option<usize>,
-}
-
-impl Default for ConvertOptions {
-    fn default() -> Self {
-        ConvertOptions {
-            method: Method::Pair,
-            target_edges: None,
-        }
-    }
-}
-
-/// Counts and quality of one conversion.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ConvertReport {
-    /// Input vertices, edges, faces.
-    pub input_counts: [usize; 3],
-    /// Input genus (total over components).
-    pub input_genus: i64,
-    /// Vertices, edges, faces right after quadrangulation.
-    pub quad_counts: [usize; 3],
-    /// Output vertices, edges, faces.
-    pub counts: [usize; 3],
-    /// Output genus (equal to the input's).
-    pub genus: i64,
-    /// Smallest corner angle of the output, in degrees.
-    pub min_corner_angle_deg: f64,
-    /// Share of output quads that are not convex.
-    pub non_convex_share: f64,
-    /// The quadrangulation step.
-    pub quadrangulation: QuadrangulateReport,
-    /// The simplification step, when a target was given (its status says
-    /// whether the target was reached).
-    pub simplify: Option<SimplifyOutcome>,
-}
-
-/// Why a conversion failed (see [`ConvertError`] for the file).
+/// Why a file (or folder) could not be converted.
 #[derive(Debug, thiserror::Error)]
-pub enum ConvertErrorKind {
+pub enum FileErrorKind {
     /// Reading or validating the input failed.
     #[error(transparent)]
     Read(MeshError),
-    /// Quadrangulation failed.
+    /// The conversion of the mesh failed.
     #[error(transparent)]
-    Quadrangulate(QuadrangulateError),
-    /// Simplification failed.
-    #[error("simplification failed: {0}")]
-    Simplify(#[source] SimplifyError),
-    /// The output lost the input's topology (a bug).
-    #[error("genus changed from {input} to {output}")]
-    GenusChanged {
-        /// Input genus.
-        input: i64,
-        /// Output genus.
-        output: i64,
-    },
-    /// The output is not a valid pure-quad mesh (a bug).
-    #[error("output is invalid: {0}")]
-    InvalidOutput(#[source] quadmesh_core::Violation),
+    Convert(ConvertError),
     /// Writing the output failed.
     #[error(transparent)]
     Write(MeshError),
@@ -99,44 +42,19 @@ pub enum ConvertErrorKind {
 /// A conversion failure and the file (or folder) it concerns.
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {kind}", path.display())]
-pub struct ConvertError {
+pub struct FileError {
     /// The input file or folder.
     pub path: PathBuf,
     /// What went wrong.
-    pub kind: ConvertErrorKind,
+    pub kind: FileErrorKind,
 }
 
-impl ConvertError {
-    fn new(path: &Path, kind: ConvertErrorKind) -> Self {
-        ConvertError {
+impl FileError {
+    fn new(path: &Path, kind: FileErrorKind) -> Self {
+        FileError {
             path: path.to_path_buf(),
             kind,
         }
-    }
-}
-
-/// A train/test split name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Split {
-    /// Training set.
-    Train,
-    /// Test set.
-    Test,
-}
-
-impl Split {
-    /// `train` or `test`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Split::Train => "train",
-            Split::Test => "test",
-        }
-    }
-}
-
-impl fmt::Display for Split {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
     }
 }
 
@@ -176,7 +94,7 @@ pub struct TreeReport {
     /// The jobs, in the order of [`tree_jobs`].
     pub jobs: Vec<ConvertJob>,
     /// The outcome of each job.
-    pub results: Vec<Result<FileReport, ConvertError>>,
+    pub results: Vec<Result<FileReport, FileError>>,
     /// Wall time of the whole conversion.
     pub elapsed: Duration,
 }
@@ -188,72 +106,6 @@ impl TreeReport {
     }
 }
 
-/// Read any manifold polygon mesh (triangles, quads, n-gons) from `.obj`,
-/// `.off`, `.obj.gz` or `.off.gz`, repairing inconsistent orientation.
-pub fn read_polygon_mesh(path: impl AsRef<Path>) -> Result<(Mesh, LoadReport), MeshError> {
-    let opts = BuildOptions {
-        require_quads: false,
-        orient: true,
-    };
-    quadmesh_core::read_mesh_with(path, &opts)
-}
-
-fn counts(m: &Mesh) -> [usize; 3] {
-    [m.num_vertices(), m.num_edges(), m.num_faces()]
-}
-
-/// Quadrangulate `mesh` and (if `opts.target_edges` is set) simplify it to
-/// at most that many edges with the simplifier's geometric priority. The
-/// result is a compact, valid pure-quad mesh with the input's genus.
-///
-/// Errors name no file; [`convert_file`] adds it.
-pub fn convert(
-    mesh: &Mesh,
-    opts: &ConvertOptions,
-) -> Result<(Mesh, ConvertReport), ConvertErrorKind> {
-    let input_genus = mesh.genus();
-    let (mut quad, qrep) =
-        quadrangulate(mesh, opts.method).map_err(ConvertErrorKind::Quadrangulate)?;
-    let quad_counts = counts(&quad);
-    let simplified = match opts.target_edges {
-        Some(target) => Some(simplify_to(&mut quad, target)?),
-        None => None,
-    };
-    quad.compact();
-    quad.check_invariants()
-        .map_err(ConvertErrorKind::InvalidOutput)?;
-    let genus = quad.genus();
-    if genus != input_genus {
-        return Err(ConvertErrorKind::GenusChanged {
-            input: input_genus,
-            output: genus,
-        });
-    }
-    let q = quality_report(&quad);
-    let report = ConvertReport {
-        input_counts: counts(mesh),
-        input_genus,
-        quad_counts,
-        counts: counts(&quad),
-        genus,
-        min_corner_angle_deg: q.min_corner_angle.to_degrees(),
-        non_convex_share: q.non_convex_share,
-        quadrangulation: qrep,
-        simplify: simplified,
-    };
-    Ok((quad, report))
-}
-
-/// Simplify with the default [`GeometricPriority`] down to `target` edges.
-fn simplify_to(mesh: &mut Mesh, target: usize) -> Result<SimplifyOutcome, ConvertErrorKind> {
-    let opts = SimplifyOptions {
-        compact: false,
-        ..SimplifyOptions::default()
-    };
-    simplify(mesh, &mut GeometricPriority::default(), target, &opts)
-        .map_err(ConvertErrorKind::Simplify)
-}
-
 /// Read `input`, [`convert`] it and write the result to `output` (format by
 /// extension; `None` writes nothing). An output without a mesh extension,
 /// one that is a folder, or one whose folder cannot be created is refused
@@ -262,17 +114,18 @@ pub fn convert_file(
     input: &Path,
     output: Option<&Path>,
     opts: &ConvertOptions,
-) -> Result<FileReport, ConvertError> {
+) -> Result<FileReport, FileError> {
     let start = Instant::now();
     // Refuse an output that cannot be written before doing the work.
     if let Some(out) = output {
         check_output(out)?;
     }
-    let (mesh, load) = read_polygon_mesh(input)
-        .map_err(|e| ConvertError::new(input, ConvertErrorKind::Read(e)))?;
-    let (quad, report) = convert(&mesh, opts).map_err(|k| ConvertError::new(input, k))?;
+    let (mesh, load) =
+        read_polygon_mesh(input).map_err(|e| FileError::new(input, FileErrorKind::Read(e)))?;
+    let (quad, report) =
+        convert(&mesh, opts).map_err(|e| FileError::new(input, FileErrorKind::Convert(e)))?;
     if let Some(out) = output {
-        write_mesh(&quad, out).map_err(|e| ConvertError::new(input, ConvertErrorKind::Write(e)))?;
+        write_mesh(&quad, out).map_err(|e| FileError::new(input, FileErrorKind::Write(e)))?;
     }
     Ok(FileReport {
         input: input.to_path_buf(),
@@ -285,42 +138,41 @@ pub fn convert_file(
 
 /// An output path must have a mesh extension, must not be a folder, and its
 /// folder must exist or be creatable.
-fn check_output(out: &Path) -> Result<(), ConvertError> {
+fn check_output(out: &Path) -> Result<(), FileError> {
     if quadmesh_core::MeshFormat::from_path(out).is_none() {
-        return Err(ConvertError::new(
+        return Err(FileError::new(
             out,
-            ConvertErrorKind::Write(MeshError::UnknownFormat {
+            FileErrorKind::Write(MeshError::UnknownFormat {
                 path: out.to_path_buf(),
             }),
         ));
     }
     if out.is_dir() {
-        return Err(ConvertError::new(
+        return Err(FileError::new(
             out,
-            ConvertErrorKind::Write(MeshError::IsDirectory {
+            FileErrorKind::Write(MeshError::IsDirectory {
                 path: out.to_path_buf(),
             }),
         ));
     }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
-            .map_err(|e| ConvertError::new(out, ConvertErrorKind::CreateDir(e)))?;
+            .map_err(|e| FileError::new(out, FileErrorKind::CreateDir(e)))?;
     }
     Ok(())
 }
 
 /// Create `root` and write (then remove) a probe file in it, so that an
 /// unwritable or full output folder is reported once, before any work.
-fn probe_output_root(root: &Path) -> Result<(), ConvertError> {
-    std::fs::create_dir_all(root)
-        .map_err(|e| ConvertError::new(root, ConvertErrorKind::CreateDir(e)))?;
+fn probe_output_root(root: &Path) -> Result<(), FileError> {
+    std::fs::create_dir_all(root).map_err(|e| FileError::new(root, FileErrorKind::CreateDir(e)))?;
     let probe = root.join(format!(".quadmesh-write-probe{}", std::process::id()));
     let res = std::fs::write(&probe, b"probe\n");
     let _ = std::fs::remove_file(&probe);
     res.map_err(|source| {
-        ConvertError::new(
+        FileError::new(
             root,
-            ConvertErrorKind::Write(MeshError::Write {
+            FileErrorKind::Write(MeshError::Write {
                 path: probe.clone(),
                 source,
             }),
@@ -343,12 +195,11 @@ fn mesh_id(path: &Path) -> Option<String> {
     (cut > 0).then(|| name[..cut].to_string())
 }
 
-fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, ConvertError> {
-    let rd =
-        std::fs::read_dir(dir).map_err(|e| ConvertError::new(dir, ConvertErrorKind::ListDir(e)))?;
+fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
+    let rd = std::fs::read_dir(dir).map_err(|e| FileError::new(dir, FileErrorKind::ListDir(e)))?;
     let mut out = Vec::new();
     for entry in rd {
-        let entry = entry.map_err(|e| ConvertError::new(dir, ConvertErrorKind::ListDir(e)))?;
+        let entry = entry.map_err(|e| FileError::new(dir, FileErrorKind::ListDir(e)))?;
         out.push(entry.path());
     }
     out.sort();
@@ -359,7 +210,7 @@ fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, ConvertError> {
 /// they are numbers (so `5` comes before `10`) and by name otherwise. A
 /// folder with a mesh file name is listed too, so that it is reported
 /// rather than silently skipped.
-fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, ConvertError> {
+fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, FileError> {
     let mut files: Vec<(String, PathBuf)> = sorted_entries(dir)?
         .into_iter()
         .filter(|p| p.is_file() || p.is_dir())
@@ -385,9 +236,9 @@ fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, ConvertError> {
 ///
 /// `<ext>` is `obj`, `off`, `obj.gz` or `off.gz`. Each job writes
 /// `<out_root>/<class>/<split>/<id>.obj`.
-pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, ConvertError> {
+pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, FileError> {
     if !in_root.is_dir() {
-        return Err(ConvertError::new(in_root, ConvertErrorKind::NotAFolder));
+        return Err(FileError::new(in_root, FileErrorKind::NotAFolder));
     }
     let mut jobs = Vec::new();
     for class_dir in sorted_entries(in_root)?.into_iter().filter(|p| p.is_dir()) {
@@ -398,7 +249,7 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Con
         let mut job = |split: Split, id: String, input: PathBuf| {
             let output = out_root
                 .join(&class)
-                .join(split.name())
+                .join(split.dir())
                 .join(format!("{id}.obj"));
             jobs.push(ConvertJob {
                 input,
@@ -429,7 +280,7 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Con
         }
     }
     if jobs.is_empty() {
-        return Err(ConvertError::new(in_root, ConvertErrorKind::NoMeshes));
+        return Err(FileError::new(in_root, FileErrorKind::NoMeshes));
     }
     Ok(jobs)
 }
@@ -444,12 +295,12 @@ pub fn convert_tree(
     in_root: &Path,
     out_root: &Path,
     opts: &ConvertOptions,
-    on_done: &(dyn Fn(&ConvertJob, &Result<FileReport, ConvertError>) + Sync),
-) -> Result<TreeReport, ConvertError> {
+    on_done: &(dyn Fn(&ConvertJob, &Result<FileReport, FileError>) + Sync),
+) -> Result<TreeReport, FileError> {
     let start = Instant::now();
     let jobs = tree_jobs(in_root, out_root)?;
     probe_output_root(out_root)?;
-    let results: Vec<Result<FileReport, ConvertError>> = jobs
+    let results: Vec<Result<FileReport, FileError>> = jobs
         .par_iter()
         .map(|job| {
             let r = convert_file(&job.input, Some(&job.output), opts);
@@ -462,4 +313,98 @@ pub fn convert_tree(
         results,
         elapsed: start.elapsed(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(tag: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("quadmesh-cli-tree-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        dir
+    }
+
+    const TETRAHEDRON: &str =
+        "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+
+    fn write(path: &Path, text: &str) {
+        std::fs::create_dir_all(path.parent().expect("parent")).expect("mkdir");
+        std::fs::write(path, text).expect("write");
+    }
+
+    #[test]
+    fn tree_layouts_and_split_rule() {
+        let root = temp_dir("layout");
+        // psb-tri layout: ids 1..=11, numeric order decides the split.
+        for id in 1..=11 {
+            write(&root.join("in/Cup").join(format!("{id}.off")), TETRAHEDRON);
+        }
+        // train/test layout is kept.
+        write(&root.join("in/Ant/train/a.off"), TETRAHEDRON);
+        write(&root.join("in/Ant/test/b.off"), TETRAHEDRON);
+        let out = root.join("out");
+        let jobs = tree_jobs(&root.join("in"), &out).expect("layout");
+        let summary: Vec<(String, Split, String)> = jobs
+            .iter()
+            .map(|j| (j.class.clone(), j.split, j.id.clone()))
+            .collect();
+        let mut expected = vec![
+            ("Ant".to_string(), Split::Train, "a".to_string()),
+            ("Ant".to_string(), Split::Test, "b".to_string()),
+        ];
+        for id in 1..=11 {
+            let split = if id % 5 == 0 {
+                Split::Test
+            } else {
+                Split::Train
+            };
+            expected.push(("Cup".to_string(), split, id.to_string()));
+        }
+        assert_eq!(summary, expected);
+        assert_eq!(jobs[0].output, out.join("Ant/train/a.obj"));
+        assert_eq!(jobs[6].output, out.join("Cup/test/5.obj"));
+
+        let opts = ConvertOptions::default();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let rep = convert_tree(&root.join("in"), &out, &opts, &|_, _| {
+            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .expect("tree");
+        assert_eq!(rep.failures(), 0);
+        assert_eq!(done.into_inner(), jobs.len());
+        for j in &jobs {
+            let m = quadmesh_core::read_mesh(&j.output).expect("written mesh is pure quad");
+            m.check_invariants().expect("valid");
+            assert_eq!(m.euler_characteristic(), 2);
+        }
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn conversion_errors_name_the_file() {
+        let root = temp_dir("errors");
+        let missing = root.join("missing.off");
+        let err = convert_file(&missing, None, &ConvertOptions::default()).expect_err("missing");
+        assert_eq!(err.path, missing);
+        assert!(matches!(err.kind, FileErrorKind::Read(_)));
+        assert!(err.to_string().contains("missing.off"), "{err}");
+        // Three triangles on one edge: not manifold.
+        let bad = root.join("bad.obj");
+        std::fs::write(
+            &bad,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
+        )
+        .expect("write");
+        let err = convert_file(&bad, None, &ConvertOptions::default()).expect_err("non-manifold");
+        assert!(
+            matches!(&err.kind, FileErrorKind::Read(e) if e.topology().is_some()),
+            "{err}"
+        );
+        let err = tree_jobs(&root, &root.join("out")).expect_err("no meshes");
+        assert!(matches!(err.kind, FileErrorKind::NoMeshes));
+        let _ = std::fs::remove_dir_all(&root);
+    }
 }

@@ -1,0 +1,314 @@
+//! `quadmesh`: the command-line tool, as a library so that `cargo xtask train` can be a thin
+//! alias of `quadmesh train`. This crate is the only one that parses argv (with clap).
+//!
+//! ```text
+//! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
+//! quadmesh features FILE|DIR...   per-channel min/mean/max of the edge features
+//! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
+//! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
+//! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
+//! ```
+//!
+//! Usage errors (clap's included) exit with status 2; `--help` and `--version` with 0.
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, CommandFactory, FromArgMatches, Subcommand};
+
+mod cmd_check;
+mod cmd_convert;
+mod cmd_features;
+mod cmd_ml;
+pub mod convert_tree;
+mod walk;
+
+pub use cmd_check::check_to;
+pub use cmd_convert::ConvertCmd;
+pub use cmd_ml::{EvalCmd, PredictCmd, TrainCmd, TtaArgs};
+
+/// Every help text starts with its usage line, `usage: quadmesh ...`.
+const HELP_TEMPLATE: &str = "usage: {usage}\n\n{about-with-newline}\n{all-args}{after-help}";
+
+/// The `quadmesh` command line.
+#[derive(Debug, clap::Parser)]
+#[command(
+    name = "quadmesh",
+    version,
+    about = "Pure-quad meshes: validate, inspect and convert them; train, evaluate and apply \
+             QuadMeshCNN models",
+    subcommand_required = true,
+    arg_required_else_help = true
+)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Mesh files and folders (a folder stands for every mesh file under it).
+#[derive(Debug, Clone, PartialEq, Eq, Args)]
+pub struct PathsArgs {
+    /// Mesh files (.obj, .off, .obj.gz, .off.gz) or folders (every mesh file under them,
+    /// recursively, sorted by path)
+    #[arg(value_name = "FILE|DIR", required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+/// The subcommands of `quadmesh`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Validate mesh files and print V/E/F, boundary edges, genus and components; exit 1 if
+    /// any is invalid
+    Check(PathsArgs),
+    /// Per-channel min/mean/max of the edge features the network sees, and the number of
+    /// boundary edges
+    Features(PathsArgs),
+    /// Triangle/polygon meshes (a file, or a <class>/... folder) to pure-quad meshes,
+    /// optionally simplified to about N edges
+    Convert(ConvertCmd),
+    /// Train a classifier or segmenter (`cargo xtask train` is the same command)
+    Train(TrainCmd),
+    /// Loss and confusion matrix of a trained model on a data folder's test split
+    Eval(EvalCmd),
+    /// Class and probabilities per mesh; a segmenter writes MESH.seg.ply
+    Predict(PredictCmd),
+    /// Print a shell completion script (e.g. `quadmesh completions bash > quadmesh.bash`)
+    Completions {
+        /// The shell
+        #[arg(value_name = "SHELL")]
+        shell: clap_complete::Shell,
+    },
+}
+
+/// The clap command of `quadmesh`, with the help layout of every subcommand.
+pub fn command() -> clap::Command {
+    Cli::command()
+        .help_template(HELP_TEMPLATE)
+        .mut_subcommands(|s| s.help_template(HELP_TEMPLATE))
+}
+
+/// Runs `quadmesh` with `args` (the program name first, as in `std::env::args_os`) and
+/// returns its exit status.
+pub fn run<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let matches = match command().try_get_matches_from(args) {
+        Ok(m) => m,
+        Err(e) => return clap_error(&e),
+    };
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => return clap_error(&e),
+    };
+    match cli.command {
+        Command::Check(a) => cmd_check::run(&a.paths),
+        Command::Features(a) => cmd_features::run(&a.paths),
+        Command::Convert(a) => cmd_convert::run(&a),
+        Command::Train(a) => cmd_ml::run_train(&a.to_args(matches.subcommand_matches("train"))),
+        Command::Eval(a) => cmd_ml::run_eval(&a),
+        Command::Predict(a) => cmd_ml::run_predict(&a),
+        Command::Completions { shell } => completions(shell),
+    }
+}
+
+/// Runs the train command with `args` (the arguments after `train`), `bin_name` naming it in
+/// usage texts (`cargo xtask train`). Relative paths are taken from the current folder.
+pub fn run_train<I, T>(bin_name: &str, args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cmd = TrainCmd::command()
+        .name("train")
+        .bin_name(bin_name.to_owned())
+        .help_template(HELP_TEMPLATE);
+    let argv = std::iter::once(OsString::from(bin_name)).chain(args.into_iter().map(Into::into));
+    let matches = match cmd.try_get_matches_from(argv) {
+        Ok(m) => m,
+        Err(e) => return clap_error(&e),
+    };
+    match TrainCmd::from_arg_matches(&matches) {
+        Ok(a) => cmd_ml::run_train(&a.to_args(Some(&matches))),
+        Err(e) => clap_error(&e),
+    }
+}
+
+/// Prints a clap error or help text; its status (2 for usage errors, 0 for help).
+fn clap_error(e: &clap::Error) -> ExitCode {
+    let _ = e.print();
+    ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2))
+}
+
+fn completions(shell: clap_complete::Shell) -> ExitCode {
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut command(), "quadmesh", &mut script);
+    use std::io::Write as _;
+    match std::io::stdout().write_all(&script) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(_) => ExitCode::FAILURE,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadmesh_ops::quadrangulate::Method;
+    use quadmesh_train::Task;
+
+    fn parse(args: &[&str]) -> Result<Command, clap::Error> {
+        let argv = std::iter::once("quadmesh").chain(args.iter().copied());
+        let m = command().try_get_matches_from(argv)?;
+        Cli::from_arg_matches(&m).map(|c| c.command)
+    }
+
+    fn convert(
+        args: &[&str],
+    ) -> Result<(String, String, Method, Option<usize>), clap::error::ErrorKind> {
+        let mut all = vec!["convert"];
+        all.extend_from_slice(args);
+        match parse(&all).map_err(|e| e.kind())? {
+            Command::Convert(c) => Ok((
+                c.input.display().to_string(),
+                c.output.display().to_string(),
+                c.method,
+                c.target_edges,
+            )),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn convert_arguments() {
+        use clap::error::ErrorKind as K;
+        let ok = |i: &str, o: &str, m, t| Ok((i.to_owned(), o.to_owned(), m, t));
+        assert_eq!(
+            convert(&["a.off", "b.obj"]),
+            ok("a.off", "b.obj", Method::Pair, None)
+        );
+        assert_eq!(
+            convert(&["a", "--target-edges", "1800", "b", "--method", "split"]),
+            ok("a", "b", Method::Split, Some(1800))
+        );
+        assert_eq!(convert(&["a"]), Err(K::MissingRequiredArgument));
+        assert_eq!(convert(&["a", "b", "c"]), Err(K::UnknownArgument));
+        assert_eq!(convert(&["a", "b", "--target-edges"]), Err(K::InvalidValue));
+        assert_eq!(
+            convert(&["a", "b", "--target-edges", "0"]),
+            Err(K::ValueValidation)
+        );
+        assert_eq!(
+            convert(&["a", "b", "--method", "x"]),
+            Err(K::ValueValidation)
+        );
+        assert_eq!(convert(&["a", "b", "--fast"]), Err(K::UnknownArgument));
+    }
+
+    #[test]
+    fn train_arguments_keep_the_order_of_the_overrides() {
+        let Command::Train(_) = parse(&["train"]).expect("no arguments") else {
+            panic!("not train")
+        };
+        let argv = [
+            "quadmesh",
+            "train",
+            "--config",
+            "c.toml",
+            "--data=d",
+            "--task",
+            "segmentation",
+            "--epochs",
+            "3",
+            "--out",
+            "o",
+            "--resume",
+            "b=2",
+            "--set",
+            "optim.lr=1e-4",
+            "seed=3",
+            "--set=a = 1",
+            "--skip-bad",
+        ];
+        let m = command().try_get_matches_from(argv).expect("parse");
+        let Command::Train(t) = Cli::from_arg_matches(&m).expect("train").command else {
+            panic!("not train")
+        };
+        let a = t.to_args(m.subcommand_matches("train"));
+        assert_eq!(a.config.as_deref(), Some("c.toml".as_ref()));
+        assert_eq!(a.data.as_deref(), Some("d".as_ref()));
+        assert_eq!(a.task, Some(Task::Segmentation));
+        assert_eq!(a.epochs, Some(3));
+        assert_eq!(a.out.as_deref(), Some("o".as_ref()));
+        assert!(a.resume && a.skip_bad);
+        let kv = |k: &str, v: &str| (k.to_owned(), v.to_owned());
+        assert_eq!(
+            a.overrides,
+            [
+                kv("b", "2"),
+                kv("optim.lr", "1e-4"),
+                kv("seed", "3"),
+                kv("a", "1")
+            ]
+        );
+        for bad in [
+            &["--epochs", "x"][..],
+            &["--bogus"],
+            &["--out"],
+            &["--task", "cut"],
+            &["--set", "novalue"],
+            &["word"],
+        ] {
+            let mut argv = vec!["train"];
+            argv.extend_from_slice(bad);
+            let e = parse(&argv).expect_err("a usage error");
+            assert_eq!(e.exit_code(), 2, "{bad:?}");
+        }
+        let a = TrainCmd::default().to_args(None);
+        assert_eq!(a, quadmesh_train::TrainArgs::default());
+    }
+
+    #[test]
+    fn eval_and_predict_arguments() {
+        match parse(&["eval", "m", "d", "--tta=3", "--tta-seed", "7"]).expect("eval") {
+            Command::Eval(e) => {
+                assert_eq!((e.tta.tta, e.tta.tta_seed), (3, Some(7)));
+                assert_eq!(e.tta.options().seed, 7);
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse(&["predict", "m", "a.obj", "--tta", "2", "b.obj"]).expect("predict") {
+            Command::Predict(p) => {
+                assert_eq!(p.meshes, [PathBuf::from("a.obj"), PathBuf::from("b.obj")]);
+                assert_eq!(
+                    p.tta.options().seed,
+                    quadmesh_train::EvalOptions::default().seed
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        for bad in [
+            &["eval", "m"][..],
+            &["predict", "m"],
+            &["predict", "m", "x.obj", "--tta=-1"],
+            &["eval", "m", "d", "--tta-seed", "1.5"],
+        ] {
+            assert_eq!(
+                parse(bad).expect_err("usage error").exit_code(),
+                2,
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_subcommand_has_a_help_starting_with_its_usage() {
+        for sub in command().get_subcommands() {
+            let mut sub = sub.clone();
+            let help = sub.render_help().to_string();
+            assert!(help.starts_with("usage: "), "{}: {help}", sub.get_name());
+        }
+    }
+}
