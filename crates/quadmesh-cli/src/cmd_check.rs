@@ -11,36 +11,34 @@
 //! ```
 //!
 //! The exit status is 0 when every file is a valid pure-quad mesh, 1 when any
-//! is not (or a folder holds none), and 2 when no file was given. Uses only quadmesh-core
-//! and std.
+//! is not (or a folder holds none, or an entry that is not a regular file), and 2 when no
+//! file was given. A name that could split its line (a newline in it, not UTF-8, ...) is
+//! written quoted, with escapes (`crate::out::shown`).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use quadmesh_core::{BuildOptions, read_mesh_with};
 
+use crate::out::{CmdResult, Out, StdoutError, escape_controls, shown};
 use crate::walk::{Input, expand};
 
-/// Check every file in `paths`, printing one line each to standard output.
-/// Returns exit status 1 if any file is invalid, 2 if `paths` is empty.
-pub fn run(paths: &[PathBuf]) -> ExitCode {
-    if paths.is_empty() {
-        eprintln!("usage: quadmesh check FILE|DIR...");
-        return ExitCode::from(2);
-    }
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    ExitCode::from(check_to(paths, &mut out))
+/// Check every file in `paths`, printing one line each to `out`. Exit status 1 if any file
+/// is invalid, 2 if `paths` is empty.
+pub fn run(paths: &[PathBuf], out: &mut Out) -> CmdResult {
+    check_to(paths, out).map(ExitCode::from)
 }
 
-/// The line printed for one file, and whether the file is valid.
-pub fn check_line(path: &std::path::Path) -> (String, bool) {
+/// The line printed for one file, and whether the file is valid. The file's name is written
+/// by [`shown`] (quoted when it could split the line), the problem with its control
+/// characters escaped.
+pub fn check_line(path: &Path) -> (String, bool) {
     match read_mesh_with(path, &BuildOptions::default()) {
         Ok((m, report)) => {
             let mut line = format!(
                 "{}: ok  V={} E={} F={}  boundary_edges={} genus={} components={}",
-                path.display(),
+                shown(path),
                 m.num_vertices(),
                 m.num_edges(),
                 m.num_faces(),
@@ -56,32 +54,32 @@ pub fn check_line(path: &std::path::Path) -> (String, bool) {
             }
             (line, true)
         }
-        Err(e) => (format!("{}: error: {e}", path.display()), false),
+        Err(e) => (error_line(path, &e.to_string()), false),
     }
 }
 
+fn error_line(path: &Path, problem: &str) -> String {
+    format!("{}: error: {}", shown(path), escape_controls(problem))
+}
+
 /// Check every file (folders: every mesh file under them), writing one line each to `out`;
-/// returns the exit
-/// status (0 all valid, 1 some invalid, 2 no paths). A closed output (for
-/// example `quadmesh check *.obj | head`) stops printing but not the status.
-pub fn check_to(paths: &[PathBuf], out: &mut impl Write) -> u8 {
+/// returns the exit status (0 all valid, 1 some invalid, 2 no paths), or the failed write
+/// that stopped it.
+pub fn check_to<W: Write>(paths: &[PathBuf], out: &mut Out<W>) -> Result<u8, StdoutError> {
     if paths.is_empty() {
-        return 2;
+        return Ok(2);
     }
     let mut all_ok = true;
-    let mut printing = true;
     for input in expand(paths) {
         let (line, ok) = match input {
             Input::Mesh(p) => check_line(&p),
-            Input::Bad(p, problem) => (format!("{}: error: {problem}", p.display()), false),
+            Input::Bad(p, problem) => (error_line(&p, &problem), false),
         };
         all_ok &= ok;
-        if printing && writeln!(out, "{line}").is_err() {
-            printing = false;
-        }
+        out.line(line)?;
     }
-    let _ = out.flush();
-    if all_ok { 0 } else { 1 }
+    out.flush()?;
+    Ok(if all_ok { 0 } else { 1 })
 }
 
 #[cfg(test)]
@@ -105,9 +103,12 @@ mod tests {
         std::fs::write(&bad, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").expect("write");
         let missing = d.join("missing.obj");
 
-        let mut out = Vec::new();
-        assert_eq!(check_to(std::slice::from_ref(&good), &mut out), 0);
-        let text = String::from_utf8(out).expect("utf8");
+        let mut out = Out::new(Vec::new());
+        assert_eq!(
+            check_to(std::slice::from_ref(&good), &mut out).expect("out"),
+            0
+        );
+        let text = String::from_utf8(out.into_inner()).expect("utf8");
         assert_eq!(
             text,
             format!(
@@ -116,10 +117,10 @@ mod tests {
             )
         );
 
-        let mut out = Vec::new();
+        let mut out = Out::new(Vec::new());
         let paths = [good.clone(), bad.clone(), missing.clone()];
-        assert_eq!(check_to(&paths, &mut out), 1);
-        let text = String::from_utf8(out).expect("utf8");
+        assert_eq!(check_to(&paths, &mut out).expect("out"), 1);
+        let text = String::from_utf8(out.into_inner()).expect("utf8");
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         assert!(lines[0].contains(": ok  "));
@@ -131,7 +132,7 @@ mod tests {
             )
         );
         assert!(lines[2].starts_with(&format!("{}: error: ", missing.display())));
-        assert_eq!(check_to(&[], &mut Vec::new()), 2);
+        assert_eq!(check_to(&[], &mut Out::new(Vec::new())).expect("out"), 2);
         let _ = std::fs::remove_dir_all(&d);
     }
 }

@@ -6,16 +6,22 @@
 //! then a mesh file or the output folder (`<OUT>/<class>/{train,test}/<id>.obj`,
 //! converted in parallel). One line per mesh: V/E/F before and after,
 //! genus, minimum corner angle, share of non-convex quads, time. Any failure
-//! prints one line naming the file and makes the exit status non-zero.
+//! prints one line naming the file and makes the exit status non-zero. A folder
+//! conversion in which two inputs would be written to one output (`a.obj` and
+//! `a.off.gz` -> `a.obj`) is refused before anything is converted; entries that are not
+//! regular files (a FIFO, a link to a device) are reported and skipped.
 
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
 
 use quadmesh_ops::quadrangulate::{ConvertOptions, Method};
 use quadmesh_ops::simplify::SimplifyStatus;
 
 use crate::convert_tree::{ConvertJob, FileError, FileReport, convert_file, convert_tree};
+use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 
 /// The arguments of `quadmesh convert`.
 #[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
@@ -89,7 +95,7 @@ fn line(path: &Path, r: &FileReport) -> String {
     format!(
         "{}: in V/E/F {v0}/{e0}/{f0} -> quads {v1}/{e1}/{f1}{pairing} -> out {v}/{e}/{f}, \
          genus {}, min angle {:.1} deg, non-convex {:.1}%, {:.2} s{}",
-        path.display(),
+        shown(path),
         c.genus,
         c.min_corner_angle_deg,
         100.0 * c.non_convex_share,
@@ -111,7 +117,12 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
+fn summary(
+    reports: &[&FileReport],
+    failures: usize,
+    wall: Duration,
+    out: &mut Out,
+) -> Result<(), StdoutError> {
     let times: Vec<f64> = reports.iter().map(|r| r.elapsed.as_secs_f64()).collect();
     let edges: Vec<usize> = reports.iter().map(|r| r.report.counts[1]).collect();
     let angles: Vec<f64> = reports
@@ -120,15 +131,15 @@ fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
         .collect();
     let nonconvex: Vec<f64> = reports.iter().map(|r| r.report.non_convex_share).collect();
     let max_t = times.iter().copied().fold(0.0, f64::max);
-    println!(
+    out.line(format_args!(
         "converted {} meshes, {failures} failed, in {:.1} s; per mesh: median {:.2} s, max {:.2} s",
         reports.len(),
         wall.as_secs_f64(),
         median(times.clone()),
         max_t
-    );
+    ))?;
     if !reports.is_empty() {
-        println!(
+        out.line(format_args!(
             "edges: min {}, median {}, max {}; min corner angle (deg): min {:.1}, median {:.1}; \
              non-convex share: median {:.1}%, max {:.1}%",
             edges.iter().min().copied().unwrap_or(0),
@@ -138,47 +149,72 @@ fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
             median(angles),
             100.0 * median(nonconvex.clone()),
             100.0 * nonconvex.iter().copied().fold(0.0, f64::max),
-        );
+        ))?;
     }
+    Ok(())
 }
 
-/// Run `quadmesh convert`.
-pub fn run(args: &ConvertCmd) -> ExitCode {
+/// Run `quadmesh convert`, writing one line per converted mesh to `out` (from the worker
+/// threads of a folder conversion, in the order they finish) and errors to standard error.
+/// A failed write to `out` stops the conversion: meshes not started yet are not converted.
+pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
     let options = args.options();
-    if args.input.is_dir() {
-        let on_done = |job: &ConvertJob, r: &Result<FileReport, FileError>| match r {
-            Ok(rep) => println!("{}", line(&job.input, rep)),
-            Err(e) => eprintln!("error: {e}"),
+    if !args.input.is_dir() {
+        return match convert_file(&args.input, Some(&args.output), &options) {
+            Ok(rep) => {
+                out.line(line(&args.input, &rep))?;
+                Ok(ExitCode::SUCCESS)
+            }
+            Err(e) => {
+                err_line(format_args!("error: {e}"));
+                Ok(ExitCode::FAILURE)
+            }
         };
-        match convert_tree(&args.input, &args.output, &options, &on_done) {
-            Ok(tree) => {
-                let ok: Vec<&FileReport> = tree
-                    .results
-                    .iter()
-                    .filter_map(|r| r.as_ref().ok())
-                    .collect();
-                summary(&ok, tree.failures(), tree.elapsed);
-                if tree.failures() == 0 {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::FAILURE
+    }
+    // The first failed write, and the writer, shared by the worker threads.
+    let shared: Mutex<(&mut Out, Option<StdoutError>)> = Mutex::new((out, None));
+    let on_done = |job: &ConvertJob, r: &Result<FileReport, FileError>| match r {
+        Ok(rep) => {
+            let mut guard = shared.lock().unwrap_or_else(PoisonError::into_inner);
+            let (out, failed) = &mut *guard;
+            if failed.is_some() {
+                return ControlFlow::Break(());
+            }
+            match out.line(line(&job.input, rep)) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    *failed = Some(e);
+                    ControlFlow::Break(())
                 }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
         }
-    } else {
-        match convert_file(&args.input, Some(&args.output), &options) {
-            Ok(rep) => {
-                println!("{}", line(&args.input, &rep));
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            ControlFlow::Continue(())
+        }
+    };
+    let result = convert_tree(&args.input, &args.output, &options, &on_done);
+    let (out, failed) = shared.into_inner().unwrap_or_else(PoisonError::into_inner);
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    match result {
+        Ok(tree) => {
+            let ok: Vec<&FileReport> = tree
+                .results
+                .iter()
+                .filter_map(|r| r.as_ref().ok())
+                .collect();
+            summary(&ok, tree.failures(), tree.elapsed, out)?;
+            Ok(if tree.failures() == 0 {
                 ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
+            } else {
                 ExitCode::FAILURE
-            }
+            })
+        }
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
     }
 }

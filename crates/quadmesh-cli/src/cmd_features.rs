@@ -13,20 +13,17 @@ use std::process::ExitCode;
 use quadmesh_core::read_mesh;
 use quadmesh_features::{FEATURE_NAMES, RADIAL_NAMES, compute, radial};
 
+use crate::out::{CmdResult, Out, err_line, shown};
 use crate::walk::{Input, expand};
 
-/// Run the `features` command on `paths`.
-pub fn run(paths: &[PathBuf]) -> ExitCode {
-    if paths.is_empty() {
-        eprintln!("usage: quadmesh features FILE|DIR...");
-        return ExitCode::FAILURE;
-    }
+/// Run the `features` command on `paths`, writing to `out`.
+pub fn run(paths: &[PathBuf], out: &mut Out) -> CmdResult {
     let mut failed = false;
     for (i, input) in expand(paths).into_iter().enumerate() {
         let path = match input {
             Input::Mesh(p) => p,
             Input::Bad(p, problem) => {
-                eprintln!("error: {}: {problem}", p.display());
+                err_line(format_args!("error: {}: {problem}", p.display()));
                 failed = true;
                 continue;
             }
@@ -34,35 +31,35 @@ pub fn run(paths: &[PathBuf]) -> ExitCode {
         let mesh = match read_mesh(&path) {
             Ok(m) => m,
             Err(e) => {
-                eprintln!("error: {e}");
+                err_line(format_args!("error: {e}"));
                 failed = true;
                 continue;
             }
         };
         let data = compute(&mesh);
         if i > 0 {
-            println!();
+            out.line("")?;
         }
-        println!(
+        out.line(format_args!(
             "{}: {} vertices, {} edges, {} faces, {} boundary edges",
-            path.display(),
+            shown(&path),
             mesh.num_vertices(),
             data.num_edges,
             mesh.num_faces(),
             data.boundary_edges
-        );
+        ))?;
         match data.channel_summary() {
-            None => println!("  (no edges)"),
+            None => out.line("  (no edges)")?,
             Some(summary) => {
-                println!(
+                out.line(format_args!(
                     "  {:<16} {:>12} {:>12} {:>12}",
                     "channel", "min", "mean", "max"
-                );
+                ))?;
                 for (name, s) in FEATURE_NAMES.iter().zip(summary) {
-                    println!(
+                    out.line(format_args!(
                         "  {:<16} {:>12.6} {:>12.6} {:>12.6}",
                         name, s.min, s.mean, s.max
-                    );
+                    ))?;
                 }
                 let rows = radial(&mesh);
                 for (k, name) in RADIAL_NAMES.iter().enumerate() {
@@ -72,14 +69,16 @@ pub fn run(paths: &[PathBuf]) -> ExitCode {
                         (min, max, sum) = (min.min(x), max.max(x), sum + f64::from(x));
                     }
                     let mean = sum / data.num_edges as f64;
-                    println!("  {name:<16} {min:>12.6} {mean:>12.6} {max:>12.6}");
+                    out.line(format_args!(
+                        "  {name:<16} {min:>12.6} {mean:>12.6} {max:>12.6}"
+                    ))?;
                 }
             }
         }
     }
-    if failed {
+    Ok(if failed {
         ExitCode::FAILURE
     } else {
         ExitCode::SUCCESS
-    }
+    })
 }

@@ -7,8 +7,12 @@ use std::process::ExitCode;
 use clap::{ArgMatches, Args, Parser};
 use quadmesh_core::{Mesh, read_mesh};
 use quadmesh_train::{
-    EvalOptions, Task, TrainArgs, default_device, eval_with, predict_with, train,
+    Device, EvalOptions, ModelMeta, Prediction, Task, TrainArgs, TrainError, default_device,
+    eval_with, predict_with, train,
 };
+
+use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
+use crate::walk::not_regular;
 
 /// What `train --help` says after the flags.
 const TRAIN_NOTES: &str = "\
@@ -18,8 +22,8 @@ paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.cha
 A mesh file that cannot be loaded stops the run with an error naming it; with --skip-bad
 (data.skip_bad = true) bad files are left out, one line each on stderr, and counted.";
 
-/// The arguments of `quadmesh train` (and `cargo xtask train`). Everything optional falls
-/// back to the config file, then to the quick preset.
+/// Train a classifier or segmenter (the arguments of `quadmesh train` and `cargo xtask
+/// train`; what is not given comes from the config file, else the quick preset)
 #[derive(Debug, Clone, Default, PartialEq, Parser)]
 #[command(after_help = TRAIN_NOTES)]
 pub struct TrainCmd {
@@ -53,8 +57,7 @@ pub struct TrainCmd {
 }
 
 fn task(v: &str) -> Result<Task, String> {
-    v.parse()
-        .map_err(|e: quadmesh_train::TrainError| e.to_string())
+    v.parse().map_err(|e: TrainError| e.to_string())
 }
 
 fn key_value(v: &str) -> Result<(String, String), String> {
@@ -96,23 +99,23 @@ impl TrainCmd {
 }
 
 /// `quadmesh train`: check the run folder can be written, train, print the summary.
-pub fn run_train(args: &TrainArgs) -> ExitCode {
+pub fn run_train(args: &TrainArgs, out: &mut Out) -> CmdResult {
     // A read-only or full output folder is reported before preprocessing.
     if let Err(e) = args.check_output() {
-        eprintln!("error: {e}");
-        return ExitCode::FAILURE;
+        err_line(format_args!("error: {e}"));
+        return Ok(ExitCode::FAILURE);
     }
     match train(args, &default_device()) {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {
-                println!("{line}");
+                out.line(line)?;
             }
-            println!("run folder: {}", summary.out.display());
-            ExitCode::SUCCESS
+            out.line(format_args!("run folder: {}", shown(&summary.out)))?;
+            Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
     }
 }
@@ -156,7 +159,7 @@ pub struct EvalCmd {
 /// `quadmesh eval MODEL DATA [--tta K] [--tta-seed S]`: loss and confusion matrix on a data
 /// folder; with `--tta K` each test mesh's prediction is the mean over it and K
 /// re-tessellations of it.
-pub fn run_eval(args: &EvalCmd) -> ExitCode {
+pub fn run_eval(args: &EvalCmd, out: &mut Out) -> CmdResult {
     match eval_with(
         &args.model,
         &args.data,
@@ -164,13 +167,13 @@ pub fn run_eval(args: &EvalCmd) -> ExitCode {
         &default_device(),
     ) {
         Ok(report) => {
-            println!("{}", report.confusion.to_table());
-            println!("loss {:.4}", report.loss);
-            ExitCode::SUCCESS
+            out.line(report.confusion.to_table())?;
+            out.line(format_args!("loss {:.4}", report.loss))?;
+            Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
     }
 }
@@ -192,56 +195,125 @@ pub struct PredictCmd {
 /// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S]`: class and probabilities per
 /// mesh (with `--tta K` the mean over the mesh and K re-tessellations of it); for a
 /// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured edges next to
-/// each mesh.
-pub fn run_predict(args: &PredictCmd) -> ExitCode {
+/// each mesh. A mesh that cannot be predicted is reported on standard error and the others
+/// are still predicted; the exit status is then 1.
+pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let device = default_device();
-    let (meta, predictions) =
-        match predict_with(&args.model, &args.meshes, &args.tta.options(), &device) {
-            Ok(r) => r,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::FAILURE;
+    let options = args.tta.options();
+    let mut failed = false;
+    let mut meshes = Vec::with_capacity(args.meshes.len());
+    for path in &args.meshes {
+        match not_regular(path) {
+            Some(kind) => {
+                err_line(format_args!(
+                    "error: {}: not a regular file ({kind}); skipped",
+                    path.display()
+                ));
+                failed = true;
             }
-        };
-    let mut status = ExitCode::SUCCESS;
-    for p in &predictions {
-        if let Some(class) = &p.class {
-            let mut line = format!("{}: {class}", p.path.display());
-            for (name, prob) in meta.classes.iter().zip(&p.probabilities) {
-                write!(line, "  {name}={prob:.3}").ok();
-            }
-            println!("{line}");
-        } else {
-            let mut counts = vec![0usize; meta.classes.len().max(1)];
-            for &l in &p.edge_labels {
-                if let Some(c) = counts.get_mut(l as usize) {
-                    *c += 1;
-                }
-            }
-            let out = seg_path(&p.path);
-            match read_mesh(&p.path).and_then(|m| {
-                write_seg_ply(&m, &p.edge_labels, &out).map_err(|source| {
-                    quadmesh_core::MeshError::Write {
-                        path: out.clone(),
-                        source,
+            None => meshes.push(path.clone()),
+        }
+    }
+    // The library predicts a list or fails as a whole; when the list fails, each mesh is
+    // predicted alone, so that one bad file costs only its own prediction. (A model that
+    // cannot be loaded fails every mesh alike: that message is printed once.)
+    let mut last_error = String::new();
+    let mut report = |e: TrainError| {
+        let msg = format!("error: {e}");
+        if msg != last_error {
+            err_line(&msg);
+            last_error = msg;
+        }
+    };
+    let together = if meshes.is_empty() {
+        Ok(true)
+    } else {
+        predict_and_print(args, &meshes, &options, &device, out)?
+    };
+    match together {
+        Ok(ok) => failed |= !ok,
+        Err(e) if meshes.len() == 1 => {
+            report(e);
+            failed = true;
+        }
+        Err(_) => {
+            for path in &meshes {
+                match predict_and_print(args, std::slice::from_ref(path), &options, &device, out)? {
+                    Ok(ok) => failed |= !ok,
+                    Err(e) => {
+                        report(e);
+                        failed = true;
                     }
-                })
-            }) {
-                Ok(()) => println!(
-                    "{}: {} edges labelled {:?} -> {}",
-                    p.path.display(),
-                    p.edge_labels.len(),
-                    counts,
-                    out.display()
-                ),
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    status = ExitCode::FAILURE;
                 }
             }
         }
     }
-    status
+    Ok(if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Predicts `meshes` and prints each prediction: whether every one was printed (and its
+/// `.seg.ply` written), or the library's error (nothing printed).
+fn predict_and_print(
+    args: &PredictCmd,
+    meshes: &[PathBuf],
+    options: &EvalOptions,
+    device: &Device,
+    out: &mut Out,
+) -> Result<Result<bool, TrainError>, StdoutError> {
+    let (meta, predictions) = match predict_with(&args.model, meshes, options, device) {
+        Ok(r) => r,
+        Err(e) => return Ok(Err(e)),
+    };
+    let mut ok = true;
+    for p in &predictions {
+        ok &= print_prediction(&meta, p, out)?;
+    }
+    Ok(Ok(ok))
+}
+
+/// Prints one prediction (a segmenter's: writes its `.seg.ply` too); false if that failed.
+fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<bool, StdoutError> {
+    if let Some(class) = &p.class {
+        let mut line = format!("{}: {class}", shown(&p.path));
+        for (name, prob) in meta.classes.iter().zip(&p.probabilities) {
+            write!(line, "  {name}={prob:.3}").ok();
+        }
+        out.line(line)?;
+        return Ok(true);
+    }
+    let mut counts = vec![0usize; meta.classes.len().max(1)];
+    for &l in &p.edge_labels {
+        if let Some(c) = counts.get_mut(l as usize) {
+            *c += 1;
+        }
+    }
+    let ply = seg_path(&p.path);
+    let written = read_mesh(&p.path).and_then(|m| {
+        write_seg_ply(&m, &p.edge_labels, &ply).map_err(|source| quadmesh_core::MeshError::Write {
+            path: ply.clone(),
+            source,
+        })
+    });
+    match written {
+        Ok(()) => {
+            out.line(format_args!(
+                "{}: {} edges labelled {:?} -> {}",
+                shown(&p.path),
+                p.edge_labels.len(),
+                counts,
+                shown(&ply)
+            ))?;
+            Ok(true)
+        }
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            Ok(false)
+        }
+    }
 }
 
 fn seg_path(mesh: &Path) -> PathBuf {

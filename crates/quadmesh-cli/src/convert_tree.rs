@@ -3,7 +3,10 @@
 //! input folder, probing the output folder and writing the results is application I/O, so
 //! it lives here and not in the operator crate.
 
+use std::collections::BTreeMap;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use quadmesh_core::{LoadReport, MeshError, write_mesh};
@@ -37,6 +40,39 @@ pub enum FileErrorKind {
     /// The input of a folder conversion is not a folder.
     #[error("not a folder")]
     NotAFolder,
+    /// The input exists but is neither a regular file nor a folder (after following
+    /// links): a FIFO would block the reader, a device such as `/dev/zero` never ends.
+    #[error("not a regular file ({0}); skipped")]
+    NotRegular(&'static str),
+    /// Several inputs of a folder conversion would be written to this output (`a.obj` and
+    /// `a.off.gz` both to `a.obj`); nothing is converted.
+    #[error("{}; nothing was converted (rename all but one){}", both(inputs), more_outputs(*more))]
+    Collision {
+        /// The inputs, in job order.
+        inputs: Vec<PathBuf>,
+        /// How many other outputs have several inputs too.
+        more: usize,
+    },
+}
+
+fn both(inputs: &[PathBuf]) -> String {
+    let names: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+    match names.as_slice() {
+        [a, b] => format!("{a} and {b} would both be converted to this file"),
+        [rest @ .., last] => format!(
+            "{} and {last} would all be converted to this file",
+            rest.join(", ")
+        ),
+        [] => String::new(),
+    }
+}
+
+fn more_outputs(more: usize) -> String {
+    match more {
+        0 => String::new(),
+        1 => "; 1 more output has several inputs".to_owned(),
+        n => format!("; {n} more outputs have several inputs"),
+    }
 }
 
 /// A conversion failure and the file (or folder) it concerns.
@@ -88,13 +124,15 @@ pub struct FileReport {
     pub elapsed: Duration,
 }
 
-/// Result of [`convert_tree`]: one entry per job, in job order.
+/// Result of [`convert_tree`].
 #[derive(Debug)]
 pub struct TreeReport {
     /// The jobs, in the order of [`tree_jobs`].
     pub jobs: Vec<ConvertJob>,
-    /// The outcome of each job.
+    /// The outcome of each job that ran, in job order (all of them unless `stopped`).
     pub results: Vec<Result<FileReport, FileError>>,
+    /// Whether `on_done` stopped the conversion before every job ran.
+    pub stopped: bool,
     /// Wall time of the whole conversion.
     pub elapsed: Duration,
 }
@@ -109,7 +147,8 @@ impl TreeReport {
 /// Read `input`, [`convert`] it and write the result to `output` (format by
 /// extension; `None` writes nothing). An output without a mesh extension,
 /// one that is a folder, or one whose folder cannot be created is refused
-/// before the input is read.
+/// before the input is read; so is an input that is not a regular file (see
+/// [`crate::walk::not_regular`]).
 pub fn convert_file(
     input: &Path,
     output: Option<&Path>,
@@ -119,6 +158,9 @@ pub fn convert_file(
     // Refuse an output that cannot be written before doing the work.
     if let Some(out) = output {
         check_output(out)?;
+    }
+    if let Some(kind) = crate::walk::not_regular(input) {
+        return Err(FileError::new(input, FileErrorKind::NotRegular(kind)));
     }
     let (mesh, load) =
         read_polygon_mesh(input).map_err(|e| FileError::new(input, FileErrorKind::Read(e)))?;
@@ -206,14 +248,13 @@ fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
     Ok(out)
 }
 
-/// Mesh files directly in `dir`, as (id, path), ids sorted numerically when
-/// they are numbers (so `5` comes before `10`) and by name otherwise. A
-/// folder with a mesh file name is listed too, so that it is reported
-/// rather than silently skipped.
+/// Entries with mesh file names directly in `dir`, as (id, path), ids sorted numerically
+/// when they are numbers (so `5` comes before `10`) and by name otherwise. Every entry with
+/// a mesh name is listed (a folder, a FIFO, a broken link), so that it is reported rather
+/// than silently skipped.
 fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, FileError> {
     let mut files: Vec<(String, PathBuf)> = sorted_entries(dir)?
         .into_iter()
-        .filter(|p| p.is_file() || p.is_dir())
         .filter_map(|p| mesh_id(&p).map(|id| (id, p)))
         .collect();
     files.sort_by(
@@ -235,7 +276,9 @@ fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, FileError> {
 ///   others train.
 ///
 /// `<ext>` is `obj`, `off`, `obj.gz` or `off.gz`. Each job writes
-/// `<out_root>/<class>/<split>/<id>.obj`.
+/// `<out_root>/<class>/<split>/<id>.obj`. Inputs that would be written to one output
+/// (`a.obj` and `a.off.gz`) are refused: [`FileErrorKind::Collision`] names the first such
+/// output in job order and its inputs.
 pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, FileError> {
     if !in_root.is_dir() {
         return Err(FileError::new(in_root, FileErrorKind::NotAFolder));
@@ -282,35 +325,68 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Fil
     if jobs.is_empty() {
         return Err(FileError::new(in_root, FileErrorKind::NoMeshes));
     }
+    refuse_collisions(&jobs)?;
     Ok(jobs)
+}
+
+/// An error naming the first output (in job order) that several jobs would write.
+fn refuse_collisions(jobs: &[ConvertJob]) -> Result<(), FileError> {
+    let mut inputs_of: BTreeMap<&Path, Vec<&Path>> = BTreeMap::new();
+    for job in jobs {
+        inputs_of.entry(&job.output).or_default().push(&job.input);
+    }
+    let shared = |job: &&ConvertJob| {
+        inputs_of
+            .get(job.output.as_path())
+            .is_some_and(|v| v.len() > 1)
+    };
+    let Some(first) = jobs.iter().find(shared) else {
+        return Ok(());
+    };
+    let more = inputs_of.values().filter(|v| v.len() > 1).count() - 1;
+    let inputs = inputs_of[first.output.as_path()]
+        .iter()
+        .map(|p| p.to_path_buf())
+        .collect();
+    Err(FileError::new(
+        &first.output,
+        FileErrorKind::Collision { inputs, more },
+    ))
 }
 
 /// Convert every mesh of a data set folder (see [`tree_jobs`] for the
 /// layouts) in parallel with rayon, writing `<out_root>/<class>/<split>/<id>.obj`.
-/// `on_done` is called (from worker threads) as each file finishes.
-/// Per-file failures are collected in the report, not returned early. The
-/// output root is created and probed with a small write first: if that
+/// `on_done` is called (from worker threads) as each file finishes; when it breaks, jobs
+/// not started yet are not run. Per-file failures are collected in the report, not
+/// returned early. The output root is created and probed with a small write first: if that
 /// fails, nothing is converted and that one error is returned.
 pub fn convert_tree(
     in_root: &Path,
     out_root: &Path,
     opts: &ConvertOptions,
-    on_done: &(dyn Fn(&ConvertJob, &Result<FileReport, FileError>) + Sync),
+    on_done: &(dyn Fn(&ConvertJob, &Result<FileReport, FileError>) -> ControlFlow<()> + Sync),
 ) -> Result<TreeReport, FileError> {
     let start = Instant::now();
     let jobs = tree_jobs(in_root, out_root)?;
     probe_output_root(out_root)?;
+    let stop = AtomicBool::new(false);
     let results: Vec<Result<FileReport, FileError>> = jobs
         .par_iter()
-        .map(|job| {
+        .filter_map(|job| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
             let r = convert_file(&job.input, Some(&job.output), opts);
-            on_done(job, &r);
-            r
+            if on_done(job, &r).is_break() {
+                stop.store(true, Ordering::Relaxed);
+            }
+            Some(r)
         })
         .collect();
     Ok(TreeReport {
         jobs,
         results,
+        stopped: stop.into_inner(),
         elapsed: start.elapsed(),
     })
 }
@@ -371,6 +447,7 @@ mod tests {
         let done = std::sync::atomic::AtomicUsize::new(0);
         let rep = convert_tree(&root.join("in"), &out, &opts, &|_, _| {
             done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            ControlFlow::Continue(())
         })
         .expect("tree");
         assert_eq!(rep.failures(), 0);

@@ -9,7 +9,9 @@
 //! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
 //! ```
 //!
-//! Usage errors (clap's included) exit with status 2; `--help` and `--version` with 0.
+//! Usage errors (clap's included) exit with status 2; `--help` and `--version` with 0. No
+//! write to standard output panics: see [`out`] for the statuses of a closed pipe (141) and
+//! of a full disk (1, one line on standard error).
 
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -22,11 +24,14 @@ mod cmd_convert;
 mod cmd_features;
 mod cmd_ml;
 pub mod convert_tree;
+pub mod out;
 mod walk;
 
 pub use cmd_check::check_to;
 pub use cmd_convert::ConvertCmd;
 pub use cmd_ml::{EvalCmd, PredictCmd, TrainCmd, TtaArgs};
+
+use out::{CmdResult, Out};
 
 /// Every help text starts with its usage line, `usage: quadmesh ...`.
 const HELP_TEMPLATE: &str = "usage: {usage}\n\n{about-with-newline}\n{all-args}{after-help}";
@@ -96,22 +101,39 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let mut out = Out::stdout();
+    let result = dispatch(args, &mut out);
+    out::finish(result, &mut out)
+}
+
+fn dispatch<I, T>(args: I, out: &mut Out) -> CmdResult
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
     let matches = match command().try_get_matches_from(args) {
         Ok(m) => m,
-        Err(e) => return clap_error(&e),
+        Err(e) => return clap_error(&e, out),
     };
     let cli = match Cli::from_arg_matches(&matches) {
         Ok(c) => c,
-        Err(e) => return clap_error(&e),
+        Err(e) => return clap_error(&e, out),
     };
     match cli.command {
-        Command::Check(a) => cmd_check::run(&a.paths),
-        Command::Features(a) => cmd_features::run(&a.paths),
-        Command::Convert(a) => cmd_convert::run(&a),
-        Command::Train(a) => cmd_ml::run_train(&a.to_args(matches.subcommand_matches("train"))),
-        Command::Eval(a) => cmd_ml::run_eval(&a),
-        Command::Predict(a) => cmd_ml::run_predict(&a),
-        Command::Completions { shell } => completions(shell),
+        Command::Check(a) => cmd_check::run(&a.paths, out),
+        Command::Features(a) => cmd_features::run(&a.paths, out),
+        Command::Convert(a) => cmd_convert::run(&a, out),
+        Command::Train(a) => {
+            cmd_ml::run_train(&a.to_args(matches.subcommand_matches("train")), out)
+        }
+        Command::Eval(a) => cmd_ml::run_eval(&a, out),
+        Command::Predict(a) => cmd_ml::run_predict(&a, out),
+        Command::Completions { shell } => {
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut command(), "quadmesh", &mut script);
+            out.bytes(&script)?;
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 
@@ -122,35 +144,32 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let mut out = Out::stdout();
     let cmd = TrainCmd::command()
         .name("train")
         .bin_name(bin_name.to_owned())
         .help_template(HELP_TEMPLATE);
     let argv = std::iter::once(OsString::from(bin_name)).chain(args.into_iter().map(Into::into));
-    let matches = match cmd.try_get_matches_from(argv) {
-        Ok(m) => m,
-        Err(e) => return clap_error(&e),
+    let result = match cmd
+        .try_get_matches_from(argv)
+        .and_then(|m| TrainCmd::from_arg_matches(&m).map(|a| a.to_args(Some(&m))))
+    {
+        Ok(a) => cmd_ml::run_train(&a, &mut out),
+        Err(e) => clap_error(&e, &mut out),
     };
-    match TrainCmd::from_arg_matches(&matches) {
-        Ok(a) => cmd_ml::run_train(&a.to_args(Some(&matches))),
-        Err(e) => clap_error(&e),
-    }
+    out::finish(result, &mut out)
 }
 
-/// Prints a clap error or help text; its status (2 for usage errors, 0 for help).
-fn clap_error(e: &clap::Error) -> ExitCode {
-    let _ = e.print();
-    ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2))
-}
-
-fn completions(shell: clap_complete::Shell) -> ExitCode {
-    let mut script = Vec::new();
-    clap_complete::generate(shell, &mut command(), "quadmesh", &mut script);
-    use std::io::Write as _;
-    match std::io::stdout().write_all(&script) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(_) => ExitCode::FAILURE,
+/// Writes a clap error (standard error) or help text (standard output); its status is 2
+/// for a usage error, 0 for `--help` and `--version`.
+fn clap_error(e: &clap::Error, out: &mut Out) -> CmdResult {
+    let text = e.render().to_string();
+    if e.use_stderr() {
+        out::err_text(&text);
+    } else {
+        out.bytes(text.as_bytes())?;
     }
+    Ok(ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)))
 }
 
 #[cfg(test)]

@@ -1,4 +1,7 @@
-//! Command-line paths to mesh files: a folder stands for every mesh file under it.
+//! Command-line paths to mesh files: a folder stands for every mesh file under it. Only
+//! regular files are read (after following links): an argument or folder entry that is a
+//! FIFO (which would block the reader), a socket or a device (`/dev/zero` never ends) is
+//! reported in one line and skipped.
 
 use std::path::{Path, PathBuf};
 
@@ -7,9 +10,49 @@ use std::path::{Path, PathBuf};
 pub enum Input {
     /// A path to read as a mesh (a file argument, or a mesh file found in a folder).
     Mesh(PathBuf),
-    /// A folder argument that could not be walked or holds no mesh file: the folder and
-    /// the problem.
+    /// A folder argument that could not be walked or holds no mesh file, or an entry that is
+    /// not a regular file: the path and the problem.
     Bad(PathBuf, String),
+}
+
+/// What `path` is when it exists but is neither a regular file nor a folder after following
+/// links (`a FIFO`, `a character device`, ...); `None` otherwise (a missing path is the
+/// reader's to report).
+pub fn not_regular(path: &Path) -> Option<&'static str> {
+    let meta = std::fs::metadata(path).ok()?;
+    if meta.is_file() || meta.is_dir() {
+        return None;
+    }
+    Some(kind(&meta.file_type()))
+}
+
+#[cfg(unix)]
+fn kind(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt as _;
+    if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else {
+        "not a file"
+    }
+}
+
+#[cfg(not(unix))]
+fn kind(_: &std::fs::FileType) -> &'static str {
+    "not a file"
+}
+
+/// A mesh path, or why it is skipped.
+fn mesh_input(path: PathBuf) -> Input {
+    match not_regular(&path) {
+        Some(kind) => Input::Bad(path, format!("not a regular file ({kind}); skipped")),
+        None => Input::Mesh(path),
+    }
 }
 
 /// Whether a file name is one the mesh readers take (`.obj`, `.off`, `.obj.gz`,
@@ -26,8 +69,8 @@ fn is_mesh_name(path: &Path) -> bool {
 
 /// Every argument in order; a folder becomes the mesh files under it, recursively, sorted
 /// by path (other files are left out; symbolic links to folders are not followed). A
-/// folder argument without any mesh file, or a folder that cannot be read, is one
-/// [`Input::Bad`].
+/// folder argument without any mesh file, a folder that cannot be read, and a path that is
+/// not a regular file ([`not_regular`]) are each one [`Input::Bad`].
 pub fn expand(args: &[PathBuf]) -> Vec<Input> {
     let mut out = Vec::new();
     for arg in args {
@@ -41,7 +84,7 @@ pub fn expand(args: &[PathBuf]) -> Vec<Input> {
                 ));
             }
         } else {
-            out.push(Input::Mesh(arg.clone()));
+            out.push(mesh_input(arg.clone()));
         }
     }
     out
@@ -70,7 +113,7 @@ fn walk(dir: &Path, out: &mut Vec<Input>) {
         if is_dir {
             walk(&path, out);
         } else if is_mesh_name(&path) {
-            out.push(Input::Mesh(path));
+            out.push(mesh_input(path));
         }
     }
 }
@@ -112,6 +155,32 @@ mod tests {
                 ),
             ]
         );
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn entries_that_are_not_regular_files_are_reported() {
+        let d = std::env::temp_dir().join(format!("quadmesh-cli-walk-dev-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("mkdir");
+        std::fs::write(d.join("a.obj"), "").expect("write");
+        std::os::unix::fs::symlink("/dev/null", d.join("null.obj")).expect("symlink");
+        std::os::unix::fs::symlink(d.join("a.obj"), d.join("b.obj")).expect("symlink");
+        let got = expand(std::slice::from_ref(&d));
+        assert_eq!(
+            got,
+            [
+                Input::Mesh(d.join("a.obj")),
+                Input::Mesh(d.join("b.obj")),
+                Input::Bad(
+                    d.join("null.obj"),
+                    "not a regular file (a character device); skipped".to_owned()
+                ),
+            ]
+        );
+        assert_eq!(not_regular(&d.join("missing.obj")), None);
+        assert_eq!(not_regular(&d), None);
         let _ = std::fs::remove_dir_all(&d);
     }
 }

@@ -1615,3 +1615,333 @@ fn train_config_errors_are_one_line() {
     }
     println!("train_config_errors_are_one_line: {runs} runs");
 }
+
+// ---------------------------------------------------------------------------
+// second round (issue 19): failed writes to standard output, entries that are
+// not regular files, colliding outputs, names that could split a line, one bad
+// file among the meshes given to predict
+
+/// Runs `quadmesh` with `stdout` as its standard output (standard error captured).
+fn quadmesh_to(args: &[&std::ffi::OsStr], stdout: std::process::Stdio) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadmesh"))
+        .args(args)
+        .stdout(stdout)
+        .output()
+        .expect("run quadmesh")
+}
+
+/// A pipe whose reading end is already closed: every write to it fails with EPIPE.
+fn closed_pipe() -> std::process::Stdio {
+    let (reader, writer) = std::io::pipe().expect("pipe");
+    drop(reader);
+    writer.into()
+}
+
+/// The commands that write to standard output, on small inputs under `dir`; `tag` keeps
+/// their output folders apart.
+fn printing_commands(dir: &Path, model: &Path, tag: &str) -> Vec<Vec<std::ffi::OsString>> {
+    let cube = dir.join("cube.obj");
+    let data = dir.join("tiny-data");
+    let config = dir.join("tiny.toml");
+    let argv = |a: &[&std::ffi::OsStr]| a.iter().map(|s| s.to_os_string()).collect();
+    vec![
+        argv(&["check".as_ref(), os(&cube)]),
+        argv(&["check".as_ref(), os(&data)]),
+        argv(&["features".as_ref(), os(&cube)]),
+        argv(&[
+            "convert".as_ref(),
+            os(&cube),
+            os(&dir.join(format!("{tag}.obj"))),
+        ]),
+        // a folder: the lines are written from worker threads
+        argv(&[
+            "convert".as_ref(),
+            os(&data),
+            os(&dir.join(format!("{tag}-converted"))),
+        ]),
+        argv(&["predict".as_ref(), os(model), os(&cube)]),
+        argv(&["eval".as_ref(), os(model), os(&data)]),
+        argv(&[
+            "train".as_ref(),
+            "--config".as_ref(),
+            os(&config),
+            "--data".as_ref(),
+            os(&data),
+            "--out".as_ref(),
+            os(&dir.join(format!("{tag}-run"))),
+        ]),
+        argv(&["--help".as_ref()]),
+        argv(&["check".as_ref(), "--help".as_ref()]),
+        argv(&["train".as_ref(), "--help".as_ref()]),
+        argv(&["--version".as_ref()]),
+        argv(&["completions".as_ref(), "bash".as_ref()]),
+    ]
+}
+
+/// A full disk (`/dev/full`) as standard output is one line on standard error and exit
+/// status 1, in every command; a closed pipe (`| head`) ends the command quietly with status
+/// 141. Never a panic (each once panicked with `failed printing to stdout`, `check` exited 0
+/// having written nothing).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_write_to_stdout_is_an_error_or_a_quiet_end() {
+    let c = corpus("stdout");
+    let model = tiny_model(&c.dir);
+    let mut runs = 0;
+    for (tag, full) in [("full", true), ("pipe", false)] {
+        for args in printing_commands(&c.dir, &model, tag) {
+            let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+            let stdout: std::process::Stdio = if full {
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open("/dev/full")
+                    .expect("/dev/full")
+                    .into()
+            } else {
+                closed_pipe()
+            };
+            let o = quadmesh_to(&args, stdout);
+            runs += 1;
+            let what = format!(
+                "quadmesh {} > {}",
+                args.iter()
+                    .map(|a| a.to_string_lossy())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                if full { "/dev/full" } else { "a closed pipe" }
+            );
+            assert_no_panic(&o, &what);
+            let (_, err) = text(&o);
+            if full {
+                assert_eq!(o.status.code(), Some(1), "{what}\n{err}");
+                assert_eq!(err.lines().count(), 1, "{what}: one line expected\n{err}");
+                assert!(
+                    err.starts_with("error: cannot write to standard output: ")
+                        && err.contains("No space left"),
+                    "{what}: {err}"
+                );
+            } else {
+                assert_eq!(o.status.code(), Some(141), "{what}\n{err}");
+                assert!(
+                    !err.lines().any(|l| l.starts_with("error")),
+                    "{what}: not quiet\n{err}"
+                );
+            }
+        }
+    }
+    println!("a_failed_write_to_stdout_is_an_error_or_a_quiet_end: {runs} runs");
+}
+
+/// Runs `quadmesh` and waits for it at most `limit` (then kills it and fails): a guard
+/// against a command that blocks forever, not a measurement.
+#[cfg(unix)]
+fn quadmesh_or_hang(args: &[&std::ffi::OsStr], limit: std::time::Duration, what: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadmesh"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run quadmesh");
+    let start = std::time::Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {limit:?} (blocked on a FIFO?)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// A FIFO named `fifo.obj` (which blocked `check` and `features` forever) and a link to
+/// `/dev/zero` named `zero.obj` (read until memory ran out) are each reported in one line
+/// and skipped by `check`, `features` and `convert`, in a folder and as arguments; the good
+/// mesh beside them is still read.
+#[cfg(unix)]
+#[test]
+fn folder_walks_read_only_regular_files() {
+    let c = corpus("special");
+    let root = c.dir.join("ds");
+    let split = root.join("thing").join("train");
+    std::fs::create_dir_all(&split).expect("mkdir");
+    let good = split.join("good.obj");
+    std::fs::write(&good, CUBE_OBJ).expect("write");
+    let fifo = split.join("fifo.obj");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success(), "mkfifo failed");
+    let zero = split.join("zero.obj");
+    std::os::unix::fs::symlink("/dev/zero", &zero).expect("symlink");
+    let limit = std::time::Duration::from_secs(120);
+    for cmd in ["check", "features", "convert"] {
+        let out = c.dir.join(format!("out-{cmd}"));
+        let mut args = vec![cmd.as_ref(), os(&root)];
+        if cmd == "convert" {
+            args.push(os(&out));
+        }
+        let what = format!("quadmesh {cmd} DATA (holding a FIFO and a link to /dev/zero)");
+        let o = quadmesh_or_hang(&args, limit, &what);
+        for special in [&fifo, &zero] {
+            check(&o, special, Some("not a regular file"), &what);
+        }
+        if cmd == "convert" {
+            assert!(
+                out.join("thing/train/good.obj").is_file(),
+                "{what}: the good mesh was not converted"
+            );
+        } else {
+            let (stdout, _) = text(&o);
+            assert!(
+                stdout.contains(&format!("{}:", good.display())),
+                "{what}: the good mesh was not read\n{stdout}"
+            );
+        }
+        // as an argument
+        let fifo_out = c.dir.join("fifo-out.obj");
+        let mut args = vec![cmd.as_ref(), os(&fifo)];
+        if cmd == "convert" {
+            args.push(os(&fifo_out));
+        }
+        let what = format!("quadmesh {cmd} FIFO");
+        let o = quadmesh_or_hang(&args, limit, &what);
+        check(&o, &fifo, Some("not a regular file (a FIFO)"), &what);
+    }
+}
+
+/// A folder `convert` whose inputs map to one output (`a.obj` and `a.off.gz` -> `a.obj`)
+/// is refused before anything is converted, with one line naming both inputs and the
+/// output, the same on every run (it once overwrote one with the other, which one
+/// depending on thread timing, and exited 0).
+#[test]
+fn convert_refuses_two_inputs_for_one_output() {
+    let c = corpus("collide");
+    let root = c.dir.join("ds");
+    let split = root.join("cup").join("train");
+    std::fs::create_dir_all(&split).expect("mkdir");
+    let (a_obj, a_gz) = (split.join("a.obj"), split.join("a.off.gz"));
+    std::fs::write(&a_obj, CUBE_OBJ).expect("write");
+    std::fs::write(&a_gz, gzip(CUBE_OFF.as_bytes())).expect("write");
+    std::fs::write(split.join("b.off"), CUBE_OFF).expect("write");
+    let out = c.dir.join("out");
+    let target = out.join("cup").join("train").join("a.obj");
+    let mut first = None;
+    for run in 0..2 {
+        let o = quadmesh(&["convert".as_ref(), os(&root), os(&out)]);
+        let what = format!("quadmesh convert (a.obj and a.off.gz), run {run}");
+        assert_no_panic(&o, &what);
+        let (stdout, stderr) = text(&o);
+        assert!(
+            !o.status.success(),
+            "{what}: exit status 0\n{stdout}{stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{what}: one line\n{stderr}");
+        for p in [&a_obj, &a_gz, &target] {
+            assert!(
+                stderr.contains(&p.display().to_string()),
+                "{what}: {} not named\n{stderr}",
+                p.display()
+            );
+        }
+        assert!(
+            !stdout.contains(" -> quads ") && !target.exists() && !out.join("cup").exists(),
+            "{what}: something was converted\n{stdout}"
+        );
+        match &first {
+            None => first = Some(stderr),
+            Some(f) => assert_eq!(f, &stderr, "{what}: not deterministic"),
+        }
+    }
+}
+
+/// File names with a newline, a tab, a double quote or bytes that are not UTF-8 keep
+/// `check` at one line per file: names that could split a line or are not UTF-8 are quoted
+/// with escapes (a newline once split the line in two; a non-UTF-8 argument was refused).
+#[cfg(unix)]
+#[test]
+fn check_writes_one_line_per_file_whatever_the_names() {
+    use std::os::unix::ffi::OsStrExt;
+    let c = corpus("names");
+    let d = c.dir.join("names");
+    std::fs::create_dir_all(&d).expect("mkdir");
+    // (a folder: quadmesh-core tells the format from a file name that is UTF-8)
+    let non_utf8 = d
+        .join(std::ffi::OsStr::from_bytes(b"\xff\xfe"))
+        .join("cube.obj");
+    let files: [(PathBuf, &str, String); 4] = [
+        (
+            d.join("new\nline.obj"),
+            CUBE_OBJ,
+            format!("\"{}/new\\nline.obj\": ok  ", d.display()),
+        ),
+        (
+            d.join("tab\tbad.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            format!("\"{}/tab\\tbad.obj\": error: ", d.display()),
+        ),
+        (
+            // a quote inside the path is left as it is (only a leading one is quoted)
+            d.join("\"quoted\".obj"),
+            CUBE_OBJ,
+            format!("{}/\"quoted\".obj: ok  ", d.display()),
+        ),
+        (
+            non_utf8.clone(),
+            CUBE_OBJ,
+            format!("\"{}/\\xff\\xfe/cube.obj\": ok  ", d.display()),
+        ),
+    ];
+    for (p, content, _) in &files {
+        std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+        std::fs::write(p, content).expect("write");
+    }
+    let o = quadmesh(&["check".as_ref(), os(&d)]);
+    assert_no_panic(&o, "check NAMES");
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), files.len(), "one line per file\n{stdout}");
+    for (_, _, start) in &files {
+        assert!(
+            lines.iter().any(|l| l.starts_with(start.as_str())),
+            "no line starts with {start}\n{stdout}"
+        );
+    }
+    // a name that is not UTF-8, as an argument
+    let o = quadmesh(&["check".as_ref(), os(&non_utf8)]);
+    assert_no_panic(&o, "check NON-UTF-8");
+    assert!(o.status.success(), "{:?}", text(&o));
+}
+
+/// `predict` with one bad file among good ones predicts the good ones, names the bad one in
+/// one line and exits non-zero (it once printed no prediction at all).
+#[test]
+fn predict_reports_a_bad_file_and_predicts_the_others() {
+    let c = corpus("predict-mixed");
+    let model = tiny_model(&c.dir);
+    let (good, bad, other) = (
+        c.dir.join("cube.obj"),
+        c.dir.join("triangle.obj"),
+        c.dir.join("cube.off"),
+    );
+    let o = quadmesh(&[
+        "predict".as_ref(),
+        os(&model),
+        os(&good),
+        os(&bad),
+        os(&other),
+    ]);
+    let what = "quadmesh predict MODEL good bad good";
+    check(&o, &bad, Some("expected a quad"), what);
+    let (stdout, _) = text(&o);
+    for p in [&good, &other] {
+        assert_eq!(
+            stdout
+                .lines()
+                .filter(|l| l.starts_with(&format!("{}: ", p.display())))
+                .count(),
+            1,
+            "{what}: {} not predicted\n{stdout}",
+            p.display()
+        );
+    }
+}
