@@ -6,99 +6,62 @@
 //! then a mesh file or the output folder (`<OUT>/<class>/{train,test}/<id>.obj`,
 //! converted in parallel). One line per mesh: V/E/F before and after,
 //! genus, minimum corner angle, share of non-convex quads, time. Any failure
-//! prints one line naming the file and makes the exit status non-zero.
+//! prints one line naming the file and makes the exit status non-zero. A folder
+//! conversion in which two inputs would be written to one output (`a.obj` and
+//! `a.off.gz` -> `a.obj`) is refused before anything is converted; entries that are not
+//! regular files (a FIFO, a link to a device) are reported and skipped.
 
-use std::fmt;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
 
-use quadmesh_ops::quadrangulate::{
-    ConvertError, ConvertJob, ConvertOptions, FileReport, Method, convert_file, convert_tree,
-};
+use quadmesh_ops::quadrangulate::{ConvertOptions, Method};
 use quadmesh_ops::simplify::SimplifyStatus;
 
-const USAGE: &str = "usage: quadmesh convert IN OUT [--target-edges N] [--method split|pair]";
+use crate::convert_tree::{ConvertJob, FileError, FileReport, convert_file, convert_tree};
+use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 
-/// A command-line mistake.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum ArgsError {
-    /// `IN` or `OUT` is missing.
-    MissingPath,
-    /// A third positional argument.
-    UnexpectedArgument(String),
-    /// An option without its value.
-    MissingValue(&'static str),
-    /// `--target-edges` is not a positive integer.
-    BadTarget(String),
-    /// `--method` is neither `split` nor `pair`.
-    BadMethod(String),
-    /// An unknown option.
-    UnknownOption(String),
-}
-
-impl fmt::Display for ArgsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ArgsError::MissingPath => write!(f, "missing IN or OUT; {USAGE}"),
-            ArgsError::UnexpectedArgument(a) => write!(f, "unexpected argument `{a}`; {USAGE}"),
-            ArgsError::MissingValue(o) => write!(f, "{o} needs a value; {USAGE}"),
-            ArgsError::BadTarget(v) => {
-                write!(f, "--target-edges `{v}` is not a positive integer")
-            }
-            ArgsError::BadMethod(v) => write!(f, "--method `{v}`: expected split or pair"),
-            ArgsError::UnknownOption(o) => write!(f, "unknown option `{o}`; {USAGE}"),
-        }
-    }
-}
-
-impl std::error::Error for ArgsError {}
-
-/// Parsed arguments of `quadmesh convert`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ConvertArgs {
-    /// Input file or folder.
+/// The arguments of `quadmesh convert`.
+#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
+pub struct ConvertCmd {
+    /// Input mesh file (.obj, .off, optionally .gz) or data set folder
+    /// (`<class>/<id>.off.gz` or `<class>/{train,test}/*.obj`)
+    #[arg(value_name = "IN")]
     pub input: PathBuf,
-    /// Output file or folder.
+    /// Output mesh file, or the output folder of a data set
+    /// (`OUT/<class>/{train,test}/<id>.obj`)
+    #[arg(value_name = "OUT")]
     pub output: PathBuf,
-    /// Method and target.
-    pub options: ConvertOptions,
+    /// Simplify each mesh to about N edges
+    #[arg(long, value_name = "N", value_parser = positive)]
+    pub target_edges: Option<usize>,
+    /// How faces become quads: `pair` (triangle pairing) or `split` (every n-gon into n
+    /// quads)
+    #[arg(long, value_name = "split|pair", default_value = "pair", value_parser = method)]
+    pub method: Method,
 }
 
-/// Parse the arguments that follow `convert`.
-pub fn parse_args(args: &[String]) -> Result<ConvertArgs, ArgsError> {
-    let mut paths = Vec::new();
-    let mut options = ConvertOptions::default();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--target-edges" => {
-                let v = it.next().ok_or(ArgsError::MissingValue("--target-edges"))?;
-                let n = v
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|&n| n > 0)
-                    .ok_or_else(|| ArgsError::BadTarget(v.clone()))?;
-                options.target_edges = Some(n);
-            }
-            "--method" => {
-                let v = it.next().ok_or(ArgsError::MissingValue("--method"))?;
-                options.method =
-                    Method::from_name(v).ok_or_else(|| ArgsError::BadMethod(v.clone()))?;
-            }
-            o if o.starts_with("--") => return Err(ArgsError::UnknownOption(o.to_string())),
-            p if paths.len() < 2 => paths.push(PathBuf::from(p)),
-            p => return Err(ArgsError::UnexpectedArgument(p.to_string())),
+impl ConvertCmd {
+    /// The method and target.
+    pub fn options(&self) -> ConvertOptions {
+        ConvertOptions {
+            method: self.method,
+            target_edges: self.target_edges,
         }
     }
-    let (Some(output), Some(input)) = (paths.pop(), paths.pop()) else {
-        return Err(ArgsError::MissingPath);
-    };
-    Ok(ConvertArgs {
-        input,
-        output,
-        options,
-    })
+}
+
+fn positive(v: &str) -> Result<usize, String> {
+    v.parse::<usize>()
+        .ok()
+        .filter(|&n| n > 0)
+        .ok_or_else(|| format!("`{v}` is not a positive integer"))
+}
+
+fn method(v: &str) -> Result<Method, String> {
+    Method::from_name(v).ok_or_else(|| format!("`{v}`: expected split or pair"))
 }
 
 fn status(r: &FileReport) -> &'static str {
@@ -132,7 +95,7 @@ fn line(path: &Path, r: &FileReport) -> String {
     format!(
         "{}: in V/E/F {v0}/{e0}/{f0} -> quads {v1}/{e1}/{f1}{pairing} -> out {v}/{e}/{f}, \
          genus {}, min angle {:.1} deg, non-convex {:.1}%, {:.2} s{}",
-        path.display(),
+        shown(path),
         c.genus,
         c.min_corner_angle_deg,
         100.0 * c.non_convex_share,
@@ -154,7 +117,12 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
+fn summary(
+    reports: &[&FileReport],
+    failures: usize,
+    wall: Duration,
+    out: &mut Out,
+) -> Result<(), StdoutError> {
     let times: Vec<f64> = reports.iter().map(|r| r.elapsed.as_secs_f64()).collect();
     let edges: Vec<usize> = reports.iter().map(|r| r.report.counts[1]).collect();
     let angles: Vec<f64> = reports
@@ -163,15 +131,15 @@ fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
         .collect();
     let nonconvex: Vec<f64> = reports.iter().map(|r| r.report.non_convex_share).collect();
     let max_t = times.iter().copied().fold(0.0, f64::max);
-    println!(
+    out.line(format_args!(
         "converted {} meshes, {failures} failed, in {:.1} s; per mesh: median {:.2} s, max {:.2} s",
         reports.len(),
         wall.as_secs_f64(),
         median(times.clone()),
         max_t
-    );
+    ))?;
     if !reports.is_empty() {
-        println!(
+        out.line(format_args!(
             "edges: min {}, median {}, max {}; min corner angle (deg): min {:.1}, median {:.1}; \
              non-convex share: median {:.1}%, max {:.1}%",
             edges.iter().min().copied().unwrap_or(0),
@@ -181,105 +149,72 @@ fn summary(reports: &[&FileReport], failures: usize, wall: Duration) {
             median(angles),
             100.0 * median(nonconvex.clone()),
             100.0 * nonconvex.iter().copied().fold(0.0, f64::max),
-        );
+        ))?;
     }
+    Ok(())
 }
 
-/// Run `quadmesh convert` with the arguments that follow `convert`.
-pub fn run(args: &[String]) -> ExitCode {
-    let args = match parse_args(args) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if args.input.is_dir() {
-        let on_done = |job: &ConvertJob, r: &Result<FileReport, ConvertError>| match r {
-            Ok(rep) => println!("{}", line(&job.input, rep)),
-            Err(e) => eprintln!("error: {e}"),
+/// Run `quadmesh convert`, writing one line per converted mesh to `out` (from the worker
+/// threads of a folder conversion, in the order they finish) and errors to standard error.
+/// A failed write to `out` stops the conversion: meshes not started yet are not converted.
+pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
+    let options = args.options();
+    if !args.input.is_dir() {
+        return match convert_file(&args.input, Some(&args.output), &options) {
+            Ok(rep) => {
+                out.line(line(&args.input, &rep))?;
+                Ok(ExitCode::SUCCESS)
+            }
+            Err(e) => {
+                err_line(format_args!("error: {e}"));
+                Ok(ExitCode::FAILURE)
+            }
         };
-        match convert_tree(&args.input, &args.output, &args.options, &on_done) {
-            Ok(tree) => {
-                let ok: Vec<&FileReport> = tree
-                    .results
-                    .iter()
-                    .filter_map(|r| r.as_ref().ok())
-                    .collect();
-                summary(&ok, tree.failures(), tree.elapsed);
-                if tree.failures() == 0 {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::FAILURE
+    }
+    // The first failed write, and the writer, shared by the worker threads.
+    let shared: Mutex<(&mut Out, Option<StdoutError>)> = Mutex::new((out, None));
+    let on_done = |job: &ConvertJob, r: &Result<FileReport, FileError>| match r {
+        Ok(rep) => {
+            let mut guard = shared.lock().unwrap_or_else(PoisonError::into_inner);
+            let (out, failed) = &mut *guard;
+            if failed.is_some() {
+                return ControlFlow::Break(());
+            }
+            match out.line(line(&job.input, rep)) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    *failed = Some(e);
+                    ControlFlow::Break(())
                 }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
         }
-    } else {
-        match convert_file(&args.input, Some(&args.output), &args.options) {
-            Ok(rep) => {
-                println!("{}", line(&args.input, &rep));
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            ControlFlow::Continue(())
+        }
+    };
+    let result = convert_tree(&args.input, &args.output, &options, &on_done);
+    let (out, failed) = shared.into_inner().unwrap_or_else(PoisonError::into_inner);
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    match result {
+        Ok(tree) => {
+            let ok: Vec<&FileReport> = tree
+                .results
+                .iter()
+                .filter_map(|r| r.as_ref().ok())
+                .collect();
+            summary(&ok, tree.failures(), tree.elapsed, out)?;
+            Ok(if tree.failures() == 0 {
                 ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
+            } else {
                 ExitCode::FAILURE
-            }
+            })
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn check(args: &[&str], expected: Result<(&str, &str, Method, Option<usize>), ArgsError>) {
-        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        let got = parse_args(&args);
-        match (got, expected) {
-            (Ok(a), Ok((i, o, m, t))) => {
-                assert_eq!(a.input, PathBuf::from(i));
-                assert_eq!(a.output, PathBuf::from(o));
-                assert_eq!((a.options.method, a.options.target_edges), (m, t));
-            }
-            (Err(e), Err(x)) => assert_eq!(e, x),
-            (g, x) => panic!("{args:?}: got {g:?}, expected {x:?}"),
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
-    }
-
-    #[test]
-    fn parse_cases() {
-        check(
-            &["a.off", "b.obj"],
-            Ok(("a.off", "b.obj", Method::Pair, None)),
-        );
-        check(
-            &["a", "--target-edges", "1800", "b", "--method", "split"],
-            Ok(("a", "b", Method::Split, Some(1800))),
-        );
-        check(&["a"], Err(ArgsError::MissingPath));
-        check(
-            &["a", "b", "c"],
-            Err(ArgsError::UnexpectedArgument("c".into())),
-        );
-        check(
-            &["a", "b", "--target-edges"],
-            Err(ArgsError::MissingValue("--target-edges")),
-        );
-        check(
-            &["a", "b", "--target-edges", "0"],
-            Err(ArgsError::BadTarget("0".into())),
-        );
-        check(
-            &["a", "b", "--method", "x"],
-            Err(ArgsError::BadMethod("x".into())),
-        );
-        check(
-            &["a", "b", "--fast"],
-            Err(ArgsError::UnknownOption("--fast".into())),
-        );
     }
 }

@@ -4,169 +4,319 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::{ArgMatches, Args, Parser};
 use quadmesh_core::{Mesh, read_mesh};
 use quadmesh_train::{
-    EvalOptions, TRAIN_USAGE, default_device, eval_with, parse_train_args, predict_with, train,
+    Device, EvalOptions, ModelMeta, Prediction, Task, TrainArgs, TrainError, default_device,
+    eval_with, predict_with, train,
 };
 
-/// `quadmesh train [ARGS]` (see `TRAIN_USAGE`).
-pub fn run_train(args: &[String]) -> ExitCode {
-    let parsed = match parse_train_args(args) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("error: {e}\n\nusage: quadmesh {TRAIN_USAGE}");
-            return ExitCode::from(2);
+use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
+use crate::walk::not_regular;
+
+/// What `train --help` says after the flags.
+const TRAIN_NOTES: &str = "\
+Without --config the quick preset (configs/quick.toml) is used; configs/paper.toml holds the
+paper's values. KEY is a config key such as optim.lr, augment.num_aug, model.channels; the
+--set and bare KEY=VALUE overrides are applied in the order given, after everything else.
+A mesh file that cannot be loaded stops the run with an error naming it; with --skip-bad
+(data.skip_bad = true) bad files are left out, one line each on stderr, and counted.";
+
+/// Train a classifier or segmenter (the arguments of `quadmesh train` and `cargo xtask
+/// train`; what is not given comes from the config file, else the quick preset)
+#[derive(Debug, Clone, Default, PartialEq, Parser)]
+#[command(after_help = TRAIN_NOTES)]
+pub struct TrainCmd {
+    /// A TOML config (missing keys take the paper's defaults)
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Dataset root (`data.root`)
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// The task
+    #[arg(long, value_name = "classification|segmentation", value_parser = task)]
+    pub task: Option<Task>,
+    /// Number of epochs
+    #[arg(long, value_name = "N")]
+    pub epochs: Option<usize>,
+    /// The run folder (`run.out`)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in the run folder from its last checkpoint
+    #[arg(long)]
+    pub resume: bool,
+    /// Leave out mesh files that cannot be loaded, reporting each (`data.skip_bad`)
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Set a config key, e.g. `--set optim.lr=1e-4` or `--set model.channels=[16,32]`
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = key_value)]
+    pub set: Vec<(String, String)>,
+    /// The same as `--set KEY=VALUE`
+    #[arg(value_name = "KEY=VALUE", value_parser = key_value)]
+    pub overrides: Vec<(String, String)>,
+}
+
+fn task(v: &str) -> Result<Task, String> {
+    v.parse().map_err(|e: TrainError| e.to_string())
+}
+
+fn key_value(v: &str) -> Result<(String, String), String> {
+    let (k, val) = v
+        .split_once('=')
+        .ok_or_else(|| format!("`{v}`: expected KEY=VALUE"))?;
+    Ok((k.trim().to_owned(), val.trim().to_owned()))
+}
+
+impl TrainCmd {
+    /// The library's arguments. `matches` (the matches of these arguments) gives the order
+    /// of the `--set` and bare `KEY=VALUE` overrides among each other; without it the
+    /// `--set` ones come first.
+    pub fn to_args(&self, matches: Option<&ArgMatches>) -> TrainArgs {
+        let mut overrides: Vec<(usize, (String, String))> = Vec::new();
+        for (id, values) in [("set", &self.set), ("overrides", &self.overrides)] {
+            let at: Vec<usize> = matches
+                .and_then(|m| m.indices_of(id))
+                .map(Iterator::collect)
+                .unwrap_or_default();
+            for (k, v) in values.iter().enumerate() {
+                let index = at.get(k).copied().unwrap_or(usize::MAX);
+                overrides.push((index, v.clone()));
+            }
         }
-    };
-    // A read-only or full output folder is reported before preprocessing.
-    if let Err(e) = parsed.check_output() {
-        eprintln!("error: {e}");
-        return ExitCode::FAILURE;
+        // A stable sort: without indices the order within each kind is kept.
+        overrides.sort_by_key(|(i, _)| *i);
+        TrainArgs {
+            config: self.config.clone(),
+            data: self.data.clone(),
+            task: self.task,
+            epochs: self.epochs,
+            out: self.out.clone(),
+            resume: self.resume,
+            skip_bad: self.skip_bad,
+            overrides: overrides.into_iter().map(|(_, kv)| kv).collect(),
+        }
     }
-    match parsed
+}
+
+/// `quadmesh train`: check the run folder can be written, train, print the summary.
+pub fn run_train(args: &TrainArgs, out: &mut Out) -> CmdResult {
+    // A read-only or full output folder is reported before preprocessing.
+    if let Err(e) = args.check_output() {
+        err_line(format_args!("error: {e}"));
+        return Ok(ExitCode::FAILURE);
+    }
+    match args
         .resolve()
-        .and_then(|config| train(&config, parsed.resume, &default_device()))
+        .and_then(|config| train(&config, args.resume, &default_device()))
     {
         Ok(summary) => {
             if let Some(line) = summary.final_line() {
-                println!("{line}");
+                out.line(line)?;
             }
-            println!("run folder: {}", summary.out.display());
-            ExitCode::SUCCESS
+            out.line(format_args!("run folder: {}", shown(&summary.out)))?;
+            Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
     }
+}
+
+/// Test-time re-tessellation flags of `eval` and `predict`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Args)]
+pub struct TtaArgs {
+    /// Average each mesh's prediction over it and K re-tessellations of it
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub tta: usize,
+    /// Seed of the test-time re-tessellations
+    #[arg(long = "tta-seed", value_name = "S")]
+    pub tta_seed: Option<u64>,
+}
+
+impl TtaArgs {
+    /// The library's options (the default seed where none is given).
+    pub fn options(&self) -> EvalOptions {
+        let default = EvalOptions::default();
+        EvalOptions {
+            tta: self.tta,
+            seed: self.tta_seed.unwrap_or(default.seed),
+        }
+    }
+}
+
+/// The arguments of `quadmesh eval`.
+#[derive(Debug, Clone, PartialEq, Eq, Args)]
+pub struct EvalCmd {
+    /// A model folder, or a run folder (its best model)
+    #[arg(value_name = "MODEL_OR_RUN_DIR")]
+    pub model: PathBuf,
+    /// A data set folder (`<class>/{train,test}/...`); its test split is scored
+    #[arg(value_name = "DATA_DIR")]
+    pub data: PathBuf,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub tta: TtaArgs,
 }
 
 /// `quadmesh eval MODEL DATA [--tta K] [--tta-seed S]`: loss and confusion matrix on a data
 /// folder; with `--tta K` each test mesh's prediction is the mean over it and K
 /// re-tessellations of it.
-pub fn run_eval(args: &[String]) -> ExitCode {
-    const USAGE: &str = "usage: quadmesh eval MODEL_OR_RUN_DIR DATA_DIR [--tta K] [--tta-seed S]";
-    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
-        return ExitCode::from(2);
-    };
-    let [model, data] = positional.as_slice() else {
-        eprintln!("{USAGE}");
-        return ExitCode::from(2);
-    };
+pub fn run_eval(args: &EvalCmd, out: &mut Out) -> CmdResult {
     match eval_with(
-        Path::new(model),
-        Path::new(data),
-        &options,
+        &args.model,
+        &args.data,
+        &args.tta.options(),
         &default_device(),
     ) {
         Ok(report) => {
-            println!("{}", report.confusion.to_table());
-            println!("loss {:.4}", report.loss);
-            ExitCode::SUCCESS
+            out.line(report.confusion.to_table())?;
+            out.line(format_args!("loss {:.4}", report.loss))?;
+            Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+            err_line(format_args!("error: {e}"));
+            Ok(ExitCode::FAILURE)
         }
     }
+}
+
+/// The arguments of `quadmesh predict`.
+#[derive(Debug, Clone, PartialEq, Eq, Args)]
+pub struct PredictCmd {
+    /// A model folder, or a run folder (its best model)
+    #[arg(value_name = "MODEL_OR_RUN_DIR")]
+    pub model: PathBuf,
+    /// The mesh files
+    #[arg(value_name = "MESH", required = true)]
+    pub meshes: Vec<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub tta: TtaArgs,
 }
 
 /// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S]`: class and probabilities per
 /// mesh (with `--tta K` the mean over the mesh and K re-tessellations of it); for a
 /// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured edges next to
-/// each mesh.
-pub fn run_predict(args: &[String]) -> ExitCode {
-    const USAGE: &str = "usage: quadmesh predict MODEL_OR_RUN_DIR MESH... [--tta K] [--tta-seed S]";
-    let Some((positional, options)) = split_tta_flags(args, USAGE) else {
-        return ExitCode::from(2);
-    };
-    let Some((model, meshes)) = positional.split_first().filter(|(_, m)| !m.is_empty()) else {
-        eprintln!("{USAGE}");
-        return ExitCode::from(2);
-    };
-    let paths: Vec<PathBuf> = meshes.iter().map(PathBuf::from).collect();
+/// each mesh. A mesh that cannot be predicted is reported on standard error and the others
+/// are still predicted; the exit status is then 1.
+pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let device = default_device();
-    let (meta, predictions) = match predict_with(Path::new(model), &paths, &options, &device) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
+    let options = args.tta.options();
+    let mut failed = false;
+    let mut meshes = Vec::with_capacity(args.meshes.len());
+    for path in &args.meshes {
+        match not_regular(path) {
+            Some(kind) => {
+                err_line(format_args!(
+                    "error: {}: not a regular file ({kind}); skipped",
+                    path.display()
+                ));
+                failed = true;
+            }
+            None => meshes.push(path.clone()),
+        }
+    }
+    // The library predicts a list or fails as a whole; when the list fails, each mesh is
+    // predicted alone, so that one bad file costs only its own prediction. (A model that
+    // cannot be loaded fails every mesh alike: that message is printed once.)
+    let mut last_error = String::new();
+    let mut report = |e: TrainError| {
+        let msg = format!("error: {e}");
+        if msg != last_error {
+            err_line(&msg);
+            last_error = msg;
         }
     };
-    let mut status = ExitCode::SUCCESS;
-    for p in &predictions {
-        if let Some(class) = &p.class {
-            let mut line = format!("{}: {class}", p.path.display());
-            for (name, prob) in meta.classes.iter().zip(&p.probabilities) {
-                write!(line, "  {name}={prob:.3}").ok();
-            }
-            println!("{line}");
-        } else {
-            let mut counts = vec![0usize; meta.classes.len().max(1)];
-            for &l in &p.edge_labels {
-                if let Some(c) = counts.get_mut(l as usize) {
-                    *c += 1;
-                }
-            }
-            let out = seg_path(&p.path);
-            match read_mesh(&p.path).and_then(|m| {
-                write_seg_ply(&m, &p.edge_labels, &out).map_err(|source| {
-                    quadmesh_core::MeshError::Write {
-                        path: out.clone(),
-                        source,
+    let together = if meshes.is_empty() {
+        Ok(true)
+    } else {
+        predict_and_print(args, &meshes, &options, &device, out)?
+    };
+    match together {
+        Ok(ok) => failed |= !ok,
+        Err(e) if meshes.len() == 1 => {
+            report(e);
+            failed = true;
+        }
+        Err(_) => {
+            for path in &meshes {
+                match predict_and_print(args, std::slice::from_ref(path), &options, &device, out)? {
+                    Ok(ok) => failed |= !ok,
+                    Err(e) => {
+                        report(e);
+                        failed = true;
                     }
-                })
-            }) {
-                Ok(()) => println!(
-                    "{}: {} edges labelled {:?} -> {}",
-                    p.path.display(),
-                    p.edge_labels.len(),
-                    counts,
-                    out.display()
-                ),
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    status = ExitCode::FAILURE;
                 }
             }
         }
     }
-    status
+    Ok(if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
-/// Splits `--tta K` / `--tta-seed S` (also `--flag=V`) from the positional arguments; on a
-/// usage error prints it with `usage` and returns `None`.
-fn split_tta_flags(args: &[String], usage: &str) -> Option<(Vec<String>, EvalOptions)> {
-    let mut positional = Vec::new();
-    let mut options = EvalOptions::default();
-    let mut it = args.iter();
-    while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_owned())),
-            _ => (arg.as_str(), None),
-        };
-        if !flag.starts_with("--") {
-            positional.push(arg.clone());
-            continue;
+/// Predicts `meshes` and prints each prediction: whether every one was printed (and its
+/// `.seg.ply` written), or the library's error (nothing printed).
+fn predict_and_print(
+    args: &PredictCmd,
+    meshes: &[PathBuf],
+    options: &EvalOptions,
+    device: &Device,
+    out: &mut Out,
+) -> Result<Result<bool, TrainError>, StdoutError> {
+    let (meta, predictions) = match predict_with(&args.model, meshes, options, device) {
+        Ok(r) => r,
+        Err(e) => return Ok(Err(e)),
+    };
+    let mut ok = true;
+    for p in &predictions {
+        ok &= print_prediction(&meta, p, out)?;
+    }
+    Ok(Ok(ok))
+}
+
+/// Prints one prediction (a segmenter's: writes its `.seg.ply` too); false if that failed.
+fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<bool, StdoutError> {
+    if let Some(class) = &p.class {
+        let mut line = format!("{}: {class}", shown(&p.path));
+        for (name, prob) in meta.classes.iter().zip(&p.probabilities) {
+            write!(line, "  {name}={prob:.3}").ok();
         }
-        if flag != "--tta" && flag != "--tta-seed" {
-            eprintln!("error: unknown flag `{flag}`\n{usage}");
-            return None;
-        }
-        let Some(value) = inline
-            .or_else(|| it.next().cloned())
-            .and_then(|v| v.parse::<u64>().ok())
-        else {
-            eprintln!("error: `{flag}` needs a non-negative integer\n{usage}");
-            return None;
-        };
-        if flag == "--tta" {
-            options.tta = usize::try_from(value).unwrap_or(usize::MAX);
-        } else {
-            options.seed = value;
+        out.line(line)?;
+        return Ok(true);
+    }
+    let mut counts = vec![0usize; meta.classes.len().max(1)];
+    for &l in &p.edge_labels {
+        if let Some(c) = counts.get_mut(l as usize) {
+            *c += 1;
         }
     }
-    Some((positional, options))
+    let ply = seg_path(&p.path);
+    let written = read_mesh(&p.path).and_then(|m| {
+        write_seg_ply(&m, &p.edge_labels, &ply).map_err(|source| quadmesh_core::MeshError::Write {
+            path: ply.clone(),
+            source,
+        })
+    });
+    match written {
+        Ok(()) => {
+            out.line(format_args!(
+                "{}: {} edges labelled {:?} -> {}",
+                shown(&p.path),
+                p.edge_labels.len(),
+                counts,
+                shown(&ply)
+            ))?;
+            Ok(true)
+        }
+        Err(e) => {
+            err_line(format_args!("error: {e}"));
+            Ok(false)
+        }
+    }
 }
 
 fn seg_path(mesh: &Path) -> PathBuf {

@@ -40,7 +40,7 @@ pub mod step;
 mod topology;
 mod train;
 
-pub use args::{TRAIN_USAGE, TrainArgs, parse_train_args};
+pub use args::TrainArgs;
 pub use config::{InputFeatures, Readout, Task, TrainConfig};
 pub use error::{Split, TrainError};
 pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with};

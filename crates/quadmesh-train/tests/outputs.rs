@@ -1,4 +1,4 @@
-//! Config, arguments, metrics, confusion matrix and PNG output.
+//! Config, metrics, confusion matrix and PNG output.
 
 use quadmesh_train::config::OptimConfig;
 use quadmesh_train::plot::{Image, Series, crc32, line_plot};

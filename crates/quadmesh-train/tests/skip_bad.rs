@@ -117,6 +117,7 @@ fn a_split_with_only_bad_files_is_an_error_naming_it() {
 
 #[test]
 fn the_flag_and_the_config_key() {
+    // `--skip-bad --epochs 1` (the flag's parsing is quadmesh-cli's test)
     let a = TrainArgs {
         skip_bad: true,
         epochs: Some(1),
