@@ -38,7 +38,11 @@ struct Package {
 
 /// The value of a `key = "value"` line.
 fn string_value(line: &str, key: &str) -> Option<String> {
-    let rest = line.strip_prefix(key)?.trim_start().strip_prefix('=')?.trim();
+    let rest = line
+        .strip_prefix(key)?
+        .trim_start()
+        .strip_prefix('=')?
+        .trim();
     Some(rest.trim_matches('"').to_string())
 }
 
@@ -90,7 +94,10 @@ fn parse_lock(text: &str) -> Result<Vec<Package>, String> {
         }
     }
     packages.extend(cur);
-    if packages.iter().any(|p| p.name.is_empty() || p.version.is_empty()) {
+    if packages
+        .iter()
+        .any(|p| p.name.is_empty() || p.version.is_empty())
+    {
         return Err("Cargo.lock: a [[package]] without name or version".into());
     }
     Ok(packages)

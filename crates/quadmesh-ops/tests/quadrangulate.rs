@@ -520,13 +520,6 @@ fn temp_dir(tag: &str) -> PathBuf {
     dir
 }
 
-fn write_off(path: &Path, mesh: &Mesh) {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).expect("dir");
-    }
-    quadmesh_core::write_mesh(mesh, path).expect("write");
-}
-
 /// A closed mesh whose large face is listed the wrong way round reads with
 /// that face reversed (the orientation repair looks each neighbour's
 /// direction up instead of scanning the large face), then converts.

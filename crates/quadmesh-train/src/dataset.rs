@@ -205,7 +205,7 @@ impl Dataset {
                 .to_owned();
             let index = classes.len();
             for split in [Split::Train, Split::Test] {
-                let sdir = dir.join(split.name());
+                let sdir = dir.join(split.dir());
                 if !sdir.is_dir() {
                     return Err(TrainError::MissingSplit {
                         path: dir.clone(),

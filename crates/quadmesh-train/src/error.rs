@@ -6,8 +6,8 @@ use quadmesh_core::MeshError;
 use quadmesh_nn::NnError;
 
 /// A split of the dataset (`train/` or `test/`; the one type of the workspace, from
-/// quadmesh-ops' folder conversion).
-pub use quadmesh_ops::quadrangulate::Split;
+/// quadmesh-core's data-set layout).
+pub use quadmesh_core::Split;
 
 /// Everything that can go wrong loading data, training, evaluating or predicting.
 #[derive(Debug, thiserror::Error)]
@@ -210,7 +210,9 @@ pub enum TrainError {
         known: String,
     },
     /// More test-time re-tessellations than [`crate::MAX_TTA`].
-    #[error("--tta {tta}: at most {max} test-time re-tessellations per mesh (every one is held in memory)")]
+    #[error(
+        "--tta {tta}: at most {max} test-time re-tessellations per mesh (every one is held in memory)"
+    )]
     TooManyTta {
         /// The number asked for.
         tta: usize,

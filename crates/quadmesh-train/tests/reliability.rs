@@ -87,7 +87,7 @@ fn eval_matches_classes_by_name() {
     let renamed = dir.join("renamed");
     copy_tree(&root.join("ring"), &renamed.join("donut"));
     copy_tree(&root.join("ball"), &renamed.join("ball"));
-    for options in [EvalOptions::default(), tta] {
+    for options in [EvalOptions::default(), EvalOptions { tta: 1, seed: 3 }] {
         let err = eval_with(&model, &renamed, &options, &device).expect_err("unknown class");
         let text = one_line(&err);
         assert!(
@@ -108,7 +108,7 @@ fn eval_matches_classes_by_name() {
             &cube_sphere(2, true).mesh(),
         );
     }
-    for options in [EvalOptions::default(), tta] {
+    for options in [EvalOptions::default(), EvalOptions { tta: 1, seed: 3 }] {
         let err = eval_with(&model, &extra, &options, &device).expect_err("a third class");
         assert!(
             matches!(&err, TrainError::UnknownClass { class, .. } if class == "cube"),
@@ -139,7 +139,8 @@ fn tta_is_bounded() {
         .expect("a test mesh")
         .expect("entry")
         .path();
-    let err = predict_with(&model, &[first], &options, &device).expect_err("predict over the bound");
+    let err =
+        predict_with(&model, &[first], &options, &device).expect_err("predict over the bound");
     assert!(matches!(err, TrainError::TooManyTta { .. }), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
