@@ -1,5 +1,8 @@
 //! Project automation. Run as `cargo xtask <command>`:
 //!
+//! - `quadmesh [ARGS]`: the `quadmesh` command itself, from the current folder, in the same
+//!   release build as `train` (so after `cargo xtask train` it costs no second build of
+//!   Burn; `cargo quadmesh ARGS` is its alias in `.cargo/config.toml`).
 //! - `train [ARGS]`: `quadmesh train [ARGS]` from the workspace root (by default the quick
 //!   preset on the embedded dataset in `data/zoo`); `cargo xtask train --help` lists the flags.
 //! - `bench [-- CRITERION ARGS]`: run the criterion benches and write
@@ -21,6 +24,9 @@ fn main() -> ExitCode {
     if args.first().is_some_and(|a| a == "train") {
         return train(&args[1..]);
     }
+    if args.first().is_some_and(|a| a == "quadmesh") {
+        return quadmesh_cli::run(args);
+    }
     let args: Vec<String> = match args.into_iter().map(OsString::into_string).collect() {
         Ok(a) => a,
         Err(bad) => {
@@ -36,7 +42,7 @@ fn main() -> ExitCode {
         Some("gen-data") => gen_data(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask <command>\n\ncommands:\n  train [ARGS]   quadmesh train from the workspace root (default: data/zoo)\n  bench          run the benchmarks, write docs/BENCHMARKS.md\n  gen-data [OUT] regenerate the embedded dataset (default data/zoo)"
+                "usage: cargo xtask <command>\n\ncommands:\n  quadmesh ARGS  the quadmesh command (alias: cargo quadmesh ARGS)\n  train [ARGS]   quadmesh train from the workspace root (default: data/zoo)\n  bench          run the benchmarks, write docs/BENCHMARKS.md\n  gen-data [OUT] regenerate the embedded dataset (default data/zoo)"
             );
             ExitCode::SUCCESS
         }

@@ -1029,16 +1029,30 @@ pub fn write_mesh(mesh: &Mesh, path: impl AsRef<Path>) -> Result<(), MeshError> 
     } else {
         text
     };
+    write_atomic(path, &bytes).map_err(write_err(path))
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it (named after the process and
+/// thread, so concurrent writers never share one), flushed to disk, then renamed over `path`:
+/// a reader sees the old file or the new one, never a part. A failed write or rename (a full
+/// disk) removes the temporary file. The one atomic write of the workspace (meshes, run
+/// folders, caches, benchmark reports).
+///
+/// # Errors
+/// The I/O error of the write, flush or rename (callers name `path` in their message).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = tmp_path(path);
-    // A failed write (a full disk) must not leave a partial temporary file.
-    std::fs::write(&tmp, &bytes).map_err(|e| {
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        write_err(path)(e)
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        write_err(path)(e)
-    })
+    }
+    written
 }
 
 fn tmp_path(path: &Path) -> PathBuf {
@@ -1046,6 +1060,11 @@ fn tmp_path(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_os_string())
         .unwrap_or_default();
-    name.push(format!(".tmp{}", std::process::id()));
+    // `ThreadId`'s Debug is `ThreadId(N)`: keep the digits only
+    let thread: String = format!("{:?}", std::thread::current().id())
+        .chars()
+        .filter(char::is_ascii_digit)
+        .collect();
+    name.push(format!(".tmp{}-{thread}", std::process::id()));
     path.with_file_name(name)
 }

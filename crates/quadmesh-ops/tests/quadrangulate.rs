@@ -1,6 +1,6 @@
 //! Quadrangulation: split, pairing and conversion (folder layouts: quadmesh-cli's tests).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use proptest::prelude::*;
 use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};

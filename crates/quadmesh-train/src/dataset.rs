@@ -99,34 +99,31 @@ pub fn check_mesh_file(path: &Path, task: Task) -> Result<(), TrainError> {
     Ok(())
 }
 
-/// Whether a file name is a mesh this crate reads.
+/// Whether a file name is a mesh this crate reads ([`quadmesh_core::MeshFormat::from_path`]).
 #[must_use]
 pub fn is_mesh_file(path: &Path) -> bool {
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or_default()
-        .to_ascii_lowercase();
-    [".obj", ".off", ".obj.gz", ".off.gz"]
-        .iter()
-        .any(|ext| name.ends_with(ext))
+    quadmesh_core::MeshFormat::from_path(path).is_some()
 }
 
-/// The file name of `path` without its mesh extension (`a.obj.gz` -> `a`).
+/// The file name of `path` without its mesh extension (`a.obj.gz` -> `a`;
+/// [`quadmesh_core::mesh_stem`]), or the whole file name when it has none.
 #[must_use]
 pub fn mesh_stem(path: &Path) -> String {
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or_default()
-        .to_owned();
-    let lower = name.to_ascii_lowercase();
-    for ext in [".obj.gz", ".off.gz", ".obj", ".off"] {
-        if lower.ends_with(ext) {
-            return name[..name.len() - ext.len()].to_owned();
-        }
-    }
-    name
+    quadmesh_core::mesh_stem(path).map_or_else(
+        || {
+            path.file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or_default()
+                .to_owned()
+        },
+        str::to_owned,
+    )
+}
+
+/// Whether `path` exists and is neither a regular file nor a folder (after following links):
+/// a FIFO, a device or a socket.
+fn not_a_regular_file(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
 fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
@@ -228,6 +225,14 @@ impl Dataset {
                     && let Some(dir) = files.iter().find(|p| p.is_dir())
                 {
                     return Err(MeshError::IsDirectory { path: dir.clone() }.into());
+                }
+                // A FIFO or device named like a mesh would block or never end when its bytes
+                // are read for the cache key: refused here, before any read (with a check,
+                // core's reader refuses it the same way and `--skip-bad` skips it).
+                if check.is_none()
+                    && let Some(odd) = files.iter().find(|p| not_a_regular_file(p))
+                {
+                    return Err(MeshError::NotAFile { path: odd.clone() }.into());
                 }
                 if let Some(task) = check {
                     let results: Vec<Result<(), TrainError>> =

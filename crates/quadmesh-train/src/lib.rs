@@ -65,10 +65,8 @@ pub fn load_model(dir: &std::path::Path, device: &Device) -> Result<(Net, ModelM
 /// Mixes a seed with a stream index (SplitMix64's finaliser): the seeds of epochs, steps and
 /// test-time re-tessellations.
 pub(crate) fn mix(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    use quadmesh_core::rng::{GOLDEN_GAMMA, mix64};
+    mix64(a ^ b.wrapping_mul(GOLDEN_GAMMA).rotate_left(17))
 }
 
 /// The device this build's cargo features select: `wgpu` if enabled, else the flex CPU

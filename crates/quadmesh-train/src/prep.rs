@@ -16,7 +16,6 @@
 //! temporary name and renamed, so a killed run never leaves a torn entry; an unreadable entry
 //! is recomputed.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -325,23 +324,9 @@ fn prepare_one(entry: &MeshEntry, settings: &PrepSettings) -> Result<Prepared, T
     })
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
+/// Writes `bytes` to `path` atomically ([`quadmesh_core::write_atomic`]).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    let tmp = path.with_extension(format!(
-        "tmp{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    let tmp = PathBuf::from(
-        tmp.to_string_lossy()
-            .replace(['(', ')', ' '], "")
-            .to_string(),
-    );
-    let mut f = std::fs::File::create(&tmp).map_err(TrainError::write(&tmp))?;
-    f.write_all(bytes).map_err(TrainError::write(&tmp))?;
-    f.sync_all().map_err(TrainError::write(&tmp))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(TrainError::write(path))
+    quadmesh_core::write_atomic(path, bytes).map_err(TrainError::write(path))
 }
 
 const MAGIC: &[u8; 4] = b"QMC1";

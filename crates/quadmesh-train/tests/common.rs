@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use quadmesh_core::testing::{cube_sphere, torus};
 use quadmesh_core::{Mesh, write_mesh};
+use quadmesh_train::TrainConfig;
 
 /// A fresh, empty temporary folder unique to this process and `name`.
 pub fn temp_dir(name: &str) -> PathBuf {
@@ -53,4 +54,25 @@ pub fn tiny_dataset(root: &Path) {
             }
         }
     }
+}
+
+/// The tiny network the end-to-end tests train: the quick preset with 2 levels of 8 channels
+/// (pools 60 and 40), an FC of 8, 4 norm groups, 2 variants per mesh, batch 4, learning rate
+/// 1e-2, no progress or per-epoch lines, `epochs` epochs on `root` (cache in `cache_dir`).
+/// Callers set the run folder and whatever else their test is about.
+pub fn tiny_config(root: &Path, cache_dir: &Path, epochs: usize) -> TrainConfig {
+    let mut c = TrainConfig::quick();
+    c.epochs = epochs;
+    c.data.root = root.to_owned();
+    c.data.cache_dir = cache_dir.to_owned();
+    c.augment.num_aug = 2;
+    c.model.channels = vec![8, 8];
+    c.model.pool_targets = vec![60, 40];
+    c.model.fc_hidden = 8;
+    c.model.norm_groups = 4;
+    c.optim.batch_size = 4;
+    c.optim.lr = 1e-2;
+    c.run.progress = false;
+    c.run.verbose = false;
+    c
 }

@@ -33,21 +33,9 @@ fn tiny_args_with(
         "{}.toml",
         out.file_name().and_then(|n| n.to_str()).expect("name")
     ));
-    let mut c = TrainConfig::quick();
+    let mut c = common::tiny_config(root, &dir.join("cache"), epochs);
     c.task = task;
-    c.epochs = epochs;
-    c.data.root = root.to_owned();
-    c.data.cache_dir = dir.join("cache");
-    c.augment.num_aug = 2;
-    c.model.channels = vec![8, 8];
-    c.model.pool_targets = vec![60, 40];
-    c.model.fc_hidden = 8;
-    c.model.norm_groups = 4;
-    c.optim.batch_size = 4;
-    c.optim.lr = 1e-2;
     c.run.out = out.to_owned();
-    c.run.progress = false;
-    c.run.verbose = false;
     c.run.export_pooled = 2;
     edit(&mut c);
     std::fs::write(&config, c.to_toml()).expect("write config");

@@ -41,25 +41,13 @@ predict tta 0 ball/test/m1.obj: 108 edges, 35 labelled 1";
 /// its outputs, and the pinned losses, move from the first epoch on), 2 variants, batch 4,
 /// the learning rate held for 2 epochs then decayed.
 fn golden_config(dir: &Path, root: &Path, task: Task, epochs: usize) -> TrainConfig {
-    let mut c = TrainConfig::quick();
+    let mut c = common::tiny_config(root, &dir.join("cache"), epochs);
     c.seed = 11;
     c.task = task;
-    c.epochs = epochs;
-    c.data.root = root.to_owned();
-    c.data.cache_dir = dir.join("cache");
-    c.augment.num_aug = 2;
-    c.model.channels = vec![8, 8];
-    c.model.pool_targets = vec![60, 40];
-    c.model.fc_hidden = 8;
-    c.model.norm_groups = 4;
-    c.optim.batch_size = 4;
     c.model.init_std = 0.2;
-    c.optim.lr = 1e-2;
     c.optim.niter = 2;
     c.optim.niter_decay = 2;
     c.run.out = dir.join(format!("{task:?}"));
-    c.run.progress = false;
-    c.run.verbose = false;
     c.run.export_pooled = 0;
     c
 }

@@ -13,20 +13,8 @@ use quadmesh_train::{
 
 /// The tiny config of `end_to_end.rs` on the tiny data set, into `out`.
 fn tiny(root: &Path, out: &Path, epochs: usize) -> TrainConfig {
-    let mut c = TrainConfig::quick();
-    c.epochs = epochs;
-    c.data.root = root.to_owned();
-    c.data.cache_dir = out.with_extension("cache");
-    c.augment.num_aug = 2;
-    c.model.channels = vec![8, 8];
-    c.model.pool_targets = vec![60, 40];
-    c.model.fc_hidden = 8;
-    c.model.norm_groups = 4;
-    c.optim.batch_size = 4;
-    c.optim.lr = 1e-2;
+    let mut c = common::tiny_config(root, &out.with_extension("cache"), epochs);
     c.run.out = out.to_owned();
-    c.run.progress = false;
-    c.run.verbose = false;
     c.run.export_pooled = 0;
     c
 }
@@ -142,5 +130,35 @@ fn tta_is_bounded() {
     let err =
         predict_with(&model, &[first], &options, &device).expect_err("predict over the bound");
     assert!(matches!(err, TrainError::TooManyTta { .. }), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A FIFO named like a mesh in a data folder is refused in one line naming it, before any
+/// read (eval read its bytes for the cache key and blocked forever). A regression fails after
+/// two minutes instead of hanging.
+#[test]
+fn eval_refuses_a_fifo_named_like_a_mesh() {
+    let dir = common::temp_dir("rel-eval-fifo");
+    let device = default_device();
+    let (root, model) = trained(&dir, &device);
+    let fifo = root.join("ring").join("test").join("x.obj");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo made {}", fifo.display());
+    let (send, recv) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let result = eval(&model, &root, &default_device()).map(|_| ());
+        let _ = send.send(result.map_err(|e| e.to_string()));
+    });
+    let result = recv
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("eval ends instead of blocking on the FIFO");
+    let err = result.expect_err("a FIFO is not a mesh");
+    assert!(
+        err.contains("not a regular file") && err.contains("x.obj") && err.lines().count() == 1,
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

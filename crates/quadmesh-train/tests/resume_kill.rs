@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use quadmesh_train::{EpochMetrics, TrainArgs, TrainConfig, default_device, load_model, train};
+use quadmesh_train::{EpochMetrics, TrainArgs, default_device, load_model, train};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -72,22 +72,10 @@ fn finish(child: Child, what: &str) {
 /// A tiny config: 2 levels of 8 channels, 2 variants, batch 4, a checkpoint
 /// every epoch (2 kept), evaluation every epoch.
 fn tiny_config(dir: &Path, root: &Path) -> PathBuf {
-    let mut c = TrainConfig::quick();
+    let mut c = common::tiny_config(root, &dir.join("cache"), EPOCHS);
     c.seed = 7;
-    c.epochs = EPOCHS;
-    c.data.root = root.to_owned();
-    c.data.cache_dir = dir.join("cache");
-    c.augment.num_aug = 2;
-    c.model.channels = vec![8, 8];
-    c.model.pool_targets = vec![60, 40];
-    c.model.fc_hidden = 8;
-    c.model.norm_groups = 4;
-    c.optim.batch_size = 4;
-    c.optim.lr = 1e-2;
     c.optim.niter = 3;
     c.optim.niter_decay = 3;
-    c.run.progress = false;
-    c.run.verbose = false;
     c.run.export_pooled = 2;
     let path = dir.join("tiny.toml");
     std::fs::write(&path, c.to_toml()).expect("write config");

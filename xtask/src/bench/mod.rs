@@ -257,15 +257,9 @@ fn splice_into(path: &Path, tables: &str, command: &str) -> Result<String, Bench
     })
 }
 
-/// Writes `bytes` to `path` through a temporary file beside it and a rename.
-// The same helper lives in quadmesh-train (`prep::write_atomic`); one copy is to serve both.
+/// Writes `bytes` to `path` atomically ([`quadmesh_core::write_atomic`]).
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BenchError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|source| BenchError::Write {
-        path: tmp.clone(),
-        source,
-    })?;
-    std::fs::rename(&tmp, path).map_err(|source| BenchError::Write {
+    quadmesh_core::write_atomic(path, bytes).map_err(|source| BenchError::Write {
         path: path.to_path_buf(),
         source,
     })
