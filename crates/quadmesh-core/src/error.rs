@@ -170,13 +170,6 @@ pub enum ReadLimit {
 }
 
 impl ReadLimit {
-    /// The command-line option of `quadmesh` that raises this limit.
-    pub fn flag(self) -> &'static str {
-        match self {
-            ReadLimit::Bytes | ReadLimit::LineBytes => "--max-mesh-bytes",
-            _ => "--max-mesh-elements",
-        }
-    }
     /// The environment variable that raises this limit for every reader
     /// (see [`ReadLimits::from_env`](crate::ReadLimits::from_env)).
     pub fn env_var(self) -> &'static str {
@@ -217,8 +210,7 @@ fn limit_message(limit: ReadLimit, max: u64, announced: Option<u64>) -> String {
         (_, None) => format!("more than the limit of {max} {}", limit.noun()),
     };
     format!(
-        "{what}; raise it with {} or the environment variable {}",
-        limit.flag(),
+        "{what}; raise it with the environment variable {} (a count, K/M/G/T allowed)",
         limit.env_var()
     )
 }

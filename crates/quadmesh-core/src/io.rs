@@ -113,7 +113,7 @@ impl ReadLimits {
         }
     }
     /// These limits with the text limit and the line limit set to `n`: the
-    /// meaning of `--max-mesh-bytes` and of `QUADMESH_MAX_MESH_BYTES`.
+    /// meaning of `QUADMESH_MAX_MESH_BYTES`.
     pub fn with_max_bytes(self, n: u64) -> Self {
         ReadLimits {
             max_bytes: n,
@@ -122,7 +122,7 @@ impl ReadLimits {
         }
     }
     /// These limits with every element limit (vertices, faces, corners of a
-    /// face) set to `n`: the meaning of `--max-mesh-elements` and of
+    /// face) set to `n`: the meaning of
     /// `QUADMESH_MAX_MESH_ELEMENTS`.
     pub fn with_max_elements(self, n: u64) -> Self {
         ReadLimits {

@@ -190,7 +190,6 @@ fn header_counts_are_checked_before_allocating() {
     });
     for part in [
         "the header's vertex count 2147483648 is too large (the limit is 50000000)",
-        "--max-mesh-elements",
         "QUADMESH_MAX_MESH_ELEMENTS",
     ] {
         assert!(msg.contains(part), "{msg}");
@@ -299,7 +298,6 @@ fn decompressed_bytes_are_capped() {
     let msg = err.to_string();
     for part in [
         "larger than the limit of 4194304 bytes",
-        "--max-mesh-bytes",
         "QUADMESH_MAX_MESH_BYTES",
     ] {
         assert!(msg.contains(part), "{msg}");
@@ -357,7 +355,6 @@ fn one_endless_line_is_capped() {
     });
     for part in [
         "a line is longer than the limit of 1048576 bytes",
-        "--max-mesh-bytes",
         "QUADMESH_MAX_MESH_BYTES",
     ] {
         assert!(msg.contains(part), "{msg}");
@@ -374,7 +371,7 @@ fn one_endless_line_is_capped() {
         let res = read_soup_with_limits(&p, &limits);
         assert_eq!(res.is_ok(), ok, "line limit {max}: {res:?}");
     }
-    // `--max-mesh-bytes` sets both the text and the line limit.
+    // `QUADMESH_MAX_MESH_BYTES` (`with_max_bytes`) sets both the text and the line limit.
     let both = ReadLimits::default().with_max_bytes(1000);
     assert_eq!((both.max_bytes, both.max_line_bytes), (1000, 1000));
     let _ = std::fs::remove_dir_all(&dir);
