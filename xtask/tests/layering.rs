@@ -247,11 +247,11 @@ fn check_finds_an_ml_crate_reached_through_another() {
 fn check_refuses_what_it_cannot_resolve() {
     // `glam` alone is ambiguous when two versions are locked
     let ambiguous = SYNTHETIC_LOCK.replace(" \"glam 0.34.3\",", " \"glam\",");
-    let err = ml_reachable(&parse_lock(&ambiguous).expect("parses")).unwrap_err();
+    let err = ml_reachable(&parse_lock(&ambiguous).expect("parses")).expect_err("refused");
     assert!(err.contains("ambiguous"), "{err}");
     // a missing topology crate is an error, not a pass
     let missing = SYNTHETIC_LOCK.replace("name = \"quadmesh-zoo\"", "name = \"other\"");
-    let err = ml_reachable(&parse_lock(&missing).expect("parses")).unwrap_err();
+    let err = ml_reachable(&parse_lock(&missing).expect("parses")).expect_err("refused");
     assert!(err.contains("quadmesh-zoo"), "{err}");
 }
 

@@ -354,6 +354,11 @@ fn refuse_collisions(jobs: &[ConvertJob]) -> Result<(), FileError> {
     ))
 }
 
+/// What a folder conversion calls after each file (from worker threads): `Break` stops
+/// starting new files.
+pub type OnDone<'a> =
+    dyn Fn(&ConvertJob, &Result<FileReport, FileError>) -> ControlFlow<()> + Sync + 'a;
+
 /// Convert every mesh of a data set folder (see [`tree_jobs`] for the
 /// layouts) in parallel with rayon, writing `<out_root>/<class>/<split>/<id>.obj`.
 /// `on_done` is called (from worker threads) as each file finishes; when it breaks, jobs
@@ -364,7 +369,7 @@ pub fn convert_tree(
     in_root: &Path,
     out_root: &Path,
     opts: &ConvertOptions,
-    on_done: &(dyn Fn(&ConvertJob, &Result<FileReport, FileError>) -> ControlFlow<()> + Sync),
+    on_done: &OnDone<'_>,
 ) -> Result<TreeReport, FileError> {
     let start = Instant::now();
     let jobs = tree_jobs(in_root, out_root)?;

@@ -21,7 +21,6 @@ fn main() -> ExitCode {
     let mut opts = ConvertOptions {
         method: Method::Split,
         target_edges: None,
-        ..ConvertOptions::default()
     };
     let mut rest = args[2..].iter();
     while let Some(flag) = rest.next() {
