@@ -457,6 +457,31 @@ impl<'a> LineReader<'a> {
     }
 }
 
+/// Whether `path` may be read as a mesh file: a regular file after following links. Opening
+/// a FIFO blocks until a writer comes, and a device (`/dev/zero`) never ends, so every reader
+/// (and every caller that reads a mesh file's bytes itself) checks this first.
+///
+/// # Errors
+/// [`MeshError::IsDirectory`] for a folder, [`MeshError::NotAFile`] for a FIFO, device or
+/// socket, [`MeshError::Io`] when its metadata cannot be read.
+pub fn check_regular_file(path: &Path) -> Result<(), MeshError> {
+    let meta = std::fs::metadata(path).map_err(|source| MeshError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if meta.is_dir() {
+        return Err(MeshError::IsDirectory {
+            path: path.to_path_buf(),
+        });
+    }
+    if !meta.is_file() {
+        return Err(MeshError::NotAFile {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
 /// Open `path` as a stream of mesh text: checks the name and the size of a
 /// plain file against the byte limit; gzip (by its magic bytes) is inflated
 /// as it is read.
@@ -475,22 +500,11 @@ fn open_text<'a>(
             path: path.to_path_buf(),
         });
     };
-    if path.is_dir() {
-        return Err(MeshError::IsDirectory {
-            path: path.to_path_buf(),
-        });
-    }
+    check_regular_file(path)?;
     let io = |source| MeshError::Io {
         path: path.to_path_buf(),
         source,
     };
-    // Only regular files (after following links): opening a FIFO blocks
-    // until a writer comes, and a device (`/dev/zero`) never ends.
-    if !std::fs::metadata(path).map_err(io)?.is_file() {
-        return Err(MeshError::NotAFile {
-            path: path.to_path_buf(),
-        });
-    }
     let file = File::open(path).map_err(io)?;
     let len = file.metadata().map(|m| m.len()).ok();
     let mut file = BufReader::with_capacity(BUF, file);

@@ -71,9 +71,9 @@ pub use error::{MeshError, NotTextReason, ParseError, ReadLimit, Source, Topolog
 pub use ids::{EdgeId, FaceId, HalfedgeId, VertexId};
 pub use invariants::Violation;
 pub use io::{
-    ENV_MAX_BYTES, ENV_MAX_ELEMENTS, MeshFormat, ReadLimits, parse_obj, parse_off, read_mesh,
-    read_mesh_with, read_mesh_with_limits, read_soup, read_soup_with_limits, write_atomic,
-    write_mesh, write_obj, write_off,
+    ENV_MAX_BYTES, ENV_MAX_ELEMENTS, MeshFormat, ReadLimits, check_regular_file, parse_obj,
+    parse_off, read_mesh, read_mesh_with, read_mesh_with_limits, read_soup, read_soup_with_limits,
+    write_atomic, write_mesh, write_obj, write_off,
 };
 pub use layout::{Split, mesh_stem};
 pub use mesh::{EditStamp, Loop, Mesh, Outgoing};

@@ -33,7 +33,7 @@
 
 use std::path::{Path, PathBuf};
 
-use quadmesh_core::{Mesh, MeshError, read_mesh};
+use quadmesh_core::{Mesh, MeshError, check_regular_file, read_mesh};
 use rayon::prelude::*;
 
 use crate::config::{DataConfig, Task};
@@ -118,12 +118,6 @@ pub fn mesh_stem(path: &Path) -> String {
         },
         str::to_owned,
     )
-}
-
-/// Whether `path` exists and is neither a regular file nor a folder (after following links):
-/// a FIFO, a device or a socket.
-fn not_a_regular_file(path: &Path) -> bool {
-    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
 fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
@@ -221,18 +215,18 @@ impl Dataset {
                         split,
                     });
                 }
-                if check.is_none()
-                    && let Some(dir) = files.iter().find(|p| p.is_dir())
-                {
-                    return Err(MeshError::IsDirectory { path: dir.clone() }.into());
-                }
-                // A FIFO or device named like a mesh would block or never end when its bytes
-                // are read for the cache key: refused here, before any read (with a check,
-                // core's reader refuses it the same way and `--skip-bad` skips it).
-                if check.is_none()
-                    && let Some(odd) = files.iter().find(|p| not_a_regular_file(p))
-                {
-                    return Err(MeshError::NotAFile { path: odd.clone() }.into());
+                // A folder, FIFO or device named like a mesh is refused before its bytes are
+                // read for the cache key (a FIFO would block, a device never end); with a
+                // check, core's reader refuses it the same way and `--skip-bad` skips it.
+                if check.is_none() {
+                    for p in &files {
+                        if let Err(
+                            e @ (MeshError::IsDirectory { .. } | MeshError::NotAFile { .. }),
+                        ) = check_regular_file(p)
+                        {
+                            return Err(e.into());
+                        }
+                    }
                 }
                 if let Some(task) = check {
                     let results: Vec<Result<(), TrainError>> =
