@@ -184,9 +184,9 @@ pub enum TrainError {
         /// The run folder.
         path: PathBuf,
     },
-    /// `--resume` on a folder without a checkpoint.
-    #[error("{}: no checkpoint to resume from", path.display())]
-    NoCheckpoint {
+    /// Another training holds the run folder's lock (`.lock`): it is being written.
+    #[error("{}: another training is writing this run folder (it holds {}/.lock); wait for it to end or choose another --out", path.display(), path.display())]
+    RunLocked {
         /// The run folder.
         path: PathBuf,
     },

@@ -14,10 +14,22 @@
 //! <out>/confusion-tta.txt    with `run.final_tta` test-time re-tessellations
 //! <out>/pooled/<class>-<mesh>-{input,pooled}.obj   last-pooling-layer meshes (figure 23)
 //! <out>/summary.json         the final epoch's figures ([`crate::RunSummary::to_file`])
+//! <out>/.lock                an advisory lock held by the training that writes the folder
 //! ```
 //! Every file is written to a temporary name and renamed; a checkpoint folder is renamed
 //! into place only when complete, and `latest` is updated after it, so a run killed at any
 //! moment resumes from the last complete checkpoint.
+//!
+//! A training holds an exclusive advisory lock on `.lock` ([`std::fs::File::try_lock`]) from
+//! before it looks at the folder until it ends, so a second training into the same folder
+//! (new or `--resume`) is refused with [`TrainError::RunLocked`] instead of mixing its files
+//! with the first's. The operating system drops the lock when the process ends, however it
+//! ends: the lock file a killed run leaves behind blocks nothing.
+//!
+//! Resuming ([`RunDir::resume`]) takes the checkpoint `latest` names and, after it, every
+//! other kept checkpoint, newest first: when `latest` is missing, empty or names no
+//! checkpoint, or its checkpoint cannot be read, training says so on standard error and
+//! resumes from the next one. A run killed before its first checkpoint starts afresh.
 
 use std::path::{Path, PathBuf};
 
@@ -102,6 +114,9 @@ pub struct SummaryFile {
 #[derive(Debug)]
 pub struct RunDir {
     root: PathBuf,
+    /// The open `.lock`, locked, for a folder being written ([`RunDir::create`],
+    /// [`RunDir::resume`]); the lock goes with it.
+    lock: Option<std::fs::File>,
 }
 
 /// The two model folders of a run.
@@ -126,49 +141,116 @@ impl RunDir {
     /// The run folder at `root` (nothing is read or written).
     #[must_use]
     pub fn new(root: impl Into<PathBuf>) -> Self {
-        Self { root: root.into() }
+        Self {
+            root: root.into(),
+            lock: None,
+        }
     }
 
-    /// Starts a new run in `config.run.out`: refuses a folder that already holds a run,
-    /// creates the folder and writes `config.toml`.
+    /// The folder at `root`, created if need be, with its `.lock` held.
     ///
     /// # Errors
-    /// [`TrainError::RunExists`]; [`TrainError::Write`].
+    /// [`TrainError::RunLocked`]; [`TrainError::Write`].
+    fn locked(root: &Path) -> Result<Self, TrainError> {
+        mkdir(root)?;
+        let path = root.join(".lock");
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(TrainError::write(&path))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(TrainError::RunLocked {
+                    path: root.to_owned(),
+                });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(TrainError::write(&path)(e)),
+        }
+        Ok(Self {
+            root: root.to_owned(),
+            lock: Some(file),
+        })
+    }
+
+    /// Starts a new run in `config.run.out`: takes the folder's lock, refuses a folder that
+    /// already holds a run, creates the folder and writes `config.toml`. The lock is held
+    /// until the returned value is dropped.
+    ///
+    /// # Errors
+    /// [`TrainError::RunLocked`], [`TrainError::RunExists`]; [`TrainError::Write`].
     pub fn create(config: &TrainConfig) -> Result<Self, TrainError> {
-        let run = Self::new(&config.run.out);
+        let run = Self::locked(&config.run.out)?;
         if run.config_path().exists() || run.latest_path().exists() {
             return Err(TrainError::RunExists { path: run.root });
         }
-        mkdir(&run.root)?;
         mkdir(&run.checkpoints())?;
         write_text(&run.config_path(), &config.to_toml())?;
         Ok(run)
     }
 
-    /// Opens the run in `config.run.out` to continue it with `config`: its saved
-    /// `config.toml` must agree with `config` ([`TrainConfig::resume_conflict`]). Returns the
-    /// folder and its newest complete checkpoint.
+    /// Opens the run in `config.run.out` to continue it with `config`: takes the folder's
+    /// lock; its saved `config.toml` must agree with `config`
+    /// ([`TrainConfig::resume_conflict`]). Returns the folder and its kept checkpoints in
+    /// the order to try them: the one `latest` names, then the others, newest first (see
+    /// the module docs). No checkpoint at all (a run killed before its first) is an empty
+    /// list: the run starts afresh. What does not match the expected layout is said on
+    /// standard error.
     ///
     /// # Errors
-    /// [`TrainError::Read`] (no `config.toml`), [`TrainError::ConfigMismatch`],
-    /// [`TrainError::NoCheckpoint`]; [`TrainError::Write`].
-    pub fn resume(config: &TrainConfig) -> Result<(Self, PathBuf), TrainError> {
-        let run = Self::new(&config.run.out);
+    /// [`TrainError::RunLocked`], [`TrainError::Read`] (no `config.toml`),
+    /// [`TrainError::ConfigMismatch`]; [`TrainError::Write`].
+    pub fn resume(config: &TrainConfig) -> Result<(Self, Vec<PathBuf>), TrainError> {
+        let root = &config.run.out;
+        if !root.join("config.toml").is_file() {
+            // Read the missing file for its error, before anything is created.
+            TrainConfig::load(&root.join("config.toml"))?;
+        }
+        let run = Self::locked(root)?;
         let saved = TrainConfig::load(&run.config_path())?;
         if let Some(key) = config.resume_conflict(&saved) {
             return Err(TrainError::ConfigMismatch {
-                path: run.root,
+                path: run.root.clone(),
                 key,
             });
         }
-        let name =
-            std::fs::read_to_string(run.latest_path()).map_err(|_| TrainError::NoCheckpoint {
-                path: run.root.clone(),
-            })?;
-        let checkpoint = run.checkpoints().join(name.trim());
-        mkdir(&run.root)?;
         mkdir(&run.checkpoints())?;
-        Ok((run, checkpoint))
+        let mut order = run.checkpoint_dirs()?;
+        order.reverse();
+        let latest = std::fs::read_to_string(run.latest_path()).ok();
+        let named = latest
+            .as_deref()
+            .map(str::trim)
+            .and_then(|name| order.iter().position(|p| p.file_name() == Some(name.as_ref())));
+        match (named, &latest, order.first()) {
+            (Some(i), _, _) => {
+                let first = order.remove(i);
+                order.insert(0, first);
+            }
+            (None, _, None) => note(&format!(
+                "{}: no checkpoint yet (the run ended before its first); starting it afresh",
+                run.root.display()
+            )),
+            (None, latest, Some(newest)) => note(&format!(
+                "{}: {}; resuming from the newest kept checkpoint, {}",
+                run.latest_path().display(),
+                match latest.as_deref().map(str::trim) {
+                    None => "missing".to_owned(),
+                    Some("") => "empty".to_owned(),
+                    Some(name) => format!("names {}, which is not a kept checkpoint", quoted(name)),
+                },
+                dir_name(newest)
+            )),
+        }
+        Ok((run, order))
+    }
+
+    /// Whether this value holds the folder's lock.
+    #[must_use]
+    pub fn is_locked(&self) -> bool {
+        self.lock.is_some()
     }
 
     /// The folder.
@@ -423,6 +505,25 @@ pub(crate) fn find_model_dir(dir: &Path) -> Result<PathBuf, TrainError> {
         .ok_or_else(|| TrainError::NotAModel {
             path: dir.to_owned(),
         })
+}
+
+/// Writes one line to standard error; a failing standard error is ignored (a message is
+/// never worth a panic or a lost run).
+pub(crate) fn note(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+/// The last component of `path`, for messages.
+pub(crate) fn dir_name(path: &Path) -> String {
+    path.file_name()
+        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// `name` in quotes, with control characters escaped, cut at 64 characters.
+fn quoted(name: &str) -> String {
+    let cut: String = name.chars().take(64).collect();
+    format!("{cut:?}")
 }
 
 pub(crate) fn record_err(path: &Path) -> impl FnOnce(burn::store::RecordError) -> TrainError + '_ {

@@ -27,7 +27,7 @@ use crate::metrics::{Confusion, EpochMetrics};
 use crate::mix;
 use crate::model::{Model, ModelMeta, Net};
 use crate::prep::{PrepSettings, Prepared, feature_stats, prepare_all, progress_bar};
-use crate::run_dir::{Checkpoint, ModelSlot, RunDir, SummaryFile, TrainState};
+use crate::run_dir::{Checkpoint, ModelSlot, RunDir, SummaryFile, TrainState, dir_name, note};
 use crate::step::{Evaluator, Learner, TrainBatch, TrainStep};
 
 /// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
@@ -133,22 +133,21 @@ struct Session {
 ///
 /// # Errors
 /// Data errors ([`TrainError::EmptyClass`], [`TrainError::Mesh`], ...), run-folder errors
-/// ([`TrainError::RunExists`], [`TrainError::NoCheckpoint`], [`TrainError::ConfigMismatch`])
+/// ([`TrainError::RunExists`], [`TrainError::RunLocked`], [`TrainError::ConfigMismatch`])
 /// and I/O errors.
 pub fn train(
     config: &TrainConfig,
     resume: bool,
     device: &Device,
 ) -> Result<RunSummary, TrainError> {
-    let (run, checkpoint) = if resume {
-        let (run, checkpoint) = RunDir::resume(config)?;
-        (run, Some(checkpoint))
+    let (run, checkpoints) = if resume {
+        RunDir::resume(config)?
     } else {
-        (RunDir::create(config)?, None)
+        (RunDir::create(config)?, Vec::new())
     };
     let data = prepare(config)?;
     let ad = device.clone().autodiff();
-    let mut s = start(config, &data, checkpoint.as_deref(), &ad)?;
+    let mut s = start(config, &data, &checkpoints, &ad)?;
     let parameters = s.model.net.num_parameters();
     if config.run.verbose {
         eprintln!(
@@ -438,24 +437,26 @@ fn prepare(config: &TrainConfig) -> Result<RunData, TrainError> {
 }
 
 /// The session at the start of training: a fresh seeded model and optimiser, or those of
-/// `checkpoint` with its state and weight average.
+/// the first of `checkpoints` that loads, with its state and weight average (a checkpoint
+/// that does not load is said on standard error and the next one tried).
 fn start(
     config: &TrainConfig,
     data: &RunData,
-    checkpoint: Option<&Path>,
+    checkpoints: &[PathBuf],
     ad: &Device,
 ) -> Result<Session, TrainError> {
-    let (net, optim) = {
+    let fresh = || -> Result<(Net, ModuleOptimizer), TrainError> {
         let _guard = INIT_LOCK
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         ad.seed(config.seed);
         let net = Net::init(config.task, &config.model, data.classes.len(), ad)?;
         net.materialize_params();
-        (net, config.optim.optimizer())
+        Ok((net, config.optim.optimizer()))
     };
-    let (net, optim, state, average) = match checkpoint {
+    let (net, optim, state, average) = match checkpoints.split_first() {
         None => {
+            let (net, optim) = fresh()?;
             let state = TrainState {
                 epoch: 0,
                 history: Vec::new(),
@@ -466,22 +467,19 @@ fn start(
             };
             (net, optim, state, WeightAverage::new())
         }
-        Some(dir) => {
-            let (net, optim, mut state) = RunDir::load_checkpoint(dir, net, optim)?;
-            // The saved mean is kept only if all its epochs lie in this run's window
-            // (raising `epochs` on resume moves the window later).
-            let first_averaged = (state.epoch + 1).saturating_sub(state.averaged);
-            let window_start = (config.epochs + 1).saturating_sub(config.optim.average_last);
-            if first_averaged < window_start {
-                state.averaged = 0;
+        Some((first, rest)) => {
+            let (net, optim) = fresh()?;
+            let mut result = restore(config, first, net, optim);
+            for dir in rest {
+                let Err(e) = &result else { break };
+                note(&format!(
+                    "{e}; resuming from the previous kept checkpoint, {}",
+                    dir_name(dir)
+                ));
+                let (net, optim) = fresh()?;
+                result = restore(config, dir, net, optim);
             }
-            let average = if state.averaged > 0 {
-                let mean = RunDir::load_average(dir, net.valid())?;
-                WeightAverage::from_net(&mean, state.averaged)
-            } else {
-                WeightAverage::new()
-            };
-            (net, optim, state, average)
+            result?
         }
     };
     let meta = ModelMeta {
@@ -498,6 +496,31 @@ fn start(
         state,
         average,
     })
+}
+
+/// Checkpoint `dir` restored into the fresh `net` and `optim`, with its state and weight
+/// average.
+fn restore(
+    config: &TrainConfig,
+    dir: &Path,
+    net: Net,
+    optim: ModuleOptimizer,
+) -> Result<(Net, ModuleOptimizer, TrainState, WeightAverage), TrainError> {
+    let (net, optim, mut state) = RunDir::load_checkpoint(dir, net, optim)?;
+    // The saved mean is kept only if all its epochs lie in this run's window
+    // (raising `epochs` on resume moves the window later).
+    let first_averaged = (state.epoch + 1).saturating_sub(state.averaged);
+    let window_start = (config.epochs + 1).saturating_sub(config.optim.average_last);
+    if first_averaged < window_start {
+        state.averaged = 0;
+    }
+    let average = if state.averaged > 0 {
+        let mean = RunDir::load_average(dir, net.valid())?;
+        WeightAverage::from_net(&mean, state.averaged)
+    } else {
+        WeightAverage::new()
+    };
+    Ok((net, optim, state, average))
 }
 
 /// Up to `n` test meshes, spread over the classes: the first of each class, then the
