@@ -50,6 +50,47 @@ pub struct Cli {
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
+    /// Read limits for every mesh this command reads.
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The read limits of every mesh a command reads (quadmesh-core's `ReadLimits`): the
+/// defaults, then the environment variables `QUADMESH_MAX_MESH_BYTES` and
+/// `QUADMESH_MAX_MESH_ELEMENTS`, then these options.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Args)]
+pub struct LimitArgs {
+    /// Largest mesh text to read, counted after decompression, and longest line (a count,
+    /// K/M/G/T allowed; default 1G, or QUADMESH_MAX_MESH_BYTES)
+    #[arg(long, global = true, value_name = "N", value_parser = count)]
+    pub max_mesh_bytes: Option<u64>,
+    /// Most vertices, faces and corners of one face a mesh may have (a count, K/M/G/T
+    /// allowed; default 50M vertices or faces and 1M corners, or QUADMESH_MAX_MESH_ELEMENTS)
+    #[arg(long, global = true, value_name = "N", value_parser = count)]
+    pub max_mesh_elements: Option<u64>,
+}
+
+impl LimitArgs {
+    /// Makes these limits, over the environment's, those of every reader of this process.
+    ///
+    /// # Errors
+    /// A malformed environment variable (`MeshError::BadLimitSetting`).
+    pub fn apply(self) -> Result<(), quadmesh_core::MeshError> {
+        let mut limits = quadmesh_core::ReadLimits::from_env()?;
+        if let Some(n) = self.max_mesh_bytes {
+            limits = limits.with_max_bytes(n);
+        }
+        if let Some(n) = self.max_mesh_elements {
+            limits = limits.with_max_elements(n);
+        }
+        quadmesh_core::ReadLimits::set_process_default(Some(limits));
+        Ok(())
+    }
+}
+
+fn count(text: &str) -> Result<u64, String> {
+    quadmesh_core::ReadLimits::parse_count(text)
+        .ok_or_else(|| "expected a count: digits with an optional K, M, G or T".to_owned())
 }
 
 /// Mesh files and folders (a folder stands for every mesh file under it).
@@ -119,6 +160,10 @@ where
         Ok(c) => c,
         Err(e) => return clap_error(&e, out),
     };
+    if let Err(e) = cli.limits.apply() {
+        out::err_line(format_args!("error: {e}"));
+        return Ok(ExitCode::FAILURE);
+    }
     match cli.command {
         Command::Check(a) => cmd_check::run(&a.paths, out),
         Command::Features(a) => cmd_features::run(&a.paths, out),

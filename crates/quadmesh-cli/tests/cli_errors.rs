@@ -1947,3 +1947,60 @@ fn predict_reports_a_bad_file_and_predicts_the_others() {
         );
     }
 }
+
+/// The read limits are options of every command (they were only environment variables):
+/// `--max-mesh-bytes` and `--max-mesh-elements`, before or after the subcommand, over the
+/// environment's; the error of a crossed limit names the option and the variable; a
+/// malformed value is a usage error.
+#[test]
+fn read_limits_are_command_line_options() {
+    let dir = std::env::temp_dir().join(format!("quadmesh-cli-limits-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let cube = dir.join("cube.obj");
+    std::fs::write(&cube, CUBE_OBJ).expect("write");
+    let run = |args: &[&str], env: Option<&str>| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadmesh"));
+        cmd.args(args).arg(&cube);
+        cmd.env_remove("QUADMESH_MAX_MESH_BYTES")
+            .env_remove("QUADMESH_MAX_MESH_ELEMENTS");
+        if let Some(v) = env {
+            cmd.env("QUADMESH_MAX_MESH_BYTES", v);
+        }
+        let o = cmd.output().expect("run quadmesh");
+        assert_no_panic(&o, &format!("{args:?}"));
+        o
+    };
+    for args in [
+        &["--max-mesh-bytes", "100", "check"][..],
+        &["check", "--max-mesh-bytes=100"],
+        &["features", "--max-mesh-bytes", "100"],
+    ] {
+        let o = run(args, None);
+        // `check` reports each file on standard output, the others on standard error.
+        let (out, err) = text(&o);
+        let err = format!("{out}{err}");
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("limit of 100 bytes"), "{args:?}: {err}");
+        assert!(err.contains("--max-mesh-bytes"), "{args:?}: {err}");
+        assert!(err.contains("QUADMESH_MAX_MESH_BYTES"), "{args:?}: {err}");
+    }
+    let o = run(&["check", "--max-mesh-elements", "4"], None);
+    let (err, _) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("--max-mesh-elements"), "{err}");
+    // The option wins over the environment, and the environment alone still works.
+    assert!(
+        run(&["check", "--max-mesh-bytes", "1K"], Some("100"))
+            .status
+            .success()
+    );
+    assert_eq!(run(&["check"], Some("100")).status.code(), Some(1));
+    assert!(run(&["check"], None).status.success());
+    for bad in ["12X", "", "-1", "99999999999999999999T"] {
+        let o = run(&["check", "--max-mesh-bytes", bad], None);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", text(&o).1);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

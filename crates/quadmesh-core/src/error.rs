@@ -178,6 +178,14 @@ impl ReadLimit {
             _ => crate::io::ENV_MAX_ELEMENTS,
         }
     }
+    /// The `quadmesh` command-line option that raises this limit (the program sets it with
+    /// [`ReadLimits::set_process_default`](crate::ReadLimits::set_process_default)).
+    pub fn option(self) -> &'static str {
+        match self {
+            ReadLimit::Bytes | ReadLimit::LineBytes => "--max-mesh-bytes",
+            _ => "--max-mesh-elements",
+        }
+    }
     fn noun(self) -> &'static str {
         match self {
             ReadLimit::Bytes => "bytes of text",
@@ -210,7 +218,8 @@ fn limit_message(limit: ReadLimit, max: u64, announced: Option<u64>) -> String {
         (_, None) => format!("more than the limit of {max} {}", limit.noun()),
     };
     format!(
-        "{what}; raise it with the environment variable {} (a count, K/M/G/T allowed)",
+        "{what}; raise it with quadmesh's option {} or the environment variable {} (a count, K/M/G/T allowed)",
+        limit.option(),
         limit.env_var()
     )
 }

@@ -160,6 +160,24 @@ impl ReadLimits {
         }
         Ok(limits)
     }
+    /// Makes `limits` the limits of every reader that takes no explicit limits, in this
+    /// process, in place of [`ReadLimits::from_env`] (a program's command-line options, e.g.
+    /// `quadmesh --max-mesh-bytes`); `None` goes back to the environment. This is a setting
+    /// of the process, not a global mutable mesh state: readers given explicit limits
+    /// ([`read_mesh_with_limits`], [`read_soup_with_limits`]) never look at it.
+    pub fn set_process_default(limits: Option<ReadLimits>) {
+        *PROCESS_LIMITS
+            .write()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = limits;
+    }
+    /// The limits of the readers that take none: those of
+    /// [`ReadLimits::set_process_default`] when set, else [`ReadLimits::from_env`].
+    pub fn current() -> Result<Self, MeshError> {
+        let set = *PROCESS_LIMITS
+            .read()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        set.map_or_else(ReadLimits::from_env, Ok)
+    }
     /// Parse a count for a limit: digits with an optional binary suffix `K`,
     /// `M`, `G` or `T` (any case, optionally followed by `iB` or `B`), e.g.
     /// `2000000`, `512M`, `2GiB`. `None` for anything else or on overflow.
@@ -179,6 +197,9 @@ impl ReadLimits {
         n.checked_mul(1u64 << shift)
     }
 }
+
+/// [`ReadLimits::set_process_default`].
+static PROCESS_LIMITS: std::sync::RwLock<Option<ReadLimits>> = std::sync::RwLock::new(None);
 
 /// A mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -538,9 +559,9 @@ fn open_text<'a>(
 }
 
 /// Read a file into a polygon soup (no topology validation yet), with the
-/// limits of [`ReadLimits::from_env`].
+/// limits of [`ReadLimits::current`].
 pub fn read_soup(path: impl AsRef<Path>) -> Result<PolygonSoup, MeshError> {
-    read_soup_with_limits(path, &ReadLimits::from_env()?)
+    read_soup_with_limits(path, &ReadLimits::current()?)
 }
 
 /// Read a file into a polygon soup within explicit limits.
@@ -561,18 +582,18 @@ pub fn read_soup_with_limits(
 }
 
 /// Read and validate a pure-quad mesh from `.obj`, `.off`, `.obj.gz` or
-/// `.off.gz`, with the limits of [`ReadLimits::from_env`].
+/// `.off.gz`, with the limits of [`ReadLimits::current`].
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
     read_mesh_with(path, &BuildOptions::default()).map(|(m, _)| m)
 }
 
 /// Read and validate a mesh with explicit options, and the limits of
-/// [`ReadLimits::from_env`]; also returns the load report.
+/// [`ReadLimits::current`]; also returns the load report.
 pub fn read_mesh_with(
     path: impl AsRef<Path>,
     opts: &BuildOptions,
 ) -> Result<(Mesh, LoadReport), MeshError> {
-    read_mesh_with_limits(path, opts, &ReadLimits::from_env()?)
+    read_mesh_with_limits(path, opts, &ReadLimits::current()?)
 }
 
 /// Read and validate a mesh with explicit options and limits; also returns

@@ -220,10 +220,11 @@ impl RunDir {
         let mut order = run.checkpoint_dirs()?;
         order.reverse();
         let latest = std::fs::read_to_string(run.latest_path()).ok();
-        let named = latest
-            .as_deref()
-            .map(str::trim)
-            .and_then(|name| order.iter().position(|p| p.file_name() == Some(name.as_ref())));
+        let named = latest.as_deref().map(str::trim).and_then(|name| {
+            order
+                .iter()
+                .position(|p| p.file_name() == Some(name.as_ref()))
+        });
         match (named, &latest, order.first()) {
             (Some(i), _, _) => {
                 let first = order.remove(i);
@@ -516,8 +517,10 @@ pub(crate) fn note(line: &str) {
 
 /// The last component of `path`, for messages.
 pub(crate) fn dir_name(path: &Path) -> String {
-    path.file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 /// `name` in quotes, with control characters escaped, cut at 64 characters.

@@ -111,7 +111,10 @@ fn trainings_started_at_once_into_one_folder_leave_one_run() {
     assert_eq!(ok, 1, "{results:?}");
     for e in results.iter().filter_map(|r| r.as_ref().err()) {
         assert!(
-            matches!(e, TrainError::RunLocked { .. } | TrainError::RunExists { .. }),
+            matches!(
+                e,
+                TrainError::RunLocked { .. } | TrainError::RunExists { .. }
+            ),
             "{e}"
         );
     }
