@@ -2004,3 +2004,36 @@ fn read_limits_are_command_line_options() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Training writes its progress to standard error; a standard error that fails (a full
+/// disk, a closed pipe) must not cost the run: before, the first progress line panicked
+/// (`failed printing to stderr`) and the run died before its first epoch.
+#[test]
+fn train_survives_a_failing_stderr() {
+    let dir =
+        std::env::temp_dir().join(format!("quadmesh-cli-train-stderr-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let data = dir.join("data");
+    tiny_dataset(&data);
+    let config = tiny_config(&dir);
+    let full = || std::fs::OpenOptions::new().write(true).open("/dev/full");
+    for (tag, stderr) in [
+        ("full", full().ok().map(std::process::Stdio::from)),
+        ("pipe", Some(closed_pipe())),
+    ] {
+        let Some(stderr) = stderr else { continue };
+        let out = dir.join(format!("run-{tag}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_quadmesh"))
+            .args(["train".as_ref(), "--config".as_ref(), os(&config)])
+            .args(["--data".as_ref(), os(&data), "--out".as_ref(), os(&out)])
+            .args(["--set", "run.verbose=true", "--set", "run.progress=true"])
+            .stderr(stderr)
+            .output()
+            .expect("run quadmesh");
+        assert_eq!(o.status.code(), Some(0), "{tag}: {o:?}");
+        assert!(out.join("last/model.bpk").is_file(), "{tag}: no model");
+        assert!(out.join("summary.json").is_file(), "{tag}: no summary");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -157,9 +157,9 @@ impl Dataset {
         )?;
         if !ds.skipped.is_empty() {
             for s in &ds.skipped {
-                eprintln!("{s}");
+                crate::say!("{s}");
             }
-            eprintln!(
+            crate::say!(
                 "skipped {} bad mesh file{} (data.skip_bad); training on {} train and {} test meshes",
                 ds.skipped.len(),
                 if ds.skipped.len() == 1 { "" } else { "s" },

@@ -23,6 +23,16 @@
 //!
 //! Library code takes a `&Device`; binaries pick one with [`default_device`].
 
+/// `eprintln!` that never panics: a message to standard error that cannot be written (a
+/// closed pipe, a full disk) is dropped, so a failing standard error never costs a run.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+pub(crate) use say;
+
 pub mod args;
 pub mod augment;
 pub mod average;

@@ -511,8 +511,7 @@ pub(crate) fn find_model_dir(dir: &Path) -> Result<PathBuf, TrainError> {
 /// Writes one line to standard error; a failing standard error is ignored (a message is
 /// never worth a panic or a lost run).
 pub(crate) fn note(line: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{line}");
+    crate::say!("{line}");
 }
 
 /// The last component of `path`, for messages.

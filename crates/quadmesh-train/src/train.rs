@@ -150,7 +150,7 @@ pub fn train(
     let mut s = start(config, &data, &checkpoints, &ad)?;
     let parameters = s.model.net.num_parameters();
     if config.run.verbose {
-        eprintln!(
+        crate::say!(
             "model: {parameters} parameters; starting at epoch {}",
             s.state.epoch + 1
         );
@@ -206,7 +206,7 @@ pub fn train(
             last = Some((report.confusion, pooled));
         }
         if config.run.verbose {
-            eprintln!("{}", epoch_line(&m, config.epochs));
+            crate::say!("{}", epoch_line(&m, config.epochs));
         }
         s.state.history.push(m.clone());
         model.meta.epoch = s.state.epoch;
@@ -353,7 +353,7 @@ fn finish(
     };
     run.write_confusion(&confusion)?;
     if config.run.verbose {
-        eprintln!("confusion on the test split:\n{}", confusion.to_table());
+        crate::say!("confusion on the test split:\n{}", confusion.to_table());
     }
     run.export_pooled(&data.test, &data.dataset.classes, &pooled)?;
     let tta = if config.run.final_tta > 0 && config.task == Task::Classification {
@@ -363,7 +363,7 @@ fn finish(
         let acc = report.confusion.accuracy();
         run.write_confusion_tta(&report.confusion)?;
         if config.run.verbose {
-            eprintln!(
+            crate::say!(
                 "with {} test-time re-tessellations per test mesh: test accuracy {:.2}%, loss {:.4}",
                 config.run.final_tta,
                 100.0 * acc,
@@ -417,7 +417,7 @@ fn prepare(config: &TrainConfig) -> Result<RunData, TrainError> {
     };
     if config.run.verbose {
         let edges: usize = train.iter().map(|p| p.variants[0].num_edges()).sum();
-        eprintln!(
+        crate::say!(
             "data: {} classes, {} train meshes x {} variants, {} test meshes, {:.0} edges per mesh; prep {:.1} s",
             classes.len(),
             train.len(),
