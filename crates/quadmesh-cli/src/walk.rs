@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+use quadmesh_core::MeshFormat;
+
 /// One input of `check` or `features`.
 #[derive(Debug, PartialEq, Eq)]
 pub enum Input {
@@ -55,16 +57,10 @@ fn mesh_input(path: PathBuf) -> Input {
     }
 }
 
-/// Whether a file name is one the mesh readers take (`.obj`, `.off`, `.obj.gz`,
-/// `.off.gz`, any case).
+/// Whether a file name is one the mesh readers take (quadmesh-core's one rule,
+/// [`MeshFormat::from_path`]).
 fn is_mesh_name(path: &Path) -> bool {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    [".obj", ".off", ".obj.gz", ".off.gz"]
-        .iter()
-        .any(|ext| name.ends_with(ext))
+    MeshFormat::from_path(path).is_some()
 }
 
 /// Every argument in order; a folder becomes the mesh files under it, recursively, sorted

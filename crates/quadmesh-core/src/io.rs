@@ -212,9 +212,10 @@ pub enum MeshFormat {
 
 impl MeshFormat {
     /// The format and whether it is gzip-compressed, from a file name
-    /// (`.obj`, `.off`, `.obj.gz`, `.off.gz`, any case).
+    /// (`.obj`, `.off`, `.obj.gz`, `.off.gz`, any case; the rest of the name
+    /// may be any bytes, UTF-8 or not).
     pub fn from_path(path: &Path) -> Option<(MeshFormat, bool)> {
-        let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
         let (stem, gz) = match name.strip_suffix(".gz") {
             Some(s) => (s.to_string(), true),
             None => (name, false),

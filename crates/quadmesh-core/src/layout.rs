@@ -78,6 +78,19 @@ mod tests {
         assert_eq!(Split::from_dir("val"), None);
     }
 
+    /// A name that is not UTF-8 is still a mesh name by its extension (a folder walk
+    /// reads it); it has no `&str` stem.
+    #[cfg(unix)]
+    #[test]
+    fn mesh_names_need_not_be_utf8() {
+        use std::os::unix::ffi::OsStrExt;
+        let name = Path::new(std::ffi::OsStr::from_bytes(b"caf\xe9.OFF.gz"));
+        assert_eq!(MeshFormat::from_path(name), Some((MeshFormat::Off, true)));
+        let other = Path::new(std::ffi::OsStr::from_bytes(b"caf\xe9.ply"));
+        assert_eq!(MeshFormat::from_path(other), None);
+        assert_eq!(mesh_stem(name), None);
+    }
+
     #[test]
     fn mesh_stems() {
         let check = |name: &str, want: Option<&str>| {

@@ -198,7 +198,7 @@ pub fn make_variants(
             });
             if let Some(cfg) = augment_cfg {
                 let mut rng = ChaCha8Rng::seed_from_u64(
-                    seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    seed ^ (k as u64).wrapping_mul(quadmesh_core::rng::GOLDEN_GAMMA),
                 );
                 augment(&mut m, cfg, &mut rng);
             }
