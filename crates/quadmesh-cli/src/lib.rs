@@ -6,6 +6,7 @@
 //! quadmesh features FILE|DIR...   per-channel min/mean/max of the edge features
 //! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
 //! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
+//! quadmesh resplit DATA OUT --train N [--seed S] [--copy]   a seeded re-split
 //! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
 //! ```
 //!
@@ -23,6 +24,7 @@ mod cmd_check;
 mod cmd_convert;
 mod cmd_features;
 mod cmd_ml;
+mod cmd_resplit;
 pub mod convert_tree;
 pub mod out;
 mod walk;
@@ -30,6 +32,7 @@ mod walk;
 pub use cmd_check::check_to;
 pub use cmd_convert::ConvertCmd;
 pub use cmd_ml::{EvalCmd, PredictCmd, TrainCmd, TtaArgs};
+pub use cmd_resplit::ResplitCmd;
 
 use out::{CmdResult, Out};
 
@@ -120,6 +123,9 @@ pub enum Command {
     Eval(EvalCmd),
     /// Class and probabilities per mesh; a segmenter writes MESH.seg.ply
     Predict(PredictCmd),
+    /// A seeded re-split of a data set: N meshes per class for training, the rest for test
+    /// (the SHREC'11 "split 10"), as links (or copies) and a split.tsv
+    Resplit(ResplitCmd),
     /// Print a shell completion script (e.g. `quadmesh completions bash > quadmesh.bash`)
     Completions {
         /// The shell
@@ -173,6 +179,7 @@ where
         }
         Command::Eval(a) => cmd_ml::run_eval(&a, out),
         Command::Predict(a) => cmd_ml::run_predict(&a, out),
+        Command::Resplit(a) => cmd_resplit::run(&a, out),
         Command::Completions { shell } => {
             let mut script = Vec::new();
             clap_complete::generate(shell, &mut command(), "quadmesh", &mut script);

@@ -178,6 +178,33 @@ pub enum TrainError {
         /// The parser's error.
         source: serde_json::Error,
     },
+    /// A re-split's output folder is not empty.
+    #[error("{}: not empty; a re-split writes a new folder", path.display())]
+    OutNotEmpty {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// A class has too few meshes for the re-split asked for.
+    #[error("class `{class}` has {found} meshes; a re-split with {train} per class for training needs at least {}", train + 1)]
+    ResplitTooFew {
+        /// The class.
+        class: String,
+        /// Its meshes (both splits).
+        found: usize,
+        /// Meshes asked for in the new train split.
+        train: usize,
+    },
+    /// Two meshes of one class have the same file name (one in each split), so a re-split
+    /// could not keep both.
+    #[error("class `{class}`: {} and {} have the same file name; rename one to re-split", first.display(), second.display())]
+    ResplitCollision {
+        /// The class.
+        class: String,
+        /// One file.
+        first: PathBuf,
+        /// The other.
+        second: PathBuf,
+    },
     /// The output folder already holds a run.
     #[error("{}: already holds a run; pass --resume to continue it or choose another --out", path.display())]
     RunExists {
