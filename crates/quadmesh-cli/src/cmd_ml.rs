@@ -280,6 +280,9 @@ fn predict_and_print(
 
 /// Prints one prediction (a segmenter's: writes its `.seg.ply` too); false if that failed.
 fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<bool, StdoutError> {
+    if let Some(c) = &p.converted {
+        err_line(format_args!("note: {}: {c}", shown(&p.path)));
+    }
     if let Some(class) = &p.class {
         let mut line = format!("{}: {class}", shown(&p.path));
         for (name, prob) in meta.classes.iter().zip(&p.probabilities) {

@@ -942,7 +942,10 @@ fn predict_each_bad_file() {
         let o = quadmesh(&["predict".as_ref(), os(&model), os(path)]);
         runs += 1;
         let what = format!("quadmesh predict MODEL {}", path.display());
-        if e.quad_ok || (!certain && o.status.success()) {
+        // A valid polygon mesh that is not pure-quad is converted for the model, said on
+        // standard error (quadmesh-train's `input`).
+        let converted = e.polygon_ok && e.problem == Some("expected a quad");
+        if e.quad_ok || converted || (!certain && o.status.success()) {
             assert_no_panic(&o, &what);
             let (out, err) = text(&o);
             assert!(o.status.success(), "{what}: failed\n{out}\n{err}");
@@ -950,6 +953,12 @@ fn predict_each_bad_file() {
                 out.starts_with(&format!("{}: ", path.display())),
                 "{what}: {out}"
             );
+            if converted {
+                assert!(
+                    err.starts_with("note: ") && err.contains("converted"),
+                    "{what}: {err}"
+                );
+            }
             continue;
         }
         check(&o, path, e.problem, &what);
@@ -1922,7 +1931,7 @@ fn predict_reports_a_bad_file_and_predicts_the_others() {
     let model = tiny_model(&c.dir);
     let (good, bad, other) = (
         c.dir.join("cube.obj"),
-        c.dir.join("triangle.obj"),
+        c.dir.join("repeated_vertex.obj"),
         c.dir.join("cube.off"),
     );
     let o = quadmesh(&[
@@ -1933,7 +1942,7 @@ fn predict_reports_a_bad_file_and_predicts_the_others() {
         os(&other),
     ]);
     let what = "quadmesh predict MODEL good bad good";
-    check(&o, &bad, Some("expected a quad"), what);
+    check(&o, &bad, Some("more than once"), what);
     let (stdout, _) = text(&o);
     for p in [&good, &other] {
         assert_eq!(

@@ -32,6 +32,15 @@ pub enum TrainError {
     /// A mesh could not be loaded (not pure quad, non-manifold, parse error, ...).
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    /// A mesh that is not pure-quad could not be converted for the model
+    /// ([`crate::input::read_for_model`]).
+    #[error("{}: converting it to pure quads for the model failed: {source}", path.display())]
+    Convert {
+        /// The mesh file.
+        path: PathBuf,
+        /// The conversion's error.
+        source: Box<quadmesh_ops::quadrangulate::ConvertError>,
+    },
     /// The dataset root holds no class folder.
     #[error("{}: no class folders (expected <root>/<class>/{{train,test}}/*.obj)", root.display())]
     NoClasses {

@@ -40,6 +40,7 @@ pub mod config;
 pub mod dataset;
 mod error;
 mod eval;
+pub mod input;
 pub mod metrics;
 pub mod model;
 pub mod plot;

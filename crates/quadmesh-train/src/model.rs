@@ -33,6 +33,11 @@ pub struct ModelMeta {
     pub epoch: usize,
     /// Test accuracy at that epoch, if evaluated.
     pub test_acc: Option<f64>,
+    /// Median edge count of the training meshes (unaugmented): the size a mesh that is not
+    /// pure-quad is converted to for this model ([`crate::input`]). `None` in models
+    /// written before it was recorded.
+    #[serde(default)]
+    pub train_edges: Option<usize>,
 }
 
 impl ModelMeta {

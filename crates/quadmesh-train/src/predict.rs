@@ -7,6 +7,7 @@ use burn::prelude::*;
 use crate::config::Task;
 use crate::error::TrainError;
 use crate::eval::{EvalOptions, argmax, check_tta, tta_augment};
+use crate::input::{Conversion, read_for_model};
 use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::make_variants;
@@ -23,6 +24,9 @@ pub struct Prediction {
     pub probabilities: Vec<f32>,
     /// Per-edge labels (segmentation), in the mesh's edge order.
     pub edge_labels: Vec<u32>,
+    /// How the file was made pure-quad for the model, when it was not
+    /// ([`crate::input::read_for_model`]); the labels are then of the converted mesh.
+    pub converted: Option<Conversion>,
 }
 
 /// Predicts each mesh file with a trained model (model or run folder).
@@ -72,7 +76,7 @@ fn predict_one(
     options: &EvalOptions,
 ) -> Result<Prediction, TrainError> {
     let meta = &evaluator.model.meta;
-    let mesh = quadmesh_core::read_mesh(path)?;
+    let (mesh, converted) = read_for_model(path, meta.train_edges)?;
     let mut variants = make_variants(&mesh, None, None, 1, 0)?;
     if options.tta > 0 {
         let extra = make_variants(
@@ -99,6 +103,7 @@ fn predict_one(
                 class: meta.classes.get(argmax(&probabilities)).cloned(),
                 probabilities,
                 edge_labels: Vec::new(),
+                converted,
             })
         }
         Task::Segmentation => {
@@ -113,6 +118,7 @@ fn predict_one(
                 class: None,
                 probabilities: Vec::new(),
                 edge_labels: labels,
+                converted,
             })
         }
     }

@@ -489,6 +489,7 @@ fn start(
         stats: state.stats.clone(),
         epoch: state.epoch,
         test_acc: None,
+        train_edges: median_edges(&data.train),
     };
     Ok(Session {
         model: Model { net, meta },
@@ -521,6 +522,16 @@ fn restore(
         WeightAverage::new()
     };
     Ok((net, optim, state, average))
+}
+
+/// The median edge count of the meshes' first variants (`None` for no meshes).
+fn median_edges(meshes: &[Prepared]) -> Option<usize> {
+    let mut edges: Vec<usize> = meshes
+        .iter()
+        .filter_map(|p| p.variants.first().map(|v| v.mesh.num_edges()))
+        .collect();
+    edges.sort_unstable();
+    edges.get(edges.len() / 2).copied()
 }
 
 /// Up to `n` test meshes, spread over the classes: the first of each class, then the
