@@ -222,7 +222,7 @@ const BUF: usize = 1 << 16;
 /// to the byte limit) looking for those.
 ///
 /// [`finish`]: LineReader::finish
-struct LineReader<'a> {
+pub(crate) struct LineReader<'a> {
     inner: Box<dyn BufRead + 'a>,
     /// The current line, with its ending; `range` is its text without it.
     line: String,
@@ -307,7 +307,7 @@ impl<'a> LineReader<'a> {
 
     /// Move to the next line; its 1-based number, or `None` at the end of
     /// the text. [`LineReader::text`] is then the line without its ending.
-    fn advance(&mut self) -> Result<Option<usize>, MeshError> {
+    pub(crate) fn advance(&mut self) -> Result<Option<usize>, MeshError> {
         if self.failed.is_some() || self.nul.is_some() || self.bad_utf8.is_some() {
             return Err(self.not_text());
         }
@@ -374,13 +374,13 @@ impl<'a> LineReader<'a> {
     }
 
     /// The current line, without its line ending.
-    fn text(&self) -> &str {
+    pub(crate) fn text(&self) -> &str {
         &self.line[self.range.0..self.range.1]
     }
 
     /// The parser's result, or the error that takes priority over it: reads
     /// the rest of the stream for a gzip error, a NUL byte or invalid UTF-8.
-    fn finish<T>(mut self, parsed: Result<T, MeshError>) -> Result<T, MeshError> {
+    pub(crate) fn finish<T>(mut self, parsed: Result<T, MeshError>) -> Result<T, MeshError> {
         if matches!(parsed, Err(MeshError::LimitExceeded { .. })) {
             return parsed;
         }
@@ -482,9 +482,8 @@ pub fn check_regular_file(path: &Path) -> Result<(), MeshError> {
     Ok(())
 }
 
-/// Open `path` as a stream of mesh text: checks the name and the size of a
-/// plain file against the byte limit; gzip (by its magic bytes) is inflated
-/// as it is read.
+/// Open `path` as a stream of mesh text: checks the name, then opens it as
+/// [`open_lines`] does.
 fn open_text<'a>(
     path: &Path,
     at: &'a Source,
@@ -500,6 +499,20 @@ fn open_text<'a>(
             path: path.to_path_buf(),
         });
     };
+    let (reader, size) = open_lines(path, at, limits)?;
+    Ok((reader, format, size))
+}
+
+/// Open `path` (whatever its name) as a stream of text lines: checks that it
+/// is a regular file and the size of a plain file against the byte limit;
+/// gzip (by its magic bytes) is inflated as it is read. The one opening of
+/// text files of this crate: meshes and label files ([`crate::labels`]).
+/// Returns the reader and the size of a plain file.
+pub(crate) fn open_lines<'a>(
+    path: &Path,
+    at: &'a Source,
+    limits: &ReadLimits,
+) -> Result<(LineReader<'a>, Option<u64>), MeshError> {
     check_regular_file(path)?;
     let io = |source| MeshError::Io {
         path: path.to_path_buf(),
@@ -517,7 +530,7 @@ fn open_text<'a>(
             at,
             limits,
         );
-        Ok((reader, format, None))
+        Ok((reader, None))
     } else {
         if let Some(n) = len
             && n > limits.max_bytes
@@ -529,11 +542,7 @@ fn open_text<'a>(
                 announced: None,
             });
         }
-        Ok((
-            LineReader::new(Box::new(file), false, at, limits),
-            format,
-            len,
-        ))
+        Ok((LineReader::new(Box::new(file), false, at, limits), len))
     }
 }
 
@@ -638,7 +647,7 @@ fn push_face(soup: &mut PolygonSoup, corners: &[u32], line: usize, max: u64) {
 }
 
 /// A reader over text already in memory (no NUL check: a `&str` is text).
-fn str_reader<'a>(text: &'a str, at: &'a Source, limits: &ReadLimits) -> LineReader<'a> {
+pub(crate) fn str_reader<'a>(text: &'a str, at: &'a Source, limits: &ReadLimits) -> LineReader<'a> {
     let mut r = LineReader::new(Box::new(text.as_bytes()), false, at, limits);
     r.check_text = false;
     r

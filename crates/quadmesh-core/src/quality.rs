@@ -53,15 +53,7 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
         corners.clear();
         corners.extend(mesh.face_vertices(f).map(|v| mesh.position(v)));
         let n = corners.len();
-        // Newell normal (robust for non-planar polygons; twice the area
-        // vector), taken relative to the first corner so that far-away
-        // meshes keep their precision.
-        let origin = corners[0];
-        let mut normal = glam::DVec3::ZERO;
-        for i in 0..n {
-            let (a, b) = (corners[i] - origin, corners[(i + 1) % n] - origin);
-            normal += a.cross(b);
-        }
+        let normal = newell_normal(&corners);
         if normal.length() * 0.5 <= eps_area {
             rep.zero_area_faces.push(f);
         }
@@ -148,4 +140,30 @@ fn coincident_vertices(mesh: &Mesh, eps: f64) -> Vec<[VertexId; 2]> {
         grid.entry(c).or_default().push(v);
     }
     out
+}
+
+/// The Newell normal of a polygon (robust for non-planar polygons; twice its
+/// vector area), taken relative to the first corner so that far-away meshes
+/// keep their precision. Zero for fewer than three corners.
+pub(crate) fn newell_normal(corners: &[glam::DVec3]) -> glam::DVec3 {
+    let n = corners.len();
+    let Some(&origin) = corners.first() else {
+        return glam::DVec3::ZERO;
+    };
+    let mut normal = glam::DVec3::ZERO;
+    for i in 0..n {
+        let (a, b) = (corners[i] - origin, corners[(i + 1) % n] - origin);
+        normal += a.cross(b);
+    }
+    normal
+}
+
+/// The area of face `f`: half the length of its Newell normal (the area of a
+/// planar polygon; for a non-planar quad, the area of its projection on the
+/// plane that maximises it, which is at most the sum of its two triangles'
+/// areas on either diagonal).
+pub fn face_area(mesh: &Mesh, f: FaceId) -> f64 {
+    let mut corners: Vec<glam::DVec3> = Vec::with_capacity(8);
+    corners.extend(mesh.face_vertices(f).map(|v| mesh.position(v)));
+    0.5 * newell_normal(&corners).length()
 }
