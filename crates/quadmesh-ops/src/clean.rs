@@ -72,7 +72,21 @@ pub(crate) fn run_worklist(
     mesh: &mut Mesh,
     work: &mut Vec<VertexId>,
     rec: &mut OpRecord,
+    allow: impl FnMut(&Mesh) -> bool,
+    on_op: impl FnMut(&Mesh, &OpRecord),
+) -> usize {
+    run_worklist_with(mesh, work, rec, allow, |_, _| true, on_op)
+}
+
+/// [`run_worklist`] with `accept`, asked after a doublet's checks pass
+/// whether to remove it (the labelled simplification refuses doublets of two
+/// labels).
+pub(crate) fn run_worklist_with(
+    mesh: &mut Mesh,
+    work: &mut Vec<VertexId>,
+    rec: &mut OpRecord,
     mut allow: impl FnMut(&Mesh) -> bool,
+    mut accept: impl FnMut(&Mesh, VertexId) -> bool,
     mut on_op: impl FnMut(&Mesh, &OpRecord),
 ) -> usize {
     let mut removed = 0;
@@ -86,6 +100,9 @@ pub(crate) fn run_worklist(
         let Ok(plan) = check_doublet_remove(mesh, v) else {
             continue;
         };
+        if !accept(mesh, v) {
+            continue;
+        }
         if do_doublet_remove(mesh, plan, rec).is_err() {
             continue; // not reached: the plan is fresh
         }

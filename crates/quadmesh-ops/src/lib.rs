@@ -38,6 +38,7 @@ pub use ops::{
 pub use pool::{PoolError, PoolOutcome, PoolScratch, pool_mesh};
 pub use record::{OpKind, OpRecord};
 pub use simplify::{
-    ExternalPriority, GeometricPriority, Priority, SimplifyError, SimplifyOptions, SimplifyOutcome,
-    SimplifyStatus, simplify,
+    ExternalPriority, GeometricPriority, LabelRefusals, LabelledSimplify, LabelledSimplifyError,
+    Priority, SimplifyError, SimplifyOptions, SimplifyOutcome, SimplifyStatus, simplify,
+    simplify_labelled,
 };

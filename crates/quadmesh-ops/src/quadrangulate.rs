@@ -38,7 +38,10 @@ use std::fmt;
 use glam::DVec3;
 use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, VertexId, Violation};
 
-pub use convert::{ConvertError, ConvertOptions, ConvertReport, convert, read_polygon_mesh};
+pub use convert::{
+    ConvertError, ConvertOptions, ConvertReport, LabelledConversion, convert, convert_labelled,
+    read_polygon_mesh,
+};
 
 use matching::{WeightedEdge, match_graph};
 
@@ -310,6 +313,13 @@ impl PolygonSoupFaces {
 /// one midpoint per live edge (in edge order), then one centroid per live
 /// face (in face order).
 pub fn split_to_quads(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
+    split_impl(mesh).map(|(m, _)| m)
+}
+
+/// [`split_to_quads`], and for each output face the dense index of the input
+/// face it lies in (face `k` of the dense order gives its arity's children in
+/// a row, child `i` at the face's corner `i` from its stored half-edge).
+fn split_impl(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
     check_input(mesh)?;
     let d = Dense::new(mesh);
     let (nv, ne) = (d.num_vertices as u32, d.num_edges as u32);
@@ -332,6 +342,7 @@ pub fn split_to_quads(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
         positions.push(c / n as f64);
     }
     let mut out = PolygonSoupFaces::with_capacity(sum_arity, 4 * sum_arity);
+    let mut parent = Vec::with_capacity(sum_arity);
     for (fi, &f) in d.faces.iter().enumerate() {
         let centre = nv + ne + fi as u32;
         ring.clear();
@@ -344,12 +355,13 @@ pub fn split_to_quads(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
             let mid_next = nv + d.edge[h.edge().index()];
             let mid_prev = nv + d.edge[hp.edge().index()];
             out.push(&[corner, mid_next, centre, mid_prev]);
+            parent.push(fi as u32);
         }
     }
     let m = build(positions, out)?;
     m.check_invariants()
         .map_err(QuadrangulateError::InvalidOutput)?;
-    Ok(m)
+    Ok((m, parent))
 }
 
 /// Pair triangles into quads by a quality-weighted matching on the dual
@@ -371,8 +383,32 @@ pub fn split_to_quads(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
 /// quads come first (in the order of their shared edge), then the other
 /// faces in face order.
 pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), QuadrangulateError> {
+    pair_impl(mesh, None).map(|p| (p.mesh, p.report))
+}
+
+/// What [`pair_impl`] makes.
+struct Paired {
+    mesh: Mesh,
+    report: PairingReport,
+    /// Per output face: the dense index of an input face it holds (a merged
+    /// quad holds two triangles of one label).
+    parent: Vec<u32>,
+    /// Per input face (dense): the output face that holds it.
+    child: Vec<u32>,
+    /// Candidate pairs left out because their triangles differ in label.
+    refused: usize,
+}
+
+/// [`pair_triangles`]; with `labels` (one per face in dense order) two
+/// triangles of different labels are never paired.
+fn pair_impl(mesh: &Mesh, labels: Option<&[u32]>) -> Result<Paired, QuadrangulateError> {
     check_input(mesh)?;
     let d = Dense::new(mesh);
+    let mut face_dense = vec![u32::MAX; mesh.face_capacity()];
+    for (i, &f) in d.faces.iter().enumerate() {
+        face_dense[f.index()] = i as u32;
+    }
+    let mut refused = 0;
     // Triangle numbering.
     let mut tri_of = vec![u32::MAX; mesh.face_capacity()];
     let mut tris: Vec<FaceId> = Vec::new();
@@ -400,6 +436,12 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
         if a == u32::MAX || b == u32::MAX {
             continue;
         }
+        if let Some(l) = labels
+            && l[face_dense[f1.index()] as usize] != l[face_dense[f2.index()] as usize]
+        {
+            refused += 1;
+            continue;
+        }
         let p = mesh.tail(h);
         let q = mesh.head(h);
         let r = mesh.head(mesh.next(h));
@@ -424,6 +466,8 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
         }
     }
     let mut out = PolygonSoupFaces::with_capacity(d.faces.len(), 4 * d.faces.len());
+    let mut parent: Vec<u32> = Vec::with_capacity(d.faces.len());
+    let mut child = vec![u32::MAX; d.faces.len()];
     let mut paired = vec![false; n];
     let mut pairs = 0;
     let mut quality_sum = 0.0;
@@ -440,6 +484,9 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
             quality_sum += g.weight;
             quality_min = quality_min.min(g.weight);
             out.push(quad);
+            child[face_dense[tris[g.a as usize].index()] as usize] = parent.len() as u32;
+            child[face_dense[tris[g.b as usize].index()] as usize] = parent.len() as u32;
+            parent.push(face_dense[tris[g.a as usize].index()]);
         }
     }
     let mut corners: Vec<u32> = Vec::with_capacity(8);
@@ -451,6 +498,8 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
         corners.clear();
         corners.extend(mesh.face_vertices(f).map(|v| d.vertex[v.index()]));
         out.push(&corners);
+        child[face_dense[f.index()] as usize] = parent.len() as u32;
+        parent.push(face_dense[f.index()]);
     }
     let report = PairingReport {
         triangles: n,
@@ -469,7 +518,13 @@ pub fn pair_triangles(mesh: &Mesh) -> Result<(Mesh, PairingReport), Quadrangulat
     let m = build(live_positions(mesh), out)?;
     m.check_connectivity()
         .map_err(QuadrangulateError::InvalidOutput)?;
-    Ok((m, report))
+    Ok(Paired {
+        mesh: m,
+        report,
+        parent,
+        child,
+        refused,
+    })
 }
 
 /// The chords of the strip of an `n`-gon whose first quad starts at corner
@@ -543,7 +598,7 @@ fn edge_key(a: u32, b: u32) -> u64 {
 /// rotations all fail is refused with [`QuadrangulateError::LargePolygon`],
 /// as is one that visits a vertex twice. Time and memory are linear in the
 /// mesh size.
-fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, QuadrangulateError> {
+fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize, Vec<u32>)>, QuadrangulateError> {
     check_input(mesh)?;
     let large = mesh
         .faces()
@@ -566,11 +621,13 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         corners += mesh.face_arity(f);
     }
     let mut out = PolygonSoupFaces::with_capacity(d.faces.len() + corners / 2, 2 * corners);
+    let mut parent: Vec<u32> = Vec::with_capacity(d.faces.len() + corners / 2);
     let mut positions = live_positions(mesh);
     let mut ids: Vec<VertexId> = Vec::new();
     let mut ring: Vec<u32> = Vec::new();
     let mut sides: Vec<HalfedgeId> = Vec::new();
-    for &f in &d.faces {
+    for (fi, &f) in d.faces.iter().enumerate() {
+        let before = out.offsets.len();
         sides.clear();
         sides.extend(mesh.face_halfedges(f));
         ids.clear();
@@ -580,6 +637,7 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         let n = ring.len();
         if n < STRIP_MIN_CORNERS {
             out.push(&ring);
+            parent.push(fi as u32);
             continue;
         }
         let refuse = |reason| QuadrangulateError::LargePolygon {
@@ -621,9 +679,10 @@ fn cut_large_polygons(mesh: &Mesh) -> Result<Option<(Mesh, usize)>, Quadrangulat
         let start = strip_start(&ring, &edges).map_err(refuse)?;
         edges.extend(strip_chords(n, start).map(|(i, j)| edge_key(ring[i], ring[j])));
         push_strip(&ring, start, &mut out);
+        parent.resize(parent.len() + out.offsets.len() - before, fi as u32);
     }
     let m = build(positions, out)?;
-    Ok(Some((m, large)))
+    Ok(Some((m, large, parent)))
 }
 
 /// Turn any valid polygon mesh into a valid pure-quad mesh with the same
@@ -644,12 +703,32 @@ pub fn quadrangulate(
     mesh: &Mesh,
     method: Method,
 ) -> Result<(Mesh, QuadrangulateReport), QuadrangulateError> {
+    quadrangulate_impl(mesh, method, None)
+}
+
+/// [`quadrangulate`], carrying `track` (labels and provenance) through each
+/// step; with it, pairing never joins two triangles of different labels.
+fn quadrangulate_impl(
+    mesh: &Mesh,
+    method: Method,
+    mut track: Option<&mut Track>,
+) -> Result<(Mesh, QuadrangulateReport), QuadrangulateError> {
     let cut = cut_large_polygons(mesh)?;
-    let strips = cut.as_ref().map_or(0, |(_, k)| *k);
-    let mesh = cut.as_ref().map_or(mesh, |(m, _)| m);
+    let strips = cut.as_ref().map_or(0, |(_, k, _)| *k);
+    if let (Some(t), Some((_, _, parent))) = (track.as_deref_mut(), &cut) {
+        t.follow(parent, None);
+    }
+    let mesh = cut.as_ref().map_or(mesh, |(m, _, _)| m);
+    let split = |m: &Mesh, track: Option<&mut Track>| -> Result<Mesh, QuadrangulateError> {
+        let (out, parent) = split_impl(m)?;
+        if let Some(t) = track {
+            t.follow_split(m, &parent);
+        }
+        Ok(out)
+    };
     match method {
         Method::Split => Ok((
-            split_to_quads(mesh)?,
+            split(mesh, track)?,
             QuadrangulateReport {
                 method,
                 pairing: None,
@@ -658,10 +737,21 @@ pub fn quadrangulate(
             },
         )),
         Method::Pair => {
-            let (paired, report) = pair_triangles(mesh)?;
+            let labels = track.as_deref().map(|t| &t.labels[..]);
+            let Paired {
+                mesh: paired,
+                report,
+                parent,
+                child,
+                refused,
+            } = pair_impl(mesh, labels)?;
+            if let Some(t) = track.as_deref_mut() {
+                t.follow(&parent, Some(&child));
+                t.pairs_refused += refused;
+            }
             let leftover = report.unpaired_triangles + report.other_faces > 0;
             let out = if leftover {
-                split_to_quads(&paired)?
+                split(&paired, track)?
             } else {
                 paired
                     .check_invariants()
@@ -678,6 +768,131 @@ pub fn quadrangulate(
                 },
             ))
         }
+    }
+}
+
+/// What a labelled conversion carries from step to step: the label of every
+/// face of the current mesh, and for every face of the original input the
+/// face of the current mesh that covers it.
+///
+/// Every step keeps the original vertices as the first vertices of its output,
+/// in their dense order, so an original face's corners (dense indices) stay
+/// valid throughout.
+struct Track {
+    /// Per face of the current mesh, in dense face order.
+    labels: Vec<u32>,
+    /// Per original input face: its face in the current mesh (dense index).
+    of_input: Vec<u32>,
+    /// Corners of the original faces (dense vertex indices), flat.
+    corners: Vec<u32>,
+    /// `faces + 1` offsets into `corners`.
+    offsets: Vec<u32>,
+    /// Candidate pairs that pairing left out for their labels.
+    pairs_refused: usize,
+}
+
+impl Track {
+    /// `labels` holds one label per face of `mesh` in [`Mesh::faces`] order.
+    fn new(mesh: &Mesh, labels: &[u32]) -> Track {
+        let d = Dense::new(mesh);
+        let mut corners = Vec::new();
+        let mut offsets = vec![0u32];
+        for &f in &d.faces {
+            corners.extend(mesh.face_vertices(f).map(|v| d.vertex[v.index()]));
+            offsets.push(corners.len() as u32);
+        }
+        Track {
+            labels: labels.to_vec(),
+            of_input: (0..d.faces.len() as u32).collect(),
+            corners,
+            offsets,
+            pairs_refused: 0,
+        }
+    }
+
+    fn original(&self, t: usize) -> &[u32] {
+        &self.corners[self.offsets[t] as usize..self.offsets[t + 1] as usize]
+    }
+
+    /// First output face of each input face, from the step's `parent` list
+    /// (`u32::MAX` for an input face with no output face, which no step makes).
+    fn first_children(parent: &[u32], inputs: usize) -> Vec<u32> {
+        let mut first = vec![u32::MAX; inputs];
+        for (i, &p) in parent.iter().enumerate().rev() {
+            first[p as usize] = i as u32;
+        }
+        first
+    }
+
+    /// After a step whose output face `i` lies in input face `parent[i]`: each
+    /// output face takes its parent's label; each original face moves to the
+    /// output face `child` names for its current face (pairing: the merged
+    /// quad or the copy), else to the first output face in it (a strip's
+    /// first quad stands for its polygon).
+    fn follow(&mut self, parent: &[u32], child: Option<&[u32]>) {
+        let first = match child {
+            Some(c) => c.to_vec(),
+            None => Track::first_children(parent, self.labels.len()),
+        };
+        self.labels = parent.iter().map(|&p| self.labels[p as usize]).collect();
+        for f in &mut self.of_input {
+            *f = first[*f as usize];
+        }
+    }
+
+    /// After [`split_impl`] of `mesh`: children take their parent's label; an
+    /// original face moves to the child at the first corner of its current
+    /// face that is its own and no other original's there (the corner not on
+    /// a merged pair's diagonal), else at its first own corner.
+    fn follow_split(&mut self, mesh: &Mesh, parent: &[u32]) {
+        let inputs = self.labels.len();
+        let first = Track::first_children(parent, inputs);
+        // originals by current face, as linked lists
+        let mut head = vec![u32::MAX; inputs];
+        let mut next = vec![u32::MAX; self.of_input.len()];
+        for (t, &f) in self.of_input.iter().enumerate() {
+            next[t] = head[f as usize];
+            head[f as usize] = t as u32;
+        }
+        let d = Dense::new(mesh);
+        let mut own = vec![0u32; d.num_vertices];
+        let mut other = vec![0u32; d.num_vertices];
+        let mut epoch = 0u32;
+        let mut ring: Vec<u32> = Vec::with_capacity(8);
+        let mut moved = self.of_input.clone();
+        for (fi, &f) in d.faces.iter().enumerate() {
+            ring.clear();
+            ring.extend(
+                mesh.face_halfedges(f)
+                    .map(|h| d.vertex[mesh.tail(h).index()]),
+            );
+            let mut t = head[fi];
+            while t != u32::MAX {
+                epoch += 1;
+                let mut u = head[fi];
+                while u != u32::MAX {
+                    if u != t {
+                        for &c in self.original(u as usize) {
+                            other[c as usize] = epoch;
+                        }
+                    }
+                    u = next[u as usize];
+                }
+                for &c in self.original(t as usize) {
+                    own[c as usize] = epoch;
+                }
+                let is_own = |c: &u32| own.get(*c as usize) == Some(&epoch);
+                let k = ring
+                    .iter()
+                    .position(|c| is_own(c) && other.get(*c as usize) != Some(&epoch))
+                    .or_else(|| ring.iter().position(is_own))
+                    .unwrap_or(0);
+                moved[t as usize] = first[fi] + k as u32;
+                t = next[t as usize];
+            }
+        }
+        self.of_input = moved;
+        self.labels = parent.iter().map(|&p| self.labels[p as usize]).collect();
     }
 }
 

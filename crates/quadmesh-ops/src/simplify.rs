@@ -23,14 +23,31 @@
 //! Boundary edges are never collapsed. Collapses that move a boundary vertex
 //! are placed at the boundary vertex (the boundary shape is kept); others at
 //! the midpoint.
+//!
+//! ## Labelled simplification
+//! [`simplify_labelled`] carries one label per face and never merges faces of
+//! different labels: a vertex whose faces carry more than one label (a *label
+//! boundary vertex*) is treated like a boundary vertex. A diagonal collapse
+//! whose two corners are both on the boundary or a label boundary is refused;
+//! otherwise the corner on one survives, in place. An edge collapse rotates
+//! the faces around its pivot, so its pivot must have faces of one label (the
+//! other endpoint is tried, as [`Pivot::LowerValence`] does); the merged
+//! endpoint, when on a label boundary, keeps its position. A doublet whose two
+//! quads differ in label is left in place. So no face ever changes label, no
+//! edge between two labels is ever removed and no vertex on one ever moves:
+//! each label boundary stays exactly the polyline it was. Each refusal is
+//! counted ([`LabelRefusals`]); every removed face hands what it covered to a
+//! live face of its own label (the first such face around the merged vertex,
+//! or the quad a doublet merges into), which [`LabelledSimplify::survivor`]
+//! reports.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use quadmesh_core::{DVec3, EdgeId, FaceId, Mesh, Remap, VertexId, Violation};
+use quadmesh_core::{DVec3, EdgeId, FaceId, FaceMap, Mesh, Remap, VertexId, Violation};
 
-use crate::clean::run_worklist;
-use crate::ops::{Pivot, Placement, do_edge_collapse, plan_edge_collapse};
+use crate::clean::{run_worklist, run_worklist_with};
+use crate::ops::{Pivot, Placement, do_edge_collapse, pivot_order, plan_edge_collapse};
 use crate::record::OpRecord;
 
 /// Costs of the candidate operations (lower goes first; `None`: never).
@@ -461,6 +478,176 @@ fn boundary_placement(mesh: &Mesh, keep: VertexId, other: VertexId) -> DVec3 {
     .resolve(mesh, keep, other)
 }
 
+/// Operations [`simplify_labelled`] refused because they would merge faces of
+/// different labels (each refusal counts once; a candidate refused in one round
+/// may be refused again in the next).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct LabelRefusals {
+    /// Edge collapses whose endpoints both have faces of more than one label
+    /// (the rotation around either would re-form faces of two labels).
+    pub edge_collapses: usize,
+    /// Diagonal collapses whose two corners are both on a label boundary (or
+    /// one on it and one on the mesh boundary).
+    pub diagonal_collapses: usize,
+    /// Doublets whose two quads carry different labels (left in the mesh).
+    pub doublets: usize,
+}
+
+impl LabelRefusals {
+    /// All refusals.
+    pub fn total(&self) -> usize {
+        self.edge_collapses + self.diagonal_collapses + self.doublets
+    }
+}
+
+/// What [`simplify_labelled`] did besides [`simplify`]'s outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LabelledSimplify {
+    /// As for [`simplify`].
+    pub outcome: SimplifyOutcome,
+    /// For each face slot of the input mesh: the face that holds it at the end
+    /// (itself when it survived, else the face of the same label that took it
+    /// over), with the ids of the output (compacted when
+    /// [`SimplifyOptions::compact`] was set); `None` for a slot that was not a
+    /// live face.
+    pub survivor: Vec<Option<FaceId>>,
+    /// Operations refused for labels.
+    pub refusals: LabelRefusals,
+}
+
+/// Why [`simplify_labelled`] failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LabelledSimplifyError {
+    /// As for [`simplify`].
+    #[error(transparent)]
+    Simplify(#[from] SimplifyError),
+    /// The label map does not have one entry per face slot.
+    #[error("{found} face labels given for {expected} face slots")]
+    LabelCount {
+        /// The mesh's face capacity.
+        expected: usize,
+        /// Labels given.
+        found: usize,
+    },
+}
+
+/// [`simplify`] with one label per face that no operation mixes (see the
+/// module docs, "Labelled simplification"). `labels` holds a label for every
+/// face slot; a face keeps its label, and when [`SimplifyOptions::compact`] is
+/// set `labels` follows the compaction (one entry per output face, in order).
+///
+/// # Errors
+/// [`LabelledSimplifyError::LabelCount`] before anything is changed; those of
+/// [`simplify`].
+pub fn simplify_labelled(
+    mesh: &mut Mesh,
+    priority: &mut impl Priority,
+    target_edges: usize,
+    opts: &SimplifyOptions,
+    labels: &mut FaceMap<u32>,
+) -> Result<LabelledSimplify, LabelledSimplifyError> {
+    if labels.len() != mesh.face_capacity() {
+        return Err(LabelledSimplifyError::LabelCount {
+            expected: mesh.face_capacity(),
+            found: labels.len(),
+        });
+    }
+    let live: Vec<bool> = (0..mesh.face_capacity())
+        .map(|i| mesh.face(i).is_some())
+        .collect();
+    let mut guard = LabelGuard {
+        label: labels.as_mut_slice(),
+        absorbed: vec![NO_FACE; mesh.face_capacity()],
+        refusals: LabelRefusals::default(),
+    };
+    let outcome = simplify_impl(mesh, priority, target_edges, opts, Some(&mut guard))?;
+    let LabelGuard {
+        absorbed, refusals, ..
+    } = guard;
+    let resolve = |mut f: usize| {
+        while absorbed[f] != NO_FACE {
+            f = absorbed[f] as usize;
+        }
+        f
+    };
+    let survivor = (0..live.len())
+        .map(|i| {
+            if !live[i] {
+                return None;
+            }
+            let f = resolve(i);
+            let now = match &outcome.remap {
+                Some(r) => r.face_indices()[f] as usize,
+                None => f,
+            };
+            mesh.face(now)
+        })
+        .collect();
+    if let Some(r) = &outcome.remap {
+        labels.remap(r);
+    }
+    Ok(LabelledSimplify {
+        outcome,
+        survivor,
+        refusals,
+    })
+}
+
+const NO_FACE: u32 = u32::MAX;
+
+/// The labels of a labelled run, by face slot, and what it refused and merged.
+struct LabelGuard<'a> {
+    label: &'a mut [u32],
+    /// Per face slot: the slot that took it over (`NO_FACE`: none, alive).
+    absorbed: Vec<u32>,
+    refusals: LabelRefusals,
+}
+
+impl LabelGuard<'_> {
+    /// Whether the faces around `v` carry more than one label.
+    fn mixed(&self, mesh: &Mesh, v: VertexId) -> bool {
+        let mut labels = mesh.vertex_faces(v).map(|f| self.label[f.index()]);
+        let first = labels.next();
+        labels.any(|l| Some(l) != first)
+    }
+    /// On the mesh boundary or a label boundary: a vertex that must not move.
+    fn fixed(&self, mesh: &Mesh, v: VertexId) -> bool {
+        mesh.is_boundary_vertex(v) || self.mixed(mesh, v)
+    }
+    /// After a collapse that removed `rec`'s face: hand it to the first face of
+    /// its label around the merged vertex.
+    fn absorb_collapse(&mut self, mesh: &Mesh, rec: &OpRecord) {
+        let (Some(&gone), Some(v)) = (rec.removed_faces().first(), rec.kept_vertex()) else {
+            return;
+        };
+        let l = self.label[gone.index()];
+        let heir = mesh
+            .vertex_faces(v)
+            .find(|f| self.label[f.index()] == l)
+            .or_else(|| mesh.vertex_faces(v).next());
+        if let Some(h) = heir {
+            self.absorbed[gone.index()] = h.index() as u32;
+        }
+    }
+    /// After a doublet removal: the removed quad goes into the merged one.
+    fn absorb_doublet(&mut self, rec: &OpRecord) {
+        if let (Some(&gone), Some(&kept)) =
+            (rec.removed_faces().first(), rec.reused_faces().first())
+        {
+            self.absorbed[gone.index()] = kept.index() as u32;
+        }
+    }
+    /// Whether the doublet at `v` joins two quads of one label (counts a refusal).
+    fn doublet_ok(&mut self, mesh: &Mesh, v: VertexId) -> bool {
+        if self.mixed(mesh, v) {
+            self.refusals.doublets += 1;
+            false
+        } else {
+            true
+        }
+    }
+}
+
 /// Simplify `mesh` to `target_edges` edges by cheapest-first edge and
 /// diagonal collapses with cleaning (see the module docs).
 ///
@@ -478,6 +665,17 @@ pub fn simplify(
     priority: &mut impl Priority,
     target_edges: usize,
     opts: &SimplifyOptions,
+) -> Result<SimplifyOutcome, SimplifyError> {
+    simplify_impl(mesh, priority, target_edges, opts, None)
+}
+
+/// [`simplify`], with the label rules when `labels` is given.
+fn simplify_impl(
+    mesh: &mut Mesh,
+    priority: &mut impl Priority,
+    target_edges: usize,
+    opts: &SimplifyOptions,
+    mut labels: Option<&mut LabelGuard<'_>>,
 ) -> Result<SimplifyOutcome, SimplifyError> {
     mesh.check_invariants()
         .map_err(SimplifyError::InvalidInput)?;
@@ -503,7 +701,20 @@ pub fn simplify(
     let (mut n_edge, mut n_diag, mut n_doublet) = (0usize, 0usize, 0usize);
 
     work.extend(mesh.vertices());
-    n_doublet += run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, _| {});
+    n_doublet += match labels.as_deref_mut() {
+        None => run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, _| {}),
+        Some(g) => {
+            let g = std::cell::RefCell::new(g);
+            run_worklist_with(
+                mesh,
+                &mut work,
+                &mut clean_rec,
+                allow,
+                |m, v| g.borrow_mut().doublet_ok(m, v),
+                |_, r| g.borrow_mut().absorb_doublet(r),
+            )
+        }
+    };
     st.push_all(mesh);
     let mut progress_since_round = 0usize;
     let mut rounds = 0usize;
@@ -529,15 +740,24 @@ pub fn simplify(
             let Some(e) = mesh.edge(id) else {
                 continue;
             };
-            try_edge(mesh, e, &mut rec)
+            match labels.as_deref_mut() {
+                None => try_edge(mesh, e, &mut rec),
+                Some(g) => try_edge_labelled(mesh, e, &mut rec, g),
+            }
         } else {
             let Some(f) = mesh.face(id) else {
                 continue;
             };
-            try_diagonal(mesh, f, tag, &mut rec)
+            match labels.as_deref_mut() {
+                None => try_diagonal(mesh, f, tag, &mut rec),
+                Some(g) => try_diagonal_labelled(mesh, f, tag, &mut rec, g),
+            }
         };
         if !ok {
             continue;
+        }
+        if let Some(g) = labels.as_deref_mut() {
+            g.absorb_collapse(mesh, &rec);
         }
         if tag == 0 {
             n_edge += 1;
@@ -550,9 +770,25 @@ pub fn simplify(
         touched.extend(rec.kept_vertex());
         work.clear();
         work.extend_from_slice(rec.touched_vertices());
-        n_doublet += run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, r| {
-            touched.extend_from_slice(r.touched_vertices());
-        });
+        n_doublet += match labels.as_deref_mut() {
+            None => run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, r| {
+                touched.extend_from_slice(r.touched_vertices());
+            }),
+            Some(g) => {
+                let g = std::cell::RefCell::new(g);
+                run_worklist_with(
+                    mesh,
+                    &mut work,
+                    &mut clean_rec,
+                    allow,
+                    |m, v| g.borrow_mut().doublet_ok(m, v),
+                    |_, r| {
+                        g.borrow_mut().absorb_doublet(r);
+                        touched.extend_from_slice(r.touched_vertices());
+                    },
+                )
+            }
+        };
         st.epoch = st.epoch.wrapping_add(1);
         for &v in &touched {
             st.touch_vertex(mesh, v);
@@ -624,5 +860,69 @@ fn try_diagonal(mesh: &mut Mesh, f: FaceId, tag: u8, rec: &mut OpRecord) -> bool
     let keep = if mesh.is_boundary_vertex(b) { b } else { a };
     let other = if keep == a { b } else { a };
     let pos = boundary_placement(mesh, keep, other);
+    crate::ops::diagonal_collapse(mesh, f, keep, Placement::At(pos), rec).is_ok()
+}
+
+/// [`try_edge`] under the label rules (see the module docs): the pivot must
+/// have faces of one label; a merged endpoint on a label boundary keeps its
+/// position.
+fn try_edge_labelled(mesh: &mut Mesh, e: EdgeId, rec: &mut OpRecord, g: &mut LabelGuard) -> bool {
+    if mesh.is_boundary_edge(e) {
+        return false;
+    }
+    let [s, t] = mesh.edge_vertices(e);
+    if too_many_edges(mesh, s, t) {
+        return false;
+    }
+    let order = pivot_order(mesh, e);
+    let pure = order.map(|p| !g.mixed(mesh, p));
+    if !pure[0] && !pure[1] {
+        g.refusals.edge_collapses += 1;
+        return false;
+    }
+    let plan = (0..2)
+        .filter(|&k| pure[k])
+        .find_map(|k| plan_edge_collapse(mesh, e, Pivot::Vertex(order[k]), &mut rec.ring_a).ok());
+    let Some(plan) = plan else {
+        return false;
+    };
+    let (u, v) = (plan.pivot(), plan.merged());
+    let pos = if g.fixed(mesh, v) {
+        mesh.position(v)
+    } else {
+        Placement::Midpoint.resolve(mesh, u, v)
+    };
+    do_edge_collapse(mesh, plan, Placement::At(pos), rec).is_ok()
+}
+
+/// [`try_diagonal`] under the label rules: the corner on the mesh boundary or
+/// a label boundary survives in place; two such corners refuse.
+fn try_diagonal_labelled(
+    mesh: &mut Mesh,
+    f: FaceId,
+    tag: u8,
+    rec: &mut OpRecord,
+    g: &mut LabelGuard,
+) -> bool {
+    let Some(c) = mesh.quad_vertices(f) else {
+        return false;
+    };
+    let (a, b) = if tag == 1 { (c[0], c[2]) } else { (c[1], c[3]) };
+    if too_many_edges(mesh, a, b) {
+        return false;
+    }
+    let (fa, fb) = (g.fixed(mesh, a), g.fixed(mesh, b));
+    if fa && fb {
+        if !(mesh.is_boundary_vertex(a) && mesh.is_boundary_vertex(b)) {
+            g.refusals.diagonal_collapses += 1;
+        }
+        return false;
+    }
+    let (keep, other) = if fb { (b, a) } else { (a, b) };
+    let pos = if fb || fa {
+        mesh.position(keep)
+    } else {
+        Placement::Midpoint.resolve(mesh, keep, other)
+    };
     crate::ops::diagonal_collapse(mesh, f, keep, Placement::At(pos), rec).is_ok()
 }

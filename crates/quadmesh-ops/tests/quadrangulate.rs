@@ -1,7 +1,10 @@
 //! Quadrangulation: split, pairing and conversion (folder layouts: quadmesh-cli's tests).
 
+mod common;
+
 use std::path::PathBuf;
 
+use common::triangulate;
 use proptest::prelude::*;
 use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
@@ -11,23 +14,6 @@ use quadmesh_ops::quadrangulate::{
 };
 
 // ----- fixtures ------------------------------------------------------------
-
-/// Split each quad of `spec` into two triangles, on the diagonal chosen by
-/// `diag[i % diag.len()]` (false: 0-2, true: 1-3).
-fn triangulate(spec: &MeshSpec, diag: &[bool]) -> Mesh {
-    let mut faces: Vec<Vec<u32>> = Vec::new();
-    for (i, q) in spec.quads.iter().enumerate() {
-        let d = !diag.is_empty() && diag[i % diag.len()];
-        if d {
-            faces.push(vec![q[0], q[1], q[3]]);
-            faces.push(vec![q[1], q[2], q[3]]);
-        } else {
-            faces.push(vec![q[0], q[1], q[2]]);
-            faces.push(vec![q[0], q[2], q[3]]);
-        }
-    }
-    polygons(&spec.positions, &faces)
-}
 
 fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
     match Mesh::from_polygons(positions, faces) {

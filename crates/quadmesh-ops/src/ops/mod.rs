@@ -59,7 +59,7 @@ pub use rotate::{
     do_vertex_rotate, edge_rotate, vertex_rotate,
 };
 
-pub(crate) use collapse::plan_edge_collapse;
+pub(crate) use collapse::{pivot_order, plan_edge_collapse};
 pub(crate) use doublet::is_interior_valence2;
 
 use quadmesh_core::{DVec3, EdgeId, EditStamp, FaceId, Mesh, VertexId};

@@ -4,13 +4,16 @@
 
 use std::path::Path;
 
-use quadmesh_core::{BuildOptions, LoadReport, Mesh, MeshError, quality_report};
+use quadmesh_core::{BuildOptions, FaceMap, LoadReport, Mesh, MeshError, quality_report};
 
 use crate::simplify::{
-    GeometricPriority, SimplifyError, SimplifyOptions, SimplifyOutcome, simplify,
+    GeometricPriority, LabelRefusals, LabelledSimplifyError, SimplifyError, SimplifyOptions,
+    SimplifyOutcome, simplify, simplify_labelled,
 };
 
-use super::{Method, QuadrangulateError, QuadrangulateReport, quadrangulate};
+use super::{
+    Method, QuadrangulateError, QuadrangulateReport, Track, quadrangulate, quadrangulate_impl,
+};
 
 /// What [`convert`] does.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -75,6 +78,15 @@ pub enum ConvertError {
     /// The output is not a valid pure-quad mesh (a bug).
     #[error("output is invalid: {0}")]
     InvalidOutput(#[source] quadmesh_core::Violation),
+    /// [`convert_labelled`] was given another number of labels than the mesh
+    /// has faces.
+    #[error("{found} face labels given for a mesh of {expected} faces")]
+    LabelCount {
+        /// The mesh's faces.
+        expected: usize,
+        /// Labels given.
+        found: usize,
+    },
 }
 
 /// Read any manifold polygon mesh (triangles, quads, n-gons) from `.obj`,
@@ -95,7 +107,6 @@ fn counts(m: &Mesh) -> [usize; 3] {
 /// at most that many edges with the simplifier's geometric priority. The
 /// result is a compact, valid pure-quad mesh with the input's genus.
 pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertReport), ConvertError> {
-    let input_genus = mesh.genus();
     let (mut quad, qrep) = quadrangulate(mesh, opts.method).map_err(ConvertError::Quadrangulate)?;
     let quad_counts = counts(&quad);
     let simplified = match opts.target_edges {
@@ -103,6 +114,123 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
         None => None,
     };
     quad.compact();
+    finish(mesh, quad, qrep, quad_counts, simplified)
+}
+
+/// A conversion with per-face labels ([`convert_labelled`]).
+#[derive(Clone, Debug)]
+pub struct LabelledConversion {
+    /// The pure-quad mesh (compact), as [`convert`] makes it but for the label
+    /// rules.
+    pub mesh: Mesh,
+    /// As [`convert`]'s report.
+    pub report: ConvertReport,
+    /// One label per face of [`mesh`](Self::mesh), in its face order.
+    pub face_labels: Vec<u32>,
+    /// For each face of the input mesh (in [`Mesh::faces`] order): the index
+    /// of the output face that covers it, which always carries the input
+    /// face's label (exact provenance; see [`convert_labelled`]).
+    pub covering_face: Vec<u32>,
+    /// Candidate triangle pairs left out because their triangles differ in
+    /// label.
+    pub pairs_refused: usize,
+    /// Simplification steps refused for labels (zero without a target).
+    pub refusals: LabelRefusals,
+}
+
+/// [`convert`] carrying one label per face: `face_labels` holds a label per
+/// face of `mesh` in [`Mesh::faces`] order; the result has one label per
+/// output face.
+///
+/// The rules: triangle pairing never pairs two triangles of different labels;
+/// faces cut into strips and faces split into quads hand their label to every
+/// piece; the simplifier never merges faces of different labels and never
+/// moves a vertex where labels meet ([`simplify_labelled`]). So every output
+/// face has exactly one label, every label of the output is one of the input,
+/// and the edges between labels stay the same polylines (split at midpoints
+/// when the split step runs). Pairing that leaves a triangle unpaired (an odd
+/// label region) makes the whole mesh split, as in [`convert`], so a labelled
+/// conversion splits far more often; simplification to the target then has
+/// fewer operations available and may stop above it (its status says so).
+///
+/// Provenance is exact: each input face is followed through every step to the
+/// face that holds it (a merged pair; after a split, the child at the face's
+/// own corner; a face removed by simplification hands its inputs to the live
+/// face of its label that took its place), and [`LabelledConversion::covering_face`]
+/// reports it. Time and memory stay linear in the mesh size.
+///
+/// # Errors
+/// [`ConvertError::LabelCount`] before anything is done; those of [`convert`].
+pub fn convert_labelled(
+    mesh: &Mesh,
+    face_labels: &[u32],
+    opts: &ConvertOptions,
+) -> Result<LabelledConversion, ConvertError> {
+    if face_labels.len() != mesh.num_faces() {
+        return Err(ConvertError::LabelCount {
+            expected: mesh.num_faces(),
+            found: face_labels.len(),
+        });
+    }
+    let mut track = Track::new(mesh, face_labels);
+    let (mut quad, qrep) = quadrangulate_impl(mesh, opts.method, Some(&mut track))
+        .map_err(ConvertError::Quadrangulate)?;
+    let quad_counts = counts(&quad);
+    // The quadrangulated mesh is compact: its face slots are the dense order.
+    let mut labels = FaceMap::from_vec(std::mem::take(&mut track.labels));
+    let mut covering = std::mem::take(&mut track.of_input);
+    let (simplified, refusals) = match opts.target_edges {
+        Some(target) => {
+            let sopts = SimplifyOptions {
+                compact: false,
+                ..SimplifyOptions::default()
+            };
+            let run = simplify_labelled(
+                &mut quad,
+                &mut GeometricPriority::default(),
+                target,
+                &sopts,
+                &mut labels,
+            )
+            .map_err(|e| match e {
+                LabelledSimplifyError::Simplify(e) => ConvertError::Simplify(e),
+                LabelledSimplifyError::LabelCount { expected, found } => {
+                    ConvertError::LabelCount { expected, found }
+                }
+            })?;
+            for f in &mut covering {
+                *f = run.survivor[*f as usize].map_or(u32::MAX, |s| s.index() as u32);
+            }
+            (Some(run.outcome), run.refusals)
+        }
+        None => (None, LabelRefusals::default()),
+    };
+    let remap = quad.compact();
+    labels.remap(&remap);
+    for f in &mut covering {
+        *f = remap.face_indices()[*f as usize];
+    }
+    let (mesh_out, report) = finish(mesh, quad, qrep, quad_counts, simplified)?;
+    Ok(LabelledConversion {
+        mesh: mesh_out,
+        report,
+        face_labels: labels.into_vec(),
+        covering_face: covering,
+        pairs_refused: track.pairs_refused,
+        refusals,
+    })
+}
+
+/// The checks and the report shared by [`convert`] and [`convert_labelled`],
+/// on the compacted output `quad`.
+fn finish(
+    mesh: &Mesh,
+    quad: Mesh,
+    qrep: QuadrangulateReport,
+    quad_counts: [usize; 3],
+    simplified: Option<SimplifyOutcome>,
+) -> Result<(Mesh, ConvertReport), ConvertError> {
+    let input_genus = mesh.genus();
     quad.check_invariants()
         .map_err(ConvertError::InvalidOutput)?;
     let genus = quad.genus();

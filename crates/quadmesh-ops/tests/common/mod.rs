@@ -1,6 +1,7 @@
 //! Shared checks for the operator tests.
 #![allow(dead_code)]
 
+use quadmesh_core::testing::MeshSpec;
 use quadmesh_core::{EdgeId, Mesh};
 use quadmesh_ops::{OpError, OpRecord};
 
@@ -97,5 +98,25 @@ pub fn check_provenance(before: &Mesh, after: &Mesh, rec: &OpRecord) {
     for &(r, s) in rec.merges() {
         assert!(after.is_edge_deleted(r));
         assert!(!after.is_edge_deleted(s));
+    }
+}
+
+/// Split each quad of `spec` into two triangles, on the diagonal chosen by
+/// `diag[i % diag.len()]` (false: 0-2, true: 1-3).
+pub fn triangulate(spec: &MeshSpec, diag: &[bool]) -> Mesh {
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    for (i, q) in spec.quads.iter().enumerate() {
+        let d = !diag.is_empty() && diag[i % diag.len()];
+        if d {
+            faces.push(vec![q[0], q[1], q[3]]);
+            faces.push(vec![q[1], q[2], q[3]]);
+        } else {
+            faces.push(vec![q[0], q[1], q[2]]);
+            faces.push(vec![q[0], q[2], q[3]]);
+        }
+    }
+    match Mesh::from_polygons(&spec.positions, &faces) {
+        Ok(m) => m,
+        Err(e) => panic!("a triangulated quad mesh is valid: {e}"),
     }
 }
