@@ -1,0 +1,184 @@
+//! Converts MeshCNN-layout segmentation sets to pure quads with their labels and
+//! measures what the labels go through: for every `<set>/{train,test}/<id>.obj` with
+//! `<set>/seg/<id>.eseg`, the edge labels become face labels (MeshCNN's numbering, the
+//! majority rule), then [`convert_labelled`] runs with the given method and target; the
+//! example prints, per set, the largest and mean change of a label's area share, how
+//! many conversions reached their target, the pairs and simplification steps refused,
+//! and the time per mesh with and without labels (the unlabelled [`convert`] of the same
+//! mesh).
+//!
+//! ```text
+//! cargo run --release -p quadmesh-ops --example coseg_labels -- \
+//!     [--target-edges N | --target-ratio R] [--split] SET_DIR [SET_DIR...]
+//! ```
+//! `--target-ratio R` simplifies each mesh to `R` times its triangle mesh's edge count.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use quadmesh_core::labels::{LabelRange, MeshcnnEdges, label_areas, read_eseg};
+use quadmesh_core::{BuildOptions, Mesh, read_soup};
+use quadmesh_ops::SimplifyStatus;
+use quadmesh_ops::quadrangulate::{ConvertOptions, Method, convert, convert_labelled};
+
+fn meshes(set: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for split in ["train", "test"] {
+        let Ok(dir) = std::fs::read_dir(set.join(split)) else {
+            continue;
+        };
+        out.extend(
+            dir.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "obj")),
+        );
+    }
+    out.sort();
+    out
+}
+
+fn shares(mesh: &Mesh, labels: &[u32]) -> Vec<f64> {
+    let areas = label_areas(mesh, labels).unwrap_or_default();
+    let total: f64 = areas.iter().sum();
+    areas.iter().map(|a| a / total).collect()
+}
+
+/// Labelled triangle mesh of `path` (MeshCNN numbering, majority face labels).
+fn load(path: &Path, set: &Path) -> Result<(Mesh, Vec<u32>), String> {
+    let soup = read_soup(path).map_err(|e| e.to_string())?;
+    let edges = MeshcnnEdges::of_soup(&soup).map_err(|e| e.to_string())?;
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or_default();
+    let eseg = set.join("seg").join(format!("{stem}.eseg"));
+    let hard =
+        read_eseg(&eseg, edges.num_edges(), LabelRange::meshcnn(4)).map_err(|e| e.to_string())?;
+    let faces = edges.face_labels(&hard).map_err(|e| e.to_string())?;
+    let opts = BuildOptions {
+        require_quads: false,
+        orient: true,
+    };
+    let (mesh, _) = Mesh::from_soup(&soup, &opts).map_err(|e| e.to_string())?;
+    Ok((mesh, faces))
+}
+
+fn main() -> ExitCode {
+    let mut args = std::env::args().skip(1).peekable();
+    let (mut target, mut ratio, mut method) = (None, None, Method::Pair);
+    let mut sets = Vec::new();
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--target-edges" => target = args.next().and_then(|n| n.parse::<usize>().ok()),
+            "--target-ratio" => ratio = args.next().and_then(|n| n.parse::<f64>().ok()),
+            "--split" => method = Method::Split,
+            _ => sets.push(PathBuf::from(a)),
+        }
+    }
+    if sets.is_empty() {
+        eprintln!("usage: coseg_labels [--target-edges N | --target-ratio R] [--split] SET...");
+        return ExitCode::from(2);
+    }
+    for set in &sets {
+        let (mut n, mut reached, mut split, mut failed) = (0usize, 0usize, 0usize, 0usize);
+        let (mut drift_max, mut drift_sum) = (0.0f64, 0.0f64);
+        let mut worst = String::new();
+        let (mut refused_pairs, mut refused_ops) = (0usize, 0usize);
+        let (mut t_plain, mut t_labelled) = (0.0f64, 0.0f64);
+        let (mut faces_in, mut faces_out, mut faces_plain) = (0usize, 0usize, 0usize);
+        for path in meshes(set) {
+            let (mesh, labels) = match load(&path, set) {
+                Ok(x) => x,
+                Err(e) => {
+                    eprintln!("{}: {e}", path.display());
+                    failed += 1;
+                    continue;
+                }
+            };
+            let target_edges =
+                target.or(ratio.map(|r| (r * mesh.num_edges() as f64).round() as usize));
+            let opts = ConvertOptions {
+                method,
+                target_edges,
+            };
+            let t0 = Instant::now();
+            let plain = convert(&mesh, &opts);
+            let t1 = Instant::now();
+            let out = convert_labelled(&mesh, &labels, &opts);
+            let t2 = Instant::now();
+            let (Ok((plain, _)), Ok(out)) = (plain, out) else {
+                eprintln!("{}: conversion failed", path.display());
+                failed += 1;
+                continue;
+            };
+            t_plain += (t1 - t0).as_secs_f64();
+            t_labelled += (t2 - t1).as_secs_f64();
+            n += 1;
+            faces_in += mesh.num_faces();
+            faces_out += out.mesh.num_faces();
+            faces_plain += plain.num_faces();
+            split += usize::from(out.report.quadrangulation.split_applied);
+            reached += usize::from(!matches!(
+                out.report.simplify.as_ref().map(|s| s.status),
+                Some(SimplifyStatus::TargetNotReached { .. })
+            ));
+            refused_pairs += out.pairs_refused;
+            refused_ops += out.refusals.total();
+            let (a, b) = (shares(&mesh, &labels), shares(&out.mesh, &out.face_labels));
+            let d = (0..a.len().max(b.len()))
+                .map(|k| (a.get(k).unwrap_or(&0.0) - b.get(k).unwrap_or(&0.0)).abs())
+                .fold(0.0, f64::max);
+            if d > drift_max {
+                let area = |m: &Mesh| {
+                    m.faces()
+                        .map(|f| quadmesh_core::face_area(m, f))
+                        .sum::<f64>()
+                };
+                worst = format!(
+                    "{} (drift {d:.4}; total area {:.4} -> {:.4} with labels, {:.4} without; shares {:?} -> {:?})",
+                    path.display(),
+                    area(&mesh),
+                    area(&out.mesh),
+                    area(&plain),
+                    a.iter()
+                        .map(|x| (x * 1000.0).round() / 1000.0)
+                        .collect::<Vec<_>>(),
+                    b.iter()
+                        .map(|x| (x * 1000.0).round() / 1000.0)
+                        .collect::<Vec<_>>(),
+                );
+            }
+            drift_max = drift_max.max(d);
+            drift_sum += d;
+            // provenance: every triangle's covering quad carries its label
+            let wrong = out
+                .covering_face
+                .iter()
+                .zip(&labels)
+                .filter(|&(&f, &l)| out.face_labels[f as usize] != l)
+                .count();
+            assert_eq!(wrong, 0, "{}", path.display());
+        }
+        let nf = n.max(1) as f64;
+        println!(
+            "{}: {n} meshes ({failed} failed), method {method}, target {:?}/{:?}: faces {:.0} -> \
+             {:.0} with labels ({:.0} without); split applied {split}; target reached {reached}; \
+             area share drift max {drift_max:.4} mean {:.4}; refused per mesh: {:.1} pairs, {:.1} \
+             simplification steps; ms per mesh: {:.1} without labels, {:.1} with",
+            set.display(),
+            target,
+            ratio,
+            faces_in as f64 / nf,
+            faces_out as f64 / nf,
+            faces_plain as f64 / nf,
+            drift_sum / nf,
+            refused_pairs as f64 / nf,
+            refused_ops as f64 / nf,
+            1e3 * t_plain / nf,
+            1e3 * t_labelled / nf,
+        );
+        println!("  largest drift: {worst}");
+    }
+    ExitCode::SUCCESS
+}
