@@ -489,7 +489,7 @@ impl SoftLabels {
     /// Rows of `width` values, concatenated. `None` when `width` is 0 or does not divide
     /// `values.len()`.
     pub fn new(width: usize, values: Vec<f32>) -> Option<SoftLabels> {
-        (width > 0 && values.len() % width == 0).then_some(SoftLabels { width, values })
+        (width > 0 && values.len().is_multiple_of(width)).then_some(SoftLabels { width, values })
     }
     /// Columns per row.
     pub fn width(&self) -> usize {

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use common::triangulate;
 use proptest::prelude::*;
-use quadmesh_core::testing::{MeshSpec, arb_quad_mesh, cube_sphere, grid, torus};
+use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::quadrangulate::{
     ConvertOptions, Method, convert, pair_triangles, quad_quality, quadrangulate,
