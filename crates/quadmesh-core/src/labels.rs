@@ -679,6 +679,18 @@ fn read_with<T>(
     reader.finish(parsed)?
 }
 
+/// Run a label parser over text in memory, with the default [`ReadLimits`].
+fn parse_with<T>(
+    text: &str,
+    at: &Source,
+    parse: impl FnOnce(&mut LineReader<'_>) -> Result<Result<T, LabelError>, MeshError>,
+) -> Result<T, LabelError> {
+    let limits = ReadLimits::default();
+    let mut reader = str_reader(text, at, &limits);
+    let parsed = parse(&mut reader);
+    reader.finish(parsed)?
+}
+
 /// Read a hard label file (`.eseg`, plain or gzip): one integer label a line, exactly
 /// `expected` lines (the mesh's [`MeshcnnEdges::num_edges`]), each in `range`. Returns
 /// the labels 0-based (`label - range.first`). Blank lines are skipped; a label may be
@@ -707,10 +719,7 @@ pub fn parse_eseg(
     expected: usize,
     range: LabelRange,
 ) -> Result<Vec<u32>, LabelError> {
-    let limits = ReadLimits::default();
-    let mut reader = str_reader(text, at, &limits);
-    let parsed = eseg_lines(&mut reader, at, expected, range);
-    reader.finish(parsed)?
+    parse_with(text, at, |r| eseg_lines(r, at, expected, range))
 }
 
 /// Read a soft label file (`.seseg`, plain or gzip, e.g. `.seseg.gz`): one row per edge,
@@ -738,10 +747,7 @@ pub fn parse_seseg(
     expected: usize,
     width: Option<usize>,
 ) -> Result<SoftLabels, LabelError> {
-    let limits = ReadLimits::default();
-    let mut reader = str_reader(text, at, &limits);
-    let parsed = seseg_lines(&mut reader, at, expected, width);
-    reader.finish(parsed)?
+    parse_with(text, at, |r| seseg_lines(r, at, expected, width))
 }
 
 /// Write 0-based labels one a line as `label + first` (`first = 1` gives MeshCNN's

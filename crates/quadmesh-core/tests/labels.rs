@@ -310,14 +310,13 @@ fn an_empty_file_is_named() {
 #[test]
 fn a_row_of_the_wrong_width_is_named_with_its_line() {
     let (e, m) = message(eseg("1\n2 3\n", 2), "m.eseg:2: ");
-    assert!(matches!(
-        e,
-        LabelError::Width {
-            expected: 1,
-            found: 2,
-            ..
-        }
-    ));
+    let LabelError::Width {
+        expected, found, ..
+    } = e
+    else {
+        panic!("expected a width error, got {e:?}");
+    };
+    assert_eq!((expected, found), (1, 2));
     assert_eq!(m, "m.eseg:2: row has 2 columns, expected 1");
     let (_, m) = message(seseg("0 1 0 0\n1 0 0\n", 2, None), "m.seseg:2: ");
     assert_eq!(m, "m.seseg:2: row has 3 columns, expected 4");

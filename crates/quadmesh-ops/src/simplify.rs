@@ -701,20 +701,8 @@ fn simplify_impl(
     let (mut n_edge, mut n_diag, mut n_doublet) = (0usize, 0usize, 0usize);
 
     work.extend(mesh.vertices());
-    n_doublet += match labels.as_deref_mut() {
-        None => run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, _| {}),
-        Some(g) => {
-            let g = std::cell::RefCell::new(g);
-            run_worklist_with(
-                mesh,
-                &mut work,
-                &mut clean_rec,
-                allow,
-                |m, v| g.borrow_mut().doublet_ok(m, v),
-                |_, r| g.borrow_mut().absorb_doublet(r),
-            )
-        }
-    };
+    let lab = labels.as_deref_mut();
+    n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |_| {});
     st.push_all(mesh);
     let mut progress_since_round = 0usize;
     let mut rounds = 0usize;
@@ -770,25 +758,10 @@ fn simplify_impl(
         touched.extend(rec.kept_vertex());
         work.clear();
         work.extend_from_slice(rec.touched_vertices());
-        n_doublet += match labels.as_deref_mut() {
-            None => run_worklist(mesh, &mut work, &mut clean_rec, allow, |_, r| {
-                touched.extend_from_slice(r.touched_vertices());
-            }),
-            Some(g) => {
-                let g = std::cell::RefCell::new(g);
-                run_worklist_with(
-                    mesh,
-                    &mut work,
-                    &mut clean_rec,
-                    allow,
-                    |m, v| g.borrow_mut().doublet_ok(m, v),
-                    |_, r| {
-                        g.borrow_mut().absorb_doublet(r);
-                        touched.extend_from_slice(r.touched_vertices());
-                    },
-                )
-            }
-        };
+        let lab = labels.as_deref_mut();
+        n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |r| {
+            touched.extend_from_slice(r.touched_vertices());
+        });
         st.epoch = st.epoch.wrapping_add(1);
         for &v in &touched {
             st.touch_vertex(mesh, v);
@@ -819,6 +792,36 @@ fn simplify_impl(
         doublets_removed: n_doublet,
         remap,
     })
+}
+
+/// Doublet removal from `work` ([`run_worklist`]); in a labelled run only of
+/// doublets of one label, each removed quad handed to the one it merges into.
+/// `on_op` sees each removal's record.
+fn clean_step(
+    mesh: &mut Mesh,
+    work: &mut Vec<VertexId>,
+    rec: &mut OpRecord,
+    allow: impl FnMut(&Mesh) -> bool,
+    labels: Option<&mut LabelGuard<'_>>,
+    mut on_op: impl FnMut(&OpRecord),
+) -> usize {
+    match labels {
+        None => run_worklist(mesh, work, rec, allow, |_, r| on_op(r)),
+        Some(g) => {
+            let g = std::cell::RefCell::new(g);
+            run_worklist_with(
+                mesh,
+                work,
+                rec,
+                allow,
+                |m, v| g.borrow_mut().doublet_ok(m, v),
+                |_, r| {
+                    g.borrow_mut().absorb_doublet(r);
+                    on_op(r);
+                },
+            )
+        }
+    }
 }
 
 /// An operation that merges two vertices with more than this many edges

@@ -183,16 +183,8 @@ fn after_a_split_each_triangle_of_a_pair_is_covered_by_the_child_at_its_own_corn
     //   3--4--5
     //   |  |  |
     //   0--1--2
-    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
-    let pos = [
-        p(0.0, 0.0),
-        p(1.0, 0.0),
-        p(2.0, 0.0),
-        p(0.0, 1.0),
-        p(1.0, 1.0),
-        p(2.0, 1.0),
-        p(1.0, 2.0),
-    ];
+    let mut pos = grid(2, 1).positions;
+    pos.push(DVec3::new(1.0, 2.0, 0.0));
     let faces = [
         vec![0, 1, 4],
         vec![0, 4, 3],

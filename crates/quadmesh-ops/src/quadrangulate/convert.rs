@@ -181,18 +181,9 @@ pub fn convert_labelled(
     let mut covering = std::mem::take(&mut track.of_input);
     let (simplified, refusals) = match opts.target_edges {
         Some(target) => {
-            let sopts = SimplifyOptions {
-                compact: false,
-                ..SimplifyOptions::default()
-            };
-            let run = simplify_labelled(
-                &mut quad,
-                &mut GeometricPriority::default(),
-                target,
-                &sopts,
-                &mut labels,
-            )
-            .map_err(|e| match e {
+            let mut priority = GeometricPriority::default();
+            let run = simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
+                .map_err(|e| match e {
                 LabelledSimplifyError::Simplify(e) => ConvertError::Simplify(e),
                 LabelledSimplifyError::LabelCount { expected, found } => {
                     ConvertError::LabelCount { expected, found }
@@ -257,9 +248,15 @@ fn finish(
 
 /// Simplify with the default [`GeometricPriority`] down to `target` edges.
 fn simplify_to(mesh: &mut Mesh, target: usize) -> Result<SimplifyOutcome, ConvertError> {
-    let opts = SimplifyOptions {
-        compact: false,
-        ..SimplifyOptions::default()
-    };
-    simplify(mesh, &mut GeometricPriority::default(), target, &opts).map_err(ConvertError::Simplify)
+    simplify(mesh, &mut GeometricPriority::default(), target, &SIMPLIFY)
+        .map_err(ConvertError::Simplify)
 }
+
+/// The simplifier's options in a conversion: the defaults, without compaction
+/// (the conversion compacts once at the end).
+const SIMPLIFY: SimplifyOptions = SimplifyOptions {
+    edge_collapses: true,
+    diagonal_collapses: true,
+    compact: false,
+    verify: false,
+};
