@@ -9,8 +9,9 @@
 //!
 //! ```text
 //! cargo run --release -p quadmesh-ops --example coseg_labels -- \
-//!     [--target-edges N | --target-ratio R] [--split] SET_DIR [SET_DIR...]
+//!     [--target-edges N | --target-ratio R] [--split] [--repeat K] SET_DIR [SET_DIR...]
 //! ```
+//! With `--repeat K` each conversion runs `K` times and the fastest run is timed.
 //! `--target-ratio R` simplifies each mesh to `R` times its triangle mesh's edge count.
 
 use std::path::{Path, PathBuf};
@@ -67,12 +68,19 @@ fn load(path: &Path, set: &Path) -> Result<(Mesh, Vec<u32>), String> {
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1).peekable();
     let (mut target, mut ratio, mut method) = (None, None, Method::Pair);
+    let mut repeat = 1usize;
     let mut sets = Vec::new();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--target-edges" => target = args.next().and_then(|n| n.parse::<usize>().ok()),
             "--target-ratio" => ratio = args.next().and_then(|n| n.parse::<f64>().ok()),
             "--split" => method = Method::Split,
+            "--repeat" => {
+                repeat = args
+                    .next()
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .unwrap_or(1)
+            }
             _ => sets.push(PathBuf::from(a)),
         }
     }
@@ -102,18 +110,25 @@ fn main() -> ExitCode {
                 method,
                 target_edges,
             };
-            let t0 = Instant::now();
-            let plain = convert(&mesh, &opts);
-            let t1 = Instant::now();
-            let out = convert_labelled(&mesh, &labels, &opts);
-            let t2 = Instant::now();
-            let (Ok((plain, _)), Ok(out)) = (plain, out) else {
+            // the fastest of `repeat` runs of each
+            let (mut best_plain, mut best_labelled) = (f64::INFINITY, f64::INFINITY);
+            let (mut plain, mut out) = (None, None);
+            for _ in 0..repeat.max(1) {
+                let t0 = Instant::now();
+                plain = Some(convert(&mesh, &opts));
+                let t1 = Instant::now();
+                out = Some(convert_labelled(&mesh, &labels, &opts));
+                let t2 = Instant::now();
+                best_plain = best_plain.min((t1 - t0).as_secs_f64());
+                best_labelled = best_labelled.min((t2 - t1).as_secs_f64());
+            }
+            let (Some(Ok((plain, _))), Some(Ok(out))) = (plain, out) else {
                 eprintln!("{}: conversion failed", path.display());
                 failed += 1;
                 continue;
             };
-            t_plain += (t1 - t0).as_secs_f64();
-            t_labelled += (t2 - t1).as_secs_f64();
+            t_plain += best_plain;
+            t_labelled += best_labelled;
             n += 1;
             faces_in += mesh.num_faces();
             faces_out += out.mesh.num_faces();

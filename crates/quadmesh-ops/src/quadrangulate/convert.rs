@@ -190,7 +190,8 @@ pub fn convert_labelled(
                 }
             })?;
             for f in &mut covering {
-                *f = run.survivor[*f as usize].map_or(u32::MAX, |s| s.index() as u32);
+                let s = run.survivor.get(*f as usize).copied().flatten();
+                *f = s.map_or(u32::MAX, |s| s.index() as u32);
             }
             (Some(run.outcome), run.refusals)
         }
@@ -199,7 +200,11 @@ pub fn convert_labelled(
     let remap = quad.compact();
     labels.remap(&remap);
     for f in &mut covering {
-        *f = remap.face_indices()[*f as usize];
+        *f = remap
+            .face_indices()
+            .get(*f as usize)
+            .copied()
+            .unwrap_or(u32::MAX);
     }
     let (mesh_out, report) = finish(mesh, quad, qrep, quad_counts, simplified)?;
     Ok(LabelledConversion {
