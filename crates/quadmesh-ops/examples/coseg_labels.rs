@@ -11,7 +11,9 @@
 //! cargo run --release -p quadmesh-ops --example coseg_labels -- \
 //!     [--target-edges N | --target-ratio R] [--split] [--repeat K] SET_DIR [SET_DIR...]
 //! ```
-//! With `--repeat K` each conversion runs `K` times and the fastest run is timed.
+//! With `--repeat K` each conversion runs `K` times and the fastest run is timed; with
+//! `--nearest` the distance from each triangle to its covering quad is compared with the
+//! distance to the nearest quad of its label (brute force).
 //! `--target-ratio R` simplifies each mesh to `R` times its triangle mesh's edge count.
 
 use std::path::{Path, PathBuf};
@@ -69,12 +71,14 @@ fn main() -> ExitCode {
     let mut args = std::env::args().skip(1).peekable();
     let (mut target, mut ratio, mut method) = (None, None, Method::Pair);
     let mut repeat = 1usize;
+    let mut brute = false;
     let mut sets = Vec::new();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--target-edges" => target = args.next().and_then(|n| n.parse::<usize>().ok()),
             "--target-ratio" => ratio = args.next().and_then(|n| n.parse::<f64>().ok()),
             "--split" => method = Method::Split,
+            "--nearest" => brute = true,
             "--repeat" => {
                 repeat = args
                     .next()
@@ -92,6 +96,8 @@ fn main() -> ExitCode {
         let (mut n, mut reached, mut split, mut failed) = (0usize, 0usize, 0usize, 0usize);
         let (mut drift_max, mut drift_sum) = (0.0f64, 0.0f64);
         let mut worst = String::new();
+        let mut cover_dist: Vec<f64> = Vec::new();
+        let mut nearest_dist: Vec<f64> = Vec::new();
         let (mut refused_pairs, mut refused_ops) = (0usize, 0usize);
         let (mut t_plain, mut t_labelled) = (0.0f64, 0.0f64);
         let (mut faces_in, mut faces_out, mut faces_plain) = (0usize, 0usize, 0usize);
@@ -174,6 +180,42 @@ fn main() -> ExitCode {
                 .filter(|&(&f, &l)| out.face_labels[f as usize] != l)
                 .count();
             assert_eq!(wrong, 0, "{}", path.display());
+            // how far a triangle's covering quad lies, in mean input edge lengths
+            let centroid = |m: &Mesh, f| {
+                let (mut c, mut k) = (quadmesh_core::DVec3::ZERO, 0.0);
+                for v in m.face_vertices(f) {
+                    c += m.position(v);
+                    k += 1.0;
+                }
+                c / k
+            };
+            let mean_edge = mesh
+                .edges()
+                .map(|e| {
+                    let [a, b] = mesh.edge_vertices(e);
+                    mesh.position(a).distance(mesh.position(b))
+                })
+                .sum::<f64>()
+                / mesh.num_edges() as f64;
+            for (f, &q) in mesh.faces().zip(&out.covering_face) {
+                let Some(qf) = out.mesh.face(q as usize) else {
+                    continue;
+                };
+                let c = centroid(&mesh, f);
+                let d = c.distance(centroid(&out.mesh, qf)) / mean_edge;
+                cover_dist.push(d);
+                if brute {
+                    // the nearest face of the same label, by brute force
+                    let l = out.face_labels[q as usize];
+                    let best = out
+                        .mesh
+                        .faces()
+                        .filter(|g| out.face_labels[g.index()] == l)
+                        .map(|g| c.distance(centroid(&out.mesh, g)))
+                        .fold(f64::INFINITY, f64::min);
+                    nearest_dist.push(best / mean_edge);
+                }
+            }
         }
         let nf = n.max(1) as f64;
         println!(
@@ -194,6 +236,24 @@ fn main() -> ExitCode {
             1e3 * t_labelled / nf,
         );
         println!("  largest drift: {worst}");
+        for (what, v) in [
+            ("covering quad", &mut cover_dist),
+            ("nearest quad of its label", &mut nearest_dist),
+        ] {
+            if v.is_empty() {
+                continue;
+            }
+            v.sort_by(f64::total_cmp);
+            let q = |p: f64| v[((v.len() as f64 - 1.0) * p) as usize];
+            println!(
+                "  triangle centroid to {what}'s centroid, in mean edge lengths: median {:.2}, \
+                 90% {:.2}, 99% {:.2}, max {:.2}",
+                q(0.5),
+                q(0.9),
+                q(0.99),
+                q(1.0)
+            );
+        }
     }
     ExitCode::SUCCESS
 }

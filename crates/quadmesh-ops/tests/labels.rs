@@ -171,7 +171,10 @@ fn two_triangles_of_two_labels_are_not_paired() {
     assert!(two.report.quadrangulation.split_applied);
     assert_eq!(two.mesh.num_faces(), 6);
     assert_eq!(two.face_labels, vec![4, 4, 4, 7, 7, 7]);
-    assert_eq!(two.covering_face, vec![0, 3]);
+    // Each triangle is split into three quads, one per corner; the one covering
+    // it is the child nearest its centroid: for (0,0) (1,0) (1,1) the child at
+    // (1,0) (face 1), for (0,0) (1,1) (0,1) the child at (0,1) (face 5).
+    assert_eq!(two.covering_face, vec![1, 5]);
     check_conversion(&tri, &[4, 7], &two).expect("promises");
 }
 

@@ -129,7 +129,8 @@ pub struct LabelledConversion {
     pub face_labels: Vec<u32>,
     /// For each face of the input mesh (in [`Mesh::faces`] order): the index
     /// of the output face that covers it, which always carries the input
-    /// face's label (exact provenance; see [`convert_labelled`]).
+    /// face's label (exact provenance, then a walk to the nearest face of that
+    /// label; see [`convert_labelled`]).
     pub covering_face: Vec<u32>,
     /// Candidate triangle pairs left out because their triangles differ in
     /// label.
@@ -156,7 +157,10 @@ pub struct LabelledConversion {
 /// Provenance is exact: each input face is followed through every step to the
 /// face that holds it (a merged pair; after a split, the child at the face's
 /// own corner; a face removed by simplification hands its inputs to the live
-/// face of its label that took its place), and [`LabelledConversion::covering_face`]
+/// face of its label that took its place); then, since such hand-overs chain,
+/// each input face walks from that face across edges to neighbours of the same
+/// label while their centroids come closer to its own. The label is exact by
+/// construction and the face near; [`LabelledConversion::covering_face`]
 /// reports it. Time and memory stay linear in the mesh size.
 ///
 /// # Errors
@@ -207,14 +211,58 @@ pub fn convert_labelled(
             .unwrap_or(u32::MAX);
     }
     let (mesh_out, report) = finish(mesh, quad, qrep, quad_counts, simplified)?;
+    let face_labels = labels.into_vec();
+    walk_to_nearest(mesh, &mesh_out, &face_labels, &mut covering);
     Ok(LabelledConversion {
         mesh: mesh_out,
         report,
-        face_labels: labels.into_vec(),
+        face_labels,
         covering_face: covering,
         pairs_refused: track.pairs_refused,
         refusals,
     })
+}
+
+fn centroid(mesh: &Mesh, f: quadmesh_core::FaceId) -> quadmesh_core::DVec3 {
+    let (mut c, mut n) = (quadmesh_core::DVec3::ZERO, 0.0);
+    for v in mesh.face_vertices(f) {
+        c += mesh.position(v);
+        n += 1.0;
+    }
+    c / n
+}
+
+/// Move each input face's covering face (`covering`, output face indices in
+/// the input's face order) across edges to neighbours of the same label while
+/// that brings its centroid closer to the input face's centroid: the
+/// provenance keeps the label exact, the walk keeps it near (a face removed by
+/// simplification hands its inputs to a neighbour, and chains of such hand-overs
+/// drift). Each step strictly shortens the distance, so the walk ends; it is a
+/// few steps per face in practice.
+fn walk_to_nearest(input: &Mesh, out: &Mesh, labels: &[u32], covering: &mut [u32]) {
+    let centres: Vec<quadmesh_core::DVec3> = out.faces().map(|f| centroid(out, f)).collect();
+    for (t, cover) in input.faces().zip(covering.iter_mut()) {
+        let Some(mut f) = out.face(*cover as usize) else {
+            continue;
+        };
+        let c = centroid(input, t);
+        let mut best = c.distance_squared(centres[f.index()]);
+        loop {
+            let l = labels[f.index()];
+            let next = out
+                .face_halfedges(f)
+                .filter_map(|h| out.face_of(h.twin()))
+                .filter(|g| labels[g.index()] == l)
+                .map(|g| (g, c.distance_squared(centres[g.index()])))
+                .filter(|&(_, d)| d < best)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((g, d)) = next else {
+                break;
+            };
+            (f, best) = (g, d);
+        }
+        *cover = f.index() as u32;
+    }
 }
 
 /// The checks and the report shared by [`convert`] and [`convert_labelled`],
