@@ -13,7 +13,8 @@
 //! ```
 //! With `--repeat K` each conversion runs `K` times and the fastest run is timed; with
 //! `--nearest` the distance from each triangle to its covering quad is compared with the
-//! distance to the nearest quad of its label (brute force).
+//! distance to the nearest quad of its label, and the unlabelled conversion's quads are
+//! labelled by their nearest triangle for a baseline area share drift (brute force).
 //! `--target-ratio R` simplifies each mesh to `R` times its triangle mesh's edge count.
 
 use std::path::{Path, PathBuf};
@@ -45,6 +46,15 @@ fn shares(mesh: &Mesh, labels: &[u32]) -> Vec<f64> {
     let areas = label_areas(mesh, labels).unwrap_or_default();
     let total: f64 = areas.iter().sum();
     areas.iter().map(|a| a / total).collect()
+}
+
+fn centroid(m: &Mesh, f: quadmesh_core::FaceId) -> quadmesh_core::DVec3 {
+    let (mut c, mut k) = (quadmesh_core::DVec3::ZERO, 0.0);
+    for v in m.face_vertices(f) {
+        c += m.position(v);
+        k += 1.0;
+    }
+    c / k
 }
 
 /// Labelled triangle mesh of `path` (MeshCNN numbering, majority face labels).
@@ -97,6 +107,8 @@ fn main() -> ExitCode {
         let (mut drift_max, mut drift_sum) = (0.0f64, 0.0f64);
         let mut worst = String::new();
         let mut cover_dist: Vec<f64> = Vec::new();
+        let mut non_convex = [0.0f64; 2];
+        let (mut plain_drift_max, mut plain_drift_sum) = (0.0f64, 0.0f64);
         let mut nearest_dist: Vec<f64> = Vec::new();
         let (mut refused_pairs, mut refused_ops) = (0usize, 0usize);
         let (mut t_plain, mut t_labelled) = (0.0f64, 0.0f64);
@@ -128,11 +140,36 @@ fn main() -> ExitCode {
                 best_plain = best_plain.min((t1 - t0).as_secs_f64());
                 best_labelled = best_labelled.min((t2 - t1).as_secs_f64());
             }
-            let (Some(Ok((plain, _))), Some(Ok(out))) = (plain, out) else {
+            let (Some(Ok((plain, plain_report))), Some(Ok(out))) = (plain, out) else {
                 eprintln!("{}: conversion failed", path.display());
                 failed += 1;
                 continue;
             };
+            if brute {
+                // the unlabelled conversion, each quad labelled by the nearest triangle
+                let tri_c: Vec<_> = mesh.faces().map(|f| centroid(&mesh, f)).collect();
+                let guess: Vec<u32> = plain
+                    .faces()
+                    .map(|g| {
+                        let c = centroid(&plain, g);
+                        let k = (0..tri_c.len())
+                            .min_by(|&i, &j| {
+                                c.distance_squared(tri_c[i])
+                                    .total_cmp(&c.distance_squared(tri_c[j]))
+                            })
+                            .unwrap_or(0);
+                        labels[k]
+                    })
+                    .collect();
+                let (a, b) = (shares(&mesh, &labels), shares(&plain, &guess));
+                let d = (0..a.len().max(b.len()))
+                    .map(|k| (a.get(k).unwrap_or(&0.0) - b.get(k).unwrap_or(&0.0)).abs())
+                    .fold(0.0, f64::max);
+                plain_drift_max = plain_drift_max.max(d);
+                plain_drift_sum += d;
+            }
+            non_convex[0] += plain_report.non_convex_share;
+            non_convex[1] += out.report.non_convex_share;
             t_plain += best_plain;
             t_labelled += best_labelled;
             n += 1;
@@ -181,14 +218,6 @@ fn main() -> ExitCode {
                 .count();
             assert_eq!(wrong, 0, "{}", path.display());
             // how far a triangle's covering quad lies, in mean input edge lengths
-            let centroid = |m: &Mesh, f| {
-                let (mut c, mut k) = (quadmesh_core::DVec3::ZERO, 0.0);
-                for v in m.face_vertices(f) {
-                    c += m.position(v);
-                    k += 1.0;
-                }
-                c / k
-            };
             let mean_edge = mesh
                 .edges()
                 .map(|e| {
@@ -236,6 +265,18 @@ fn main() -> ExitCode {
             1e3 * t_labelled / nf,
         );
         println!("  largest drift: {worst}");
+        if brute {
+            println!(
+                "  without labels, quads labelled by the nearest triangle: area share drift max \
+                 {plain_drift_max:.4} mean {:.4}",
+                plain_drift_sum / nf
+            );
+        }
+        println!(
+            "  non-convex quads: {:.2}% without labels, {:.2}% with",
+            100.0 * non_convex[0] / nf,
+            100.0 * non_convex[1] / nf
+        );
         for (what, v) in [
             ("covering quad", &mut cover_dist),
             ("nearest quad of its label", &mut nearest_dist),
