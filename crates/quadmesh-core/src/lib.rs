@@ -78,7 +78,7 @@ pub use io::{
 };
 pub use layout::{Split, mesh_stem};
 pub use mesh::{EditStamp, Loop, Mesh, Outgoing};
-pub use quality::{QualityReport, face_area, quality_report};
+pub use quality::{QualityReport, face_area, face_centroid, quality_report};
 
 pub use glam::{DVec3, Vec3};
 

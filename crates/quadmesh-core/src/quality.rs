@@ -167,3 +167,13 @@ pub fn face_area(mesh: &Mesh, f: FaceId) -> f64 {
     corners.extend(mesh.face_vertices(f).map(|v| mesh.position(v)));
     0.5 * newell_normal(&corners).length()
 }
+
+/// The centroid of face `f`: the mean of its corners.
+pub fn face_centroid(mesh: &Mesh, f: FaceId) -> glam::DVec3 {
+    let (mut c, mut n) = (glam::DVec3::ZERO, 0.0);
+    for v in mesh.face_vertices(f) {
+        c += mesh.position(v);
+        n += 1.0;
+    }
+    c / n
+}

@@ -22,7 +22,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use quadmesh_core::labels::{LabelRange, MeshcnnEdges, label_areas, read_eseg};
-use quadmesh_core::{BuildOptions, Mesh, read_soup};
+use quadmesh_core::{BuildOptions, Mesh, face_centroid as centroid, read_soup};
 use quadmesh_ops::SimplifyStatus;
 use quadmesh_ops::quadrangulate::{ConvertOptions, Method, convert, convert_labelled};
 
@@ -46,15 +46,6 @@ fn shares(mesh: &Mesh, labels: &[u32]) -> Vec<f64> {
     let areas = label_areas(mesh, labels).unwrap_or_default();
     let total: f64 = areas.iter().sum();
     areas.iter().map(|a| a / total).collect()
-}
-
-fn centroid(m: &Mesh, f: quadmesh_core::FaceId) -> quadmesh_core::DVec3 {
-    let (mut c, mut k) = (quadmesh_core::DVec3::ZERO, 0.0);
-    for v in m.face_vertices(f) {
-        c += m.position(v);
-        k += 1.0;
-    }
-    c / k
 }
 
 /// Labelled triangle mesh of `path` (MeshCNN numbering, majority face labels).

@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use quadmesh_core::{BuildOptions, FaceMap, LoadReport, Mesh, MeshError, quality_report};
+use quadmesh_core::{
+    BuildOptions, FaceMap, LoadReport, Mesh, MeshError, face_centroid, quality_report,
+};
 
 use crate::simplify::{
     GeometricPriority, LabelRefusals, LabelledSimplifyError, SimplifyError, SimplifyOptions,
@@ -223,15 +225,6 @@ pub fn convert_labelled(
     })
 }
 
-fn centroid(mesh: &Mesh, f: quadmesh_core::FaceId) -> quadmesh_core::DVec3 {
-    let (mut c, mut n) = (quadmesh_core::DVec3::ZERO, 0.0);
-    for v in mesh.face_vertices(f) {
-        c += mesh.position(v);
-        n += 1.0;
-    }
-    c / n
-}
-
 /// Move each input face's covering face (`covering`, output face indices in
 /// the input's face order) across edges to neighbours of the same label while
 /// that brings its centroid closer to the input face's centroid: the
@@ -240,12 +233,12 @@ fn centroid(mesh: &Mesh, f: quadmesh_core::FaceId) -> quadmesh_core::DVec3 {
 /// drift). Each step strictly shortens the distance, so the walk ends; it is a
 /// few steps per face in practice.
 fn walk_to_nearest(input: &Mesh, out: &Mesh, labels: &[u32], covering: &mut [u32]) {
-    let centres: Vec<quadmesh_core::DVec3> = out.faces().map(|f| centroid(out, f)).collect();
+    let centres: Vec<quadmesh_core::DVec3> = out.faces().map(|f| face_centroid(out, f)).collect();
     for (t, cover) in input.faces().zip(covering.iter_mut()) {
         let Some(mut f) = out.face(*cover as usize) else {
             continue;
         };
-        let c = centroid(input, t);
+        let c = face_centroid(input, t);
         let mut best = c.distance_squared(centres[f.index()]);
         loop {
             let l = labels[f.index()];
