@@ -99,6 +99,8 @@ fn main() -> ExitCode {
         let mut worst = String::new();
         let mut cover_dist: Vec<f64> = Vec::new();
         let mut non_convex = [0.0f64; 2];
+        let mut kinds = [0usize; 3];
+        let mut left = [0usize; 2];
         let (mut plain_drift_max, mut plain_drift_sum) = (0.0f64, 0.0f64);
         let mut nearest_dist: Vec<f64> = Vec::new();
         let (mut refused_pairs, mut refused_ops) = (0usize, 0usize);
@@ -174,6 +176,16 @@ fn main() -> ExitCode {
             ));
             refused_pairs += out.pairs_refused;
             refused_ops += out.refusals.total();
+            kinds[0] += out.refusals.edge_collapses;
+            kinds[1] += out.refusals.diagonal_collapses;
+            kinds[2] += out.refusals.doublets;
+            let doublets = |m: &Mesh| {
+                m.vertices()
+                    .filter(|&v| !m.is_boundary_vertex(v) && m.valence(v) == 2)
+                    .count()
+            };
+            left[0] += doublets(&plain);
+            left[1] += doublets(&out.mesh);
             let (a, b) = (shares(&mesh, &labels), shares(&out.mesh, &out.face_labels));
             let d = (0..a.len().max(b.len()))
                 .map(|k| (a.get(k).unwrap_or(&0.0) - b.get(k).unwrap_or(&0.0)).abs())
@@ -263,6 +275,15 @@ fn main() -> ExitCode {
                 plain_drift_sum / nf
             );
         }
+        println!(
+            "  refused per mesh: {:.1} edge collapses, {:.1} diagonal collapses, {:.1} doublets; \
+             doublets left per mesh: {:.2} without labels, {:.2} with",
+            kinds[0] as f64 / nf,
+            kinds[1] as f64 / nf,
+            kinds[2] as f64 / nf,
+            left[0] as f64 / nf,
+            left[1] as f64 / nf
+        );
         println!(
             "  non-convex quads: {:.2}% without labels, {:.2}% with",
             100.0 * non_convex[0] / nf,
