@@ -463,9 +463,8 @@ impl MeshcnnEdges {
     }
 }
 
-/// The label at least half of `labels` carry (more than half for an odd count), or the
-/// smallest on a tie; `None` for no labels. For a triangle's three edges: the label two
-/// of them carry, else the smallest.
+/// The most frequent of `labels`, the smallest of equally frequent ones; `None` for no
+/// labels. For a triangle's three edges: the label two of them carry, else the smallest.
 pub fn majority(labels: &[u32]) -> Option<u32> {
     let mut best: Option<(usize, u32)> = None;
     for &l in labels {
