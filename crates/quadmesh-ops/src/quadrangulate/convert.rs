@@ -4,13 +4,18 @@
 
 use std::path::Path;
 
-use quadmesh_core::{BuildOptions, LoadReport, Mesh, MeshError, quality_report};
-
-use crate::simplify::{
-    GeometricPriority, SimplifyError, SimplifyOptions, SimplifyOutcome, simplify,
+use quadmesh_core::{
+    BuildOptions, FaceMap, LoadReport, Mesh, MeshError, face_centroid, quality_report,
 };
 
-use super::{Method, QuadrangulateError, QuadrangulateReport, quadrangulate};
+use crate::simplify::{
+    GeometricPriority, LabelRefusals, LabelledSimplifyError, SimplifyError, SimplifyOptions,
+    SimplifyOutcome, simplify, simplify_labelled,
+};
+
+use super::{
+    Method, QuadrangulateError, QuadrangulateReport, Track, quadrangulate, quadrangulate_impl,
+};
 
 /// What [`convert`] does.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -75,6 +80,15 @@ pub enum ConvertError {
     /// The output is not a valid pure-quad mesh (a bug).
     #[error("output is invalid: {0}")]
     InvalidOutput(#[source] quadmesh_core::Violation),
+    /// [`convert_labelled`] was given another number of labels than the mesh
+    /// has faces.
+    #[error("{found} face labels given for a mesh of {expected} faces")]
+    LabelCount {
+        /// The mesh's faces.
+        expected: usize,
+        /// Labels given.
+        found: usize,
+    },
 }
 
 /// Read any manifold polygon mesh (triangles, quads, n-gons) from `.obj`,
@@ -95,7 +109,6 @@ fn counts(m: &Mesh) -> [usize; 3] {
 /// at most that many edges with the simplifier's geometric priority. The
 /// result is a compact, valid pure-quad mesh with the input's genus.
 pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertReport), ConvertError> {
-    let input_genus = mesh.genus();
     let (mut quad, qrep) = quadrangulate(mesh, opts.method).map_err(ConvertError::Quadrangulate)?;
     let quad_counts = counts(&quad);
     let simplified = match opts.target_edges {
@@ -103,6 +116,158 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
         None => None,
     };
     quad.compact();
+    finish(mesh, quad, qrep, quad_counts, simplified)
+}
+
+/// A conversion with per-face labels ([`convert_labelled`]).
+#[derive(Clone, Debug)]
+pub struct LabelledConversion {
+    /// The pure-quad mesh (compact), as [`convert`] makes it but for the label
+    /// rules.
+    pub mesh: Mesh,
+    /// As [`convert`]'s report.
+    pub report: ConvertReport,
+    /// One label per face of [`mesh`](Self::mesh), in its face order.
+    pub face_labels: Vec<u32>,
+    /// For each face of the input mesh (in [`Mesh::faces`] order): the index
+    /// of the output face that covers it, which always carries the input
+    /// face's label (exact provenance, then a walk to the nearest face of that
+    /// label; see [`convert_labelled`]).
+    pub covering_face: Vec<u32>,
+    /// Candidate triangle pairs left out because their triangles differ in
+    /// label.
+    pub pairs_refused: usize,
+    /// Simplification steps refused for labels (zero without a target).
+    pub refusals: LabelRefusals,
+}
+
+/// [`convert`] carrying one label per face: `face_labels` holds a label per
+/// face of `mesh` in [`Mesh::faces`] order; the result has one label per
+/// output face.
+///
+/// The rules: triangle pairing never pairs two triangles of different labels;
+/// faces cut into strips and faces split into quads hand their label to every
+/// piece; the simplifier never merges faces of different labels and never
+/// moves a vertex where labels meet ([`simplify_labelled`]). So every output
+/// face has exactly one label, every label of the output is one of the input,
+/// and the edges between labels stay the same polylines (split at midpoints
+/// when the split step runs). Pairing that leaves a triangle unpaired (an odd
+/// label region) makes the whole mesh split, as in [`convert`], so a labelled
+/// conversion splits far more often; simplification to the target then has
+/// fewer operations available and may stop above it (its status says so).
+///
+/// Provenance is exact: each input face is followed through every step to the
+/// face that holds it (a merged pair; after a split, the child at the face's
+/// own corner; a face removed by simplification hands its inputs to the live
+/// face of its label that took its place); then, since such hand-overs chain,
+/// each input face walks from that face across edges to neighbours of the same
+/// label while their centroids come closer to its own. The label is exact by
+/// construction and the face near; [`LabelledConversion::covering_face`]
+/// reports it. Time and memory stay linear in the mesh size.
+///
+/// # Errors
+/// [`ConvertError::LabelCount`] before anything is done; those of [`convert`].
+pub fn convert_labelled(
+    mesh: &Mesh,
+    face_labels: &[u32],
+    opts: &ConvertOptions,
+) -> Result<LabelledConversion, ConvertError> {
+    if face_labels.len() != mesh.num_faces() {
+        return Err(ConvertError::LabelCount {
+            expected: mesh.num_faces(),
+            found: face_labels.len(),
+        });
+    }
+    let mut track = Track::new(mesh, face_labels);
+    let (mut quad, qrep) = quadrangulate_impl(mesh, opts.method, Some(&mut track))
+        .map_err(ConvertError::Quadrangulate)?;
+    let quad_counts = counts(&quad);
+    // The quadrangulated mesh is compact: its face slots are the dense order.
+    let mut labels = FaceMap::from_vec(std::mem::take(&mut track.labels));
+    let mut covering = std::mem::take(&mut track.of_input);
+    let (simplified, refusals) = match opts.target_edges {
+        Some(target) => {
+            let mut priority = GeometricPriority::default();
+            let run = simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
+                .map_err(|e| match e {
+                LabelledSimplifyError::Simplify(e) => ConvertError::Simplify(e),
+                LabelledSimplifyError::LabelCount { expected, found } => {
+                    ConvertError::LabelCount { expected, found }
+                }
+            })?;
+            for f in &mut covering {
+                let s = run.survivor.get(*f as usize).copied().flatten();
+                *f = s.map_or(u32::MAX, |s| s.index() as u32);
+            }
+            (Some(run.outcome), run.refusals)
+        }
+        None => (None, LabelRefusals::default()),
+    };
+    let remap = quad.compact();
+    labels.remap(&remap);
+    for f in &mut covering {
+        *f = remap
+            .face_indices()
+            .get(*f as usize)
+            .copied()
+            .unwrap_or(u32::MAX);
+    }
+    let (mesh_out, report) = finish(mesh, quad, qrep, quad_counts, simplified)?;
+    let face_labels = labels.into_vec();
+    walk_to_nearest(mesh, &mesh_out, &face_labels, &mut covering);
+    Ok(LabelledConversion {
+        mesh: mesh_out,
+        report,
+        face_labels,
+        covering_face: covering,
+        pairs_refused: track.pairs_refused,
+        refusals,
+    })
+}
+
+/// Move each input face's covering face (`covering`, output face indices in
+/// the input's face order) across edges to neighbours of the same label while
+/// that brings its centroid closer to the input face's centroid: the
+/// provenance keeps the label exact, the walk keeps it near (a face removed by
+/// simplification hands its inputs to a neighbour, and chains of such hand-overs
+/// drift). Each step strictly shortens the distance, so the walk ends; it is a
+/// few steps per face in practice.
+fn walk_to_nearest(input: &Mesh, out: &Mesh, labels: &[u32], covering: &mut [u32]) {
+    let centres: Vec<quadmesh_core::DVec3> = out.faces().map(|f| face_centroid(out, f)).collect();
+    for (t, cover) in input.faces().zip(covering.iter_mut()) {
+        let Some(mut f) = out.face(*cover as usize) else {
+            continue;
+        };
+        let c = face_centroid(input, t);
+        let mut best = c.distance_squared(centres[f.index()]);
+        loop {
+            let l = labels[f.index()];
+            let next = out
+                .face_halfedges(f)
+                .filter_map(|h| out.face_of(h.twin()))
+                .filter(|g| labels[g.index()] == l)
+                .map(|g| (g, c.distance_squared(centres[g.index()])))
+                .filter(|&(_, d)| d < best)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((g, d)) = next else {
+                break;
+            };
+            (f, best) = (g, d);
+        }
+        *cover = f.index() as u32;
+    }
+}
+
+/// The checks and the report shared by [`convert`] and [`convert_labelled`],
+/// on the compacted output `quad`.
+fn finish(
+    mesh: &Mesh,
+    quad: Mesh,
+    qrep: QuadrangulateReport,
+    quad_counts: [usize; 3],
+    simplified: Option<SimplifyOutcome>,
+) -> Result<(Mesh, ConvertReport), ConvertError> {
+    let input_genus = mesh.genus();
     quad.check_invariants()
         .map_err(ConvertError::InvalidOutput)?;
     let genus = quad.genus();
@@ -129,9 +294,15 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
 
 /// Simplify with the default [`GeometricPriority`] down to `target` edges.
 fn simplify_to(mesh: &mut Mesh, target: usize) -> Result<SimplifyOutcome, ConvertError> {
-    let opts = SimplifyOptions {
-        compact: false,
-        ..SimplifyOptions::default()
-    };
-    simplify(mesh, &mut GeometricPriority::default(), target, &opts).map_err(ConvertError::Simplify)
+    simplify(mesh, &mut GeometricPriority::default(), target, &SIMPLIFY)
+        .map_err(ConvertError::Simplify)
 }
+
+/// The simplifier's options in a conversion: the defaults, without compaction
+/// (the conversion compacts once at the end).
+const SIMPLIFY: SimplifyOptions = SimplifyOptions {
+    edge_collapses: true,
+    diagonal_collapses: true,
+    compact: false,
+    verify: false,
+};
