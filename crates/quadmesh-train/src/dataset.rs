@@ -28,8 +28,10 @@
 //! Labels are integers from 0 to [`MAX_LABEL`] separated by whitespace (one per line by
 //! convention); `#` starts a comment. When both files exist `.fseg` wins, because face labels survive
 //! edge rotation unambiguously. Per-face labels become per-edge labels by taking the label
-//! of the edge's first face (see [`edge_labels_from_faces`]). The number of parts is one
-//! more than the largest label over the dataset.
+//! of the edge's first face (see [`edge_labels_from_faces`]); per-edge labels become per-face
+//! labels (for the face metrics of evaluation) by the majority of the face's edges, ties to
+//! the smaller label (see [`face_labels_from_edges`]). The number of parts is one more than
+//! the largest label over the dataset.
 
 use std::path::{Path, PathBuf};
 
@@ -419,6 +421,41 @@ pub fn edge_labels_from_faces(mesh: &Mesh, face_labels: &[u32]) -> Vec<u32> {
                 .unwrap_or(0)
         })
         .collect()
+}
+
+/// Per-face labels from per-edge labels: each face takes the label that most of its edges
+/// carry, the smaller label on a tie (a quad whose edges are labelled 2, 2, 1, 1 gets 1).
+/// The mesh must be compact (edges `0..E`, the order of `edge_labels`); a missing edge label
+/// counts as 0.
+#[must_use]
+pub fn face_labels_from_edges(mesh: &Mesh, edge_labels: &[u32]) -> Vec<u32> {
+    let mut votes: Vec<(u32, usize)> = Vec::with_capacity(4);
+    mesh.faces()
+        .map(|f| {
+            votes.clear();
+            for h in mesh.face_halfedges(f) {
+                let l = edge_labels.get(h.edge().index()).copied().unwrap_or(0);
+                match votes.iter_mut().find(|(label, _)| *label == l) {
+                    Some((_, n)) => *n += 1,
+                    None => votes.push((l, 1)),
+                }
+            }
+            votes
+                .iter()
+                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+                .map_or(0, |&(l, _)| l)
+        })
+        .collect()
+}
+
+/// Per-face labels of `mesh` (as for [`edge_labels`]): `.fseg` labels as they are, `.eseg`
+/// labels by [`face_labels_from_edges`] of the mesh's per-edge labels `edge`.
+#[must_use]
+pub fn face_labels(mesh: &Mesh, labels: &SegLabels, edge: &[u32]) -> Vec<u32> {
+    match labels {
+        SegLabels::Faces(f) => f.clone(),
+        SegLabels::Edges(_) => face_labels_from_edges(mesh, edge),
+    }
 }
 
 /// Per-edge labels of `mesh` (which may be an augmented variant of the labelled mesh with

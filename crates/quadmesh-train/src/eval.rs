@@ -9,7 +9,7 @@ use quadmesh_core::Mesh;
 use crate::config::{AugmentConfig, Task};
 use crate::dataset::Dataset;
 use crate::error::TrainError;
-use crate::metrics::Confusion;
+use crate::metrics::{Confusion, FaceMetrics, face_predictions};
 use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::{PrepSettings, Prepared, make_variants, prepare_all};
@@ -22,6 +22,10 @@ pub struct EvalReport {
     pub loss: f64,
     /// Confusion matrix (meshes for classification, edges for segmentation).
     pub confusion: Confusion,
+    /// Segmentation: the face metrics on the quad meshes (face confusion, face accuracy
+    /// plain and area-weighted, IoU) and every test mesh's per-face prediction
+    /// ([`FaceMetrics::meshes`], in the order of the test split); `None` for classification.
+    pub faces: Option<FaceMetrics>,
 }
 
 /// How [`eval_with`] evaluates.
@@ -56,7 +60,10 @@ pub(crate) fn evaluate(
     batch_size: usize,
     keep: &[usize],
 ) -> Result<(EvalReport, Vec<(usize, Mesh)>), TrainError> {
-    let mut confusion = Confusion::new(evaluator.model.meta.classes.clone());
+    let meta = &evaluator.model.meta;
+    let mut confusion = Confusion::new(meta.classes.clone());
+    let mut faces =
+        (meta.task == Task::Segmentation).then(|| FaceMetrics::new(meta.classes.clone()));
     let (mut loss_sum, mut weight) = (0.0, 0usize);
     let mut pooled = Vec::new();
     for (c, chunk) in data.chunks(batch_size).enumerate() {
@@ -71,6 +78,9 @@ pub(crate) fn evaluate(
         for (&t, &p) in forward.target_values.iter().zip(&forward.predictions()) {
             confusion.add(t as usize, p as usize);
         }
+        if let Some(faces) = &mut faces {
+            add_faces(faces, chunk, &forward.probabilities(), meta.classes.len());
+        }
         for (j, m) in forward.pooled.into_iter().enumerate() {
             let i = c * batch_size + j;
             if keep.contains(&i) {
@@ -82,9 +92,24 @@ pub(crate) fn evaluate(
         EvalReport {
             loss: loss_sum / weight.max(1) as f64,
             confusion,
+            faces,
         },
         pooled,
     ))
+}
+
+/// Counts the faces of the variants 0 of `chunk`, whose per-edge class probabilities are
+/// `probabilities` (`classes` per edge, the meshes' edges one after the other).
+fn add_faces(faces: &mut FaceMetrics, chunk: &[Prepared], probabilities: &[f32], classes: usize) {
+    let mut start = 0;
+    for p in chunk {
+        let v = &p.variants[0];
+        let end = start + v.num_edges() * classes;
+        let rows = probabilities.get(start..end).unwrap_or_default();
+        let predicted = face_predictions(&v.mesh, rows, classes);
+        faces.add(p.entry.path.clone(), &v.mesh, v.face_labels.clone(), predicted);
+        start = end;
+    }
 }
 
 /// Classification accuracy and loss of the mean class probabilities over every variant of
@@ -123,6 +148,7 @@ pub(crate) fn evaluate_mean(
     Ok(EvalReport {
         loss: loss / data.len().max(1) as f64,
         confusion,
+        faces: None,
     })
 }
 

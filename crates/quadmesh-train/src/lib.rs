@@ -19,7 +19,9 @@
 //!   deterministic, `--resume` bit-identical.
 //! - [`run_dir`]: the run folder: every path and atomic write (config, metrics, checkpoints,
 //!   best and last model, plots, confusion matrices, pooled meshes, `summary.json`).
-//! - [`eval()`] and [`predict()`] for trained models.
+//! - [`eval()`] and [`predict()`] for trained models; a segmenter's face metrics
+//!   ([`FaceMetrics`]: face accuracy plain and area-weighted, IoU, every test mesh's
+//!   per-face prediction) in [`metrics`], its pictures in [`render`].
 //!
 //! Library code takes a `&Device`; binaries pick one with [`default_device`].
 
@@ -45,6 +47,7 @@ pub mod model;
 pub mod plot;
 mod predict;
 pub mod prep;
+pub mod render;
 pub mod run_dir;
 pub mod step;
 mod topology;
@@ -54,7 +57,7 @@ pub use args::TrainArgs;
 pub use config::{InputFeatures, Readout, Task, TrainConfig};
 pub use error::{Split, TrainError};
 pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with};
-pub use metrics::{Confusion, EpochMetrics};
+pub use metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary, MeshFaces};
 pub use model::{Model, ModelMeta, Net};
 pub use predict::{Prediction, predict, predict_with};
 pub use run_dir::{RunDir, SummaryFile};

@@ -1,4 +1,5 @@
-//! Minimal PNG output: an encoder (zlib via flate2, CRC-32 table) and a line-plot rasteriser.
+//! Minimal PNG output: an encoder (zlib via flate2, CRC-32 table), a line-plot rasteriser
+//! and the colours of segmentation labels (meshes are drawn by [`crate::render`]).
 
 use std::io::Write;
 
@@ -128,6 +129,28 @@ pub struct Series<'a> {
     pub points: &'a [(f64, f64)],
     /// Line colour.
     pub color: [u8; 3],
+}
+
+/// The colours of segmentation labels (`label % 10`): red, blue, green, purple, orange,
+/// brown, pink, grey, yellow, black (ColorBrewer's Set1).
+pub const LABEL_COLORS: [[u8; 3]; 10] = [
+    [228, 26, 28],
+    [55, 126, 184],
+    [77, 175, 74],
+    [152, 78, 163],
+    [255, 127, 0],
+    [166, 86, 40],
+    [247, 129, 191],
+    [153, 153, 153],
+    [255, 255, 51],
+    [0, 0, 0],
+];
+
+/// The colour of segmentation label `label` ([`LABEL_COLORS`]), in pictures and in the face
+/// colours of `quadmesh predict`'s PLY files.
+#[must_use]
+pub fn label_colour(label: u32) -> [u8; 3] {
+    LABEL_COLORS[label as usize % LABEL_COLORS.len()]
 }
 
 /// Plot colours: blue, orange, green, red.

@@ -7,6 +7,7 @@ use burn::prelude::*;
 use crate::config::Task;
 use crate::error::TrainError;
 use crate::eval::{EvalOptions, argmax, check_tta, tta_augment};
+use crate::metrics::face_predictions;
 use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::make_variants;
@@ -21,8 +22,12 @@ pub struct Prediction {
     pub class: Option<String>,
     /// Class probabilities (classification), in the order of the model's classes.
     pub probabilities: Vec<f32>,
-    /// Per-edge labels (segmentation), in the mesh's edge order.
+    /// Per-edge labels (segmentation), in the mesh's edge order (the argmax of each edge's
+    /// logits).
     pub edge_labels: Vec<u32>,
+    /// Per-face labels (segmentation), in the face order of the mesh file (the order of a
+    /// `.fseg` file): [`crate::metrics::face_predictions`] of the edges' probabilities.
+    pub face_labels: Vec<u32>,
 }
 
 /// Predicts each mesh file with a trained model (model or run folder).
@@ -99,20 +104,27 @@ fn predict_one(
                 class: meta.classes.get(argmax(&probabilities)).cloned(),
                 probabilities,
                 edge_labels: Vec::new(),
+                face_labels: Vec::new(),
             })
         }
         Task::Segmentation => {
-            let labels = evaluator
-                .step(&[(&variants[0], 0usize)][..])?
+            let forward = evaluator.step(&[(&variants[0], 0usize)][..])?;
+            let labels = forward
                 .predictions()
                 .into_iter()
                 .map(|l| l.max(0) as u32)
                 .collect();
+            let face_labels = face_predictions(
+                &variants[0].mesh,
+                &forward.probabilities(),
+                meta.classes.len(),
+            );
             Ok(Prediction {
                 path: path.to_owned(),
                 class: None,
                 probabilities: Vec::new(),
                 edge_labels: labels,
+                face_labels,
             })
         }
     }

@@ -30,7 +30,8 @@ use crate::config::{AugmentConfig, Task};
 use crate::dataset::{MeshEntry, SegLabels, label_paths, read_labels};
 use crate::error::TrainError;
 
-/// Version of the cache format and of the feature definitions; bump to invalidate caches.
+/// Version of the feature definitions; bump to invalidate caches. It is part of the cache key,
+/// and so of each training mesh's augmentation seed; the layout of an entry is `MAGIC`'s.
 pub const CACHE_VERSION: u32 = 2;
 
 /// Edge features per edge.
@@ -53,6 +54,9 @@ pub struct Variant {
     pub stencil: Vec<i32>,
     /// Per-edge labels (segmentation), empty for classification.
     pub labels: Vec<u32>,
+    /// Per-face labels (segmentation; the truth of the face metrics), one per face of
+    /// `mesh` ([`crate::dataset::face_labels`]), empty for classification.
+    pub face_labels: Vec<u32>,
 }
 
 impl Variant {
@@ -206,11 +210,15 @@ pub fn make_variants(
             if let Some(SegLabels::Faces(f)) = labels {
                 edge = crate::dataset::edge_labels_from_faces(&m, f);
             }
+            let face_labels = labels
+                .map(|l| crate::dataset::face_labels(&m, l, &edge))
+                .unwrap_or_default();
             let data = quadmesh_features::compute(&m);
             Ok(Variant {
                 features: data.features,
                 stencil: data.stencil,
                 labels: edge,
+                face_labels,
                 mesh: m,
             })
         })
@@ -329,7 +337,9 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> 
     quadmesh_core::write_atomic(path, bytes).map_err(TrainError::write(path))
 }
 
-const MAGIC: &[u8; 4] = b"QMC1";
+/// The layout of a cache entry (`QMC2`: with per-face labels). Not part of the key: an entry
+/// of another layout does not decode and is recomputed.
+const MAGIC: &[u8; 4] = b"QMC2";
 
 fn encode(variants: &[Variant]) -> Vec<u8> {
     let mut b = Vec::new();
@@ -360,9 +370,11 @@ fn encode(variants: &[Variant]) -> Vec<u8> {
         for x in &v.stencil {
             b.extend_from_slice(&x.to_le_bytes());
         }
-        u(&mut b, v.labels.len());
-        for x in &v.labels {
-            b.extend_from_slice(&x.to_le_bytes());
+        for labels in [&v.labels, &v.face_labels] {
+            u(&mut b, labels.len());
+            for x in labels {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
         }
     }
     b
@@ -411,13 +423,18 @@ fn decode(bytes: &[u8]) -> Option<Vec<Variant>> {
         let stencil = (0..ns)
             .map(|_| r.take::<4>().map(i32::from_le_bytes))
             .collect::<Option<Vec<_>>>()?;
-        let nl = r.len()?;
-        let labels = (0..nl)
-            .map(|_| r.take::<4>().map(u32::from_le_bytes))
-            .collect::<Option<Vec<_>>>()?;
+        let mut labels = [Vec::new(), Vec::new()];
+        for list in &mut labels {
+            let nl = r.len()?;
+            *list = (0..nl)
+                .map(|_| r.take::<4>().map(u32::from_le_bytes))
+                .collect::<Option<Vec<_>>>()?;
+        }
+        let [labels, face_labels] = labels;
         let mesh = Mesh::from_quads(&positions, &quads).ok()?;
         if features.len() != mesh.num_edges() * FEATURES
             || stencil.len() != mesh.num_edges() * STENCIL
+            || !(face_labels.is_empty() || face_labels.len() == mesh.num_faces())
         {
             return None;
         }
@@ -426,6 +443,7 @@ fn decode(bytes: &[u8]) -> Option<Vec<Variant>> {
             features,
             stencil,
             labels,
+            face_labels,
         });
     }
     r.0.is_empty().then_some(out)

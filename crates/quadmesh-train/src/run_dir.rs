@@ -2,15 +2,21 @@
 //!
 //! ```text
 //! <out>/config.toml          the resolved configuration (every key)
-//! <out>/metrics.jsonl        one EpochMetrics object per line
-//! <out>/metrics.csv          the same as CSV
+//! <out>/metrics.jsonl        one EpochMetrics object per line (segmentation: with the
+//!                            test face accuracy, area-weighted too, and per-label IoU)
+//! <out>/metrics.csv          the same as CSV (segmentation: one column per label's IoU)
 //! <out>/checkpoints/epoch-NNNNN/{model.bpk, optim.bpk, state.json[, average.bpk]}
 //! <out>/checkpoints/latest   name of the newest complete checkpoint
 //! <out>/best/{model.bpk, model.json}   weights of the best test accuracy
 //! <out>/last/{model.bpk, model.json}   weights after the last epoch
 //! <out>/plots/loss.png       training loss per epoch (paper figure 21)
 //! <out>/plots/accuracy.png   train (blue) and test (orange) accuracy (paper figure 22)
-//! <out>/confusion.csv, confusion.txt   on the test split after the last epoch (table 3)
+//! <out>/confusion.csv, confusion.txt   on the test split after the last epoch (table 3;
+//!                            edges for segmentation)
+//! <out>/confusion-faces.csv, confusion-faces.txt   segmentation: faces of the test split,
+//!                            with face accuracy (area-weighted too) and per-label IoU
+//! <out>/plots/segmentation.png   segmentation: a few test meshes coloured by predicted
+//!                            (left) and true (right) label ([`crate::render`])
 //! <out>/confusion-tta.txt    with `run.final_tta` test-time re-tessellations
 //! <out>/pooled/<class>-<mesh>-{input,pooled}.obj   last-pooling-layer meshes (figure 23)
 //! <out>/summary.json         the final epoch's figures ([`crate::RunSummary::to_file`])
@@ -41,9 +47,10 @@ use serde::{Deserialize, Serialize};
 use crate::config::TrainConfig;
 use crate::dataset::mesh_stem;
 use crate::error::TrainError;
-use crate::metrics::{Confusion, EpochMetrics};
+use crate::metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary};
 use crate::model::{Model, Net};
 use crate::plot::{COLORS, Series, line_plot};
+use crate::render::{SheetRow, segmentation_sheet};
 use crate::prep::{NormStats, Prepared, write_atomic};
 
 /// Checkpoint state besides the weights (`state.json`).
@@ -108,6 +115,9 @@ pub struct SummaryFile {
     /// Trainable parameters.
     #[serde(default)]
     pub parameters: usize,
+    /// Segmentation: the final model's face figures on the test split.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faces: Option<FaceSummary>,
 }
 
 /// A run folder (see the module docs).
@@ -388,17 +398,23 @@ impl RunDir {
         template.try_load_file(&apk).map_err(record_err(&apk))
     }
 
-    /// Writes `metrics.jsonl`, `metrics.csv` and the two plots of `history`.
+    /// Writes `metrics.jsonl`, `metrics.csv` and the two plots of `history`; `parts` is the
+    /// number of labels of a segmentation run (the face columns of
+    /// [`EpochMetrics::csv_header`]), `None` for classification.
     ///
     /// # Errors
     /// [`TrainError::Write`].
-    pub fn write_metrics(&self, history: &[EpochMetrics]) -> Result<(), TrainError> {
+    pub fn write_metrics(
+        &self,
+        history: &[EpochMetrics],
+        parts: Option<usize>,
+    ) -> Result<(), TrainError> {
         let mut jsonl = String::new();
-        let mut csv = format!("{}\n", EpochMetrics::CSV_HEADER);
+        let mut csv = format!("{}\n", EpochMetrics::csv_header(parts));
         for m in history {
             jsonl.push_str(&serde_json::to_string(m).unwrap_or_default());
             jsonl.push('\n');
-            csv.push_str(&m.csv_row());
+            csv.push_str(&m.csv_row_parts(parts));
             csv.push('\n');
         }
         write_text(&self.root.join("metrics.jsonl"), &jsonl)?;
@@ -449,6 +465,46 @@ impl RunDir {
     pub fn write_confusion(&self, confusion: &Confusion) -> Result<(), TrainError> {
         write_text(&self.root.join("confusion.csv"), &confusion.to_csv())?;
         write_text(&self.root.join("confusion.txt"), &confusion.to_table())
+    }
+
+    /// Writes a segmentation run's `confusion-faces.csv` and `confusion-faces.txt` (the
+    /// face confusion matrix, then in the text the face accuracy, area-weighted too, and the
+    /// IoU) and `plots/segmentation.png`: the test meshes at indices `shown` of `test` (whose
+    /// per-face labels `faces.meshes` holds, in the same order) by predicted and true label.
+    ///
+    /// # Errors
+    /// [`TrainError::Write`].
+    pub fn write_faces(
+        &self,
+        faces: &FaceMetrics,
+        test: &[Prepared],
+        shown: &[usize],
+    ) -> Result<(), TrainError> {
+        write_text(
+            &self.root.join("confusion-faces.csv"),
+            &faces.confusion.to_csv(),
+        )?;
+        write_text(&self.root.join("confusion-faces.txt"), &faces.to_text())?;
+        let rows: Vec<SheetRow<'_>> = shown
+            .iter()
+            .filter_map(|&i| {
+                let (p, m) = (test.get(i)?, faces.meshes.get(i)?);
+                Some(SheetRow {
+                    mesh: &p.variants[0].mesh,
+                    predicted: &m.predicted,
+                    truth: &m.truth,
+                })
+            })
+            .collect();
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let plots = self.root.join("plots");
+        mkdir(&plots)?;
+        write_atomic(
+            &plots.join("segmentation.png"),
+            &segmentation_sheet(&rows).to_png(),
+        )
     }
 
     /// Writes `confusion-tta.txt`.

@@ -23,7 +23,7 @@ use crate::config::{Task, TrainConfig};
 use crate::dataset::Dataset;
 use crate::error::TrainError;
 use crate::eval::{EvalReport, add_retessellations, evaluate, evaluate_mean};
-use crate::metrics::{Confusion, EpochMetrics};
+use crate::metrics::{Confusion, EpochMetrics, FaceMetrics};
 use crate::mix;
 use crate::model::{Model, ModelMeta, Net};
 use crate::prep::{PrepSettings, Prepared, feature_stats, prepare_all, progress_bar};
@@ -44,8 +44,12 @@ pub struct RunSummary {
     pub history: Vec<EpochMetrics>,
     /// Best test accuracy and its epoch.
     pub best: Option<(usize, f64)>,
-    /// Confusion matrix of the final model on the test split.
+    /// Confusion matrix of the final model on the test split (meshes, or edges for
+    /// segmentation).
     pub confusion: Confusion,
+    /// Segmentation: the final model's face metrics on the test split, with every test
+    /// mesh's per-face prediction; `None` for classification.
+    pub faces: Option<FaceMetrics>,
     /// Trainable parameters of the network.
     pub parameters: usize,
     /// Seconds spent preprocessing (near zero with a warm cache).
@@ -59,7 +63,8 @@ pub struct RunSummary {
 
 impl RunSummary {
     /// One line on the last epoch: `final epoch N: train accuracy X%, test accuracy Y%`
-    /// (and `, N bad mesh files skipped` when `data.skip_bad` left files out).
+    /// (for segmentation then `, face accuracy F% (area-weighted A%), mean IoU I%`; and
+    /// `, N bad mesh files skipped` when `data.skip_bad` left files out).
     #[must_use]
     pub fn final_line(&self) -> Option<String> {
         let last = self.history.last()?;
@@ -74,8 +79,18 @@ impl RunSummary {
         let tta = self.tta.map_or_else(String::new, |(k, a)| {
             format!(" ({:.1}% with {k} test-time re-tessellations)", 100.0 * a)
         });
+        let faces = self.faces.as_ref().map_or_else(String::new, |f| {
+            format!(
+                ", face accuracy {:.1}% (area-weighted {:.1}%), mean IoU {}",
+                100.0 * f.accuracy(),
+                100.0 * f.area_accuracy(),
+                f.confusion
+                    .mean_iou()
+                    .map_or_else(|| "-".to_owned(), |v| format!("{:.1}%", 100.0 * v))
+            )
+        });
         Some(format!(
-            "final epoch {}: train accuracy {:.1}%, test accuracy {test}{tta}{skipped}",
+            "final epoch {}: train accuracy {:.1}%, test accuracy {test}{tta}{faces}{skipped}",
             last.epoch,
             100.0 * last.train_acc
         ))
@@ -102,6 +117,7 @@ impl RunSummary {
             tta: self.tta,
             best: self.best,
             parameters: self.parameters,
+            faces: self.faces.as_ref().map(FaceMetrics::summary),
         })
     }
 }
@@ -162,7 +178,8 @@ pub fn train(
         .with_smoothing((smoothing > 0.0).then_some(smoothing as f32))
         .init(&ad);
     let bs = config.optim.batch_size;
-    let mut last: Option<(Confusion, Vec<(usize, Mesh)>)> = None;
+    let mut last: Option<(EvalReport, Vec<(usize, Mesh)>)> = None;
+    let parts = (config.task == Task::Segmentation).then_some(data.classes.len());
     while s.state.epoch < config.epochs {
         let (next, mut m) = train_epoch(config, &data.train, s, &loss, &ad)?;
         s = next;
@@ -199,11 +216,14 @@ pub fn train(
             let acc = report.confusion.accuracy();
             m.test_loss = Some(report.loss);
             m.test_acc = Some(acc);
+            if let Some(faces) = &report.faces {
+                m.set_faces(faces);
+            }
             if s.state.best.is_none_or(|(_, b)| acc > b) {
                 s.state.best = Some((s.state.epoch, acc));
                 improved = true;
             }
-            last = Some((report.confusion, pooled));
+            last = Some((report, pooled));
         }
         if config.run.verbose {
             crate::say!("{}", epoch_line(&m, config.epochs));
@@ -214,7 +234,7 @@ pub fn train(
         if improved {
             run.save_model(ModelSlot::Best, &model)?;
         }
-        run.write_metrics(&s.state.history)?;
+        run.write_metrics(&s.state.history, parts)?;
         if s.state.epoch.is_multiple_of(config.run.checkpoint_every) || last_epoch {
             let checkpoint = Checkpoint {
                 net: &s.model.net,
@@ -258,8 +278,16 @@ fn epoch_line(m: &EpochMetrics, epochs: usize) -> String {
             )
         })
         .unwrap_or_default();
+    let faces = match (m.test_face_acc, m.test_mean_iou) {
+        (Some(acc), iou) => format!(
+            " face_acc {:.2}% mean_iou {}",
+            100.0 * acc,
+            iou.map_or_else(|| "-".to_owned(), |v| format!("{:.2}%", 100.0 * v))
+        ),
+        (None, _) => String::new(),
+    };
     format!(
-        "epoch {:>4}/{} lr {:.2e} train_loss {:.4} train_acc {:.2}%{test} ({:.1} s + {:.1} s eval)",
+        "epoch {:>4}/{} lr {:.2e} train_loss {:.4} train_acc {:.2}%{test}{faces} ({:.1} s + {:.1} s eval)",
         m.epoch,
         epochs,
         m.lr,
@@ -328,32 +356,49 @@ fn train_epoch(
         test_acc: None,
         train_seconds: t.elapsed().as_secs_f64(),
         eval_seconds: 0.0,
+        test_face_acc: None,
+        test_face_area_acc: None,
+        test_mean_iou: None,
+        test_iou: None,
     };
     Ok((s, metrics))
 }
 
+/// Test meshes drawn in `plots/segmentation.png` after a segmentation run.
+pub(crate) const SHEET_MESHES: usize = 4;
+
 /// Final outputs after the loop (also when resuming a finished run: the last model is
-/// evaluated again): the confusion matrices, pooled meshes, the test-time re-tessellation
-/// figure and `summary.json`.
+/// evaluated again): the confusion matrices, pooled meshes, for segmentation the face
+/// metrics and the picture of a few test meshes, the test-time re-tessellation figure and
+/// `summary.json`.
 fn finish(
     config: &TrainConfig,
     run: &RunDir,
     data: &RunData,
     evaluator: &Evaluator<'_>,
-    last: Option<(Confusion, Vec<(usize, Mesh)>)>,
+    last: Option<(EvalReport, Vec<(usize, Mesh)>)>,
 ) -> Result<RunSummary, TrainError> {
     let bs = config.optim.batch_size;
-    let (confusion, pooled) = match last {
+    let (report, pooled) = match last {
         Some(last) => last,
         None => {
             let keep = export_indices(&data.test, config.run.export_pooled);
-            let (report, pooled) = evaluate(evaluator, &data.test, bs, &keep)?;
-            (report.confusion, pooled)
+            evaluate(evaluator, &data.test, bs, &keep)?
         }
     };
+    let EvalReport {
+        confusion, faces, ..
+    } = report;
     run.write_confusion(&confusion)?;
     if config.run.verbose {
         crate::say!("confusion on the test split:\n{}", confusion.to_table());
+    }
+    if let Some(faces) = &faces {
+        let shown = export_indices(&data.test, SHEET_MESHES);
+        run.write_faces(faces, &data.test, &shown)?;
+        if config.run.verbose {
+            crate::say!("faces of the test split:\n{}", faces.to_text());
+        }
     }
     run.export_pooled(&data.test, &data.dataset.classes, &pooled)?;
     let tta = if config.run.final_tta > 0 && config.task == Task::Classification {
@@ -380,6 +425,7 @@ fn finish(
         history: Vec::new(),
         best: None,
         confusion,
+        faces,
         parameters: 0,
         prep_seconds: data.prep_seconds,
         skipped: data.dataset.skipped.len(),
