@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{ArgMatches, Args, Parser};
-use quadmesh_core::{Mesh, read_mesh};
+use quadmesh_core::{Mesh, MeshError, read_mesh, write_atomic};
+use quadmesh_train::plot::label_colour;
 use quadmesh_train::{
     Device, EvalOptions, ModelMeta, Prediction, Task, TrainArgs, TrainError, default_device,
     eval_with, predict_with, train,
@@ -161,7 +162,9 @@ pub struct EvalCmd {
 
 /// `quadmesh eval MODEL DATA [--tta K] [--tta-seed S]`: loss and confusion matrix on a data
 /// folder; with `--tta K` each test mesh's prediction is the mean over it and K
-/// re-tessellations of it.
+/// re-tessellations of it. A segmenter's report has the edge confusion matrix (`edges:`),
+/// then the face confusion matrix, the face accuracy plain and area-weighted and the IoU of
+/// each label with their mean (`faces:`), then the loss.
 pub fn run_eval(args: &EvalCmd, out: &mut Out) -> CmdResult {
     match eval_with(
         &args.model,
@@ -170,7 +173,15 @@ pub fn run_eval(args: &EvalCmd, out: &mut Out) -> CmdResult {
         &default_device(),
     ) {
         Ok(report) => {
-            out.line(report.confusion.to_table())?;
+            match &report.faces {
+                None => out.line(report.confusion.to_table())?,
+                Some(faces) => {
+                    out.line("edges:")?;
+                    out.line(report.confusion.to_table())?;
+                    out.line("faces:")?;
+                    out.line(faces.to_text())?;
+                }
+            }
             out.line(format_args!("loss {:.4}", report.loss))?;
             Ok(ExitCode::SUCCESS)
         }
@@ -193,16 +204,38 @@ pub struct PredictCmd {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub tta: TtaArgs,
+    /// Segmenter: write DIR/<mesh stem>.seg.ply and DIR/<mesh stem>.fseg (DIR is created);
+    /// without it each mesh's go next to it as <mesh>.seg.ply and <mesh>.seg.fseg
+    #[arg(long = "out", value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
 }
 
-/// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S]`: class and probabilities per
-/// mesh (with `--tta K` the mean over the mesh and K re-tessellations of it); for a
-/// segmenter the per-edge labels, written as `<mesh>.seg.ply` with coloured edges next to
-/// each mesh. A mesh that cannot be predicted is reported on standard error and the others
-/// are still predicted; the exit status is then 1.
+/// `quadmesh predict MODEL MESH... [--tta K] [--tta-seed S] [--out DIR]`: class and
+/// probabilities per mesh (with `--tta K` the mean over the mesh and K re-tessellations of
+/// it); for a segmenter the per-face labels (see [`quadmesh_train::metrics`] for the rule
+/// from the per-edge output), written as a PLY with per-face colours (`<stem>.seg.ply`) and
+/// a label file in the `.fseg` format of the data sets (`<stem>.fseg`, one label per face in
+/// the mesh file's face order) into `--out DIR`, or without it next to each mesh as
+/// `<mesh>.seg.ply` and `<mesh>.seg.fseg` (names the data-set reader never takes for a
+/// mesh's own labels). A mesh that cannot be predicted or written (its outputs would
+/// replace another mesh's of the same command, or its own label file) is reported on
+/// standard error and the others are still predicted; the exit status is then 1.
 pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let device = default_device();
     let options = args.tta.options();
+    if let Some(dir) = &args.out_dir
+        && let Err(source) = std::fs::create_dir_all(dir)
+    {
+        err_line(format_args!(
+            "error: {}",
+            MeshError::Write {
+                path: dir.clone(),
+                source
+            }
+        ));
+        return Ok(ExitCode::FAILURE);
+    }
+    let mut written = Written::default();
     let mut failed = false;
     let mut meshes = Vec::with_capacity(args.meshes.len());
     for path in &args.meshes {
@@ -231,7 +264,7 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let together = if meshes.is_empty() {
         Ok(true)
     } else {
-        predict_and_print(args, &meshes, &options, &device, out)?
+        predict_and_print(args, &meshes, &options, &device, &mut written, out)?
     };
     match together {
         Ok(ok) => failed |= !ok,
@@ -241,7 +274,8 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
         }
         Err(_) => {
             for path in &meshes {
-                match predict_and_print(args, std::slice::from_ref(path), &options, &device, out)? {
+                let one = std::slice::from_ref(path);
+                match predict_and_print(args, one, &options, &device, &mut written, out)? {
                     Ok(ok) => failed |= !ok,
                     Err(e) => {
                         report(e);
@@ -258,13 +292,14 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     })
 }
 
-/// Predicts `meshes` and prints each prediction: whether every one was printed (and its
-/// `.seg.ply` written), or the library's error (nothing printed).
+/// Predicts `meshes` and prints each prediction: whether every one was printed (and a
+/// segmenter's files written), or the library's error (nothing printed).
 fn predict_and_print(
     args: &PredictCmd,
     meshes: &[PathBuf],
     options: &EvalOptions,
     device: &Device,
+    written: &mut Written,
     out: &mut Out,
 ) -> Result<Result<bool, TrainError>, StdoutError> {
     let (meta, predictions) = match predict_with(&args.model, meshes, options, device) {
@@ -273,13 +308,23 @@ fn predict_and_print(
     };
     let mut ok = true;
     for p in &predictions {
-        ok &= print_prediction(&meta, p, out)?;
+        ok &= print_prediction(&meta, p, args.out_dir.as_deref(), written, out)?;
     }
     Ok(Ok(ok))
 }
 
-/// Prints one prediction (a segmenter's: writes its `.seg.ply` too); false if that failed.
-fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<bool, StdoutError> {
+/// The files a `predict` command has written so far, each with the mesh it belongs to.
+type Written = std::collections::HashMap<PathBuf, PathBuf>;
+
+/// Prints one prediction (a segmenter's: writes its PLY and label file too, under `out_dir`
+/// or next to the mesh); false if that failed.
+fn print_prediction(
+    meta: &ModelMeta,
+    p: &Prediction,
+    out_dir: Option<&Path>,
+    written: &mut Written,
+    out: &mut Out,
+) -> Result<bool, StdoutError> {
     if let Some(class) = &p.class {
         let mut line = format!("{}: {class}", shown(&p.path));
         for (name, prob) in meta.classes.iter().zip(&p.probabilities) {
@@ -289,26 +334,29 @@ fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<b
         return Ok(true);
     }
     let mut counts = vec![0usize; meta.classes.len().max(1)];
-    for &l in &p.edge_labels {
+    for &l in &p.face_labels {
         if let Some(c) = counts.get_mut(l as usize) {
             *c += 1;
         }
     }
-    let ply = seg_path(&p.path);
-    let written = read_mesh(&p.path).and_then(|m| {
-        write_seg_ply(&m, &p.edge_labels, &ply).map_err(|source| quadmesh_core::MeshError::Write {
-            path: ply.clone(),
-            source,
-        })
+    let (ply, fseg) = seg_paths(&p.path, out_dir);
+    let result = check_outputs(&p.path, [&ply, &fseg], written).and_then(|()| {
+        let mesh = read_mesh(&p.path).map_err(|e| e.to_string())?;
+        write_outputs(&mesh, meta, p, &ply, &fseg).map_err(|e| e.to_string())
     });
-    match written {
+    match result {
         Ok(()) => {
+            for f in [&ply, &fseg] {
+                written.insert(f.clone(), p.path.clone());
+            }
             out.line(format_args!(
-                "{}: {} edges labelled {:?} -> {}",
+                "{}: {} faces labelled {:?} ({} edges) -> {}, {}",
                 shown(&p.path),
-                p.edge_labels.len(),
+                p.face_labels.len(),
                 counts,
-                shown(&ply)
+                p.edge_labels.len(),
+                shown(&ply),
+                shown(&fseg)
             ))?;
             Ok(true)
         }
@@ -319,69 +367,123 @@ fn print_prediction(meta: &ModelMeta, p: &Prediction, out: &mut Out) -> Result<b
     }
 }
 
-fn seg_path(mesh: &Path) -> PathBuf {
-    let mut name = mesh
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(".seg.ply");
-    mesh.with_file_name(name)
+/// Refuses outputs that another mesh of the command has written, or that would replace the
+/// label file of the mesh itself (a `.fseg` beside it): the message names the file.
+fn check_outputs(mesh: &Path, files: [&PathBuf; 2], written: &Written) -> Result<(), String> {
+    for f in files {
+        if let Some(other) = written.get(f)
+            && other != mesh
+        {
+            return Err(format!(
+                "{}: also the output of {}; {} skipped",
+                f.display(),
+                other.display(),
+                mesh.display()
+            ));
+        }
+    }
+    let own = quadmesh_train::dataset::label_paths(mesh).1;
+    let folder = |p: &Path| {
+        let parent = p.parent().filter(|d| !d.as_os_str().is_empty());
+        std::fs::canonicalize(parent.unwrap_or(Path::new(".")))
+    };
+    let same_folder = matches!((folder(&own), folder(files[1])), (Ok(x), Ok(y)) if x == y);
+    if own.file_name() == files[1].file_name() && same_folder {
+        return Err(format!(
+            "{}: is the label file of {}; predict into another folder (--out DIR)",
+            files[1].display(),
+            mesh.display()
+        ));
+    }
+    Ok(())
 }
 
-/// A distinct colour per label.
-fn colour(label: u32) -> [u8; 3] {
-    const PALETTE: [[u8; 3]; 10] = [
-        [228, 26, 28],
-        [55, 126, 184],
-        [77, 175, 74],
-        [152, 78, 163],
-        [255, 127, 0],
-        [166, 86, 40],
-        [247, 129, 191],
-        [153, 153, 153],
-        [255, 255, 51],
-        [0, 0, 0],
-    ];
-    PALETTE[label as usize % PALETTE.len()]
+/// The PLY and the label file of the prediction for `mesh`: `DIR/<stem>.seg.ply` and
+/// `DIR/<stem>.fseg` under `out_dir`, else `<mesh>.seg.ply` and `<mesh>.seg.fseg`.
+fn seg_paths(mesh: &Path, out_dir: Option<&Path>) -> (PathBuf, PathBuf) {
+    match out_dir {
+        Some(dir) => {
+            let stem = quadmesh_train::dataset::mesh_stem(mesh);
+            (
+                dir.join(format!("{stem}.seg.ply")),
+                dir.join(format!("{stem}.fseg")),
+            )
+        }
+        None => {
+            let with = |suffix: &str| {
+                let mut name = mesh
+                    .file_name()
+                    .map(|n| n.to_os_string())
+                    .unwrap_or_default();
+                name.push(suffix);
+                mesh.with_file_name(name)
+            };
+            (with(".seg.ply"), with(".seg.fseg"))
+        }
+    }
 }
 
-/// ASCII PLY: vertices, faces, and every edge with its label's colour
-/// (edges in the mesh's edge order, the order of `labels`).
-fn write_seg_ply(mesh: &Mesh, labels: &[u32], out: &Path) -> std::io::Result<()> {
+/// Writes the PLY (faces coloured by predicted label) and the label file of `p`.
+fn write_outputs(
+    mesh: &Mesh,
+    meta: &ModelMeta,
+    p: &Prediction,
+    ply: &Path,
+    fseg: &Path,
+) -> Result<(), MeshError> {
+    let write = |path: &Path, text: String| {
+        write_atomic(path, text.as_bytes()).map_err(|source| MeshError::Write {
+            path: path.to_owned(),
+            source,
+        })
+    };
+    write(ply, seg_ply(mesh, meta, &p.face_labels))?;
+    let name = p.path.file_name().map(|n| n.to_string_lossy());
+    let mut text = format!(
+        "# quadmesh predict: one label per face of {}, in its face order\n",
+        name.unwrap_or_default()
+    );
+    for l in &p.face_labels {
+        writeln!(text, "{l}").ok();
+    }
+    write(fseg, text)
+}
+
+/// ASCII PLY: vertices, then faces (in the mesh's face order, the order of `labels`), each
+/// with its label's colour as `red`, `green`, `blue` face properties (which MeshLab and
+/// Blender show); a comment names each label's colour.
+fn seg_ply(mesh: &Mesh, meta: &ModelMeta, labels: &[u32]) -> String {
     let mut index = vec![u32::MAX; mesh.vertex_capacity()];
     for (i, v) in mesh.vertices().enumerate() {
         index[v.index()] = i as u32;
     }
-    let mut s = String::new();
+    let mut s = String::from(
+        "ply\nformat ascii 1.0\ncomment quadmesh predict: faces coloured by predicted label\n",
+    );
+    for (k, name) in meta.classes.iter().enumerate() {
+        let [r, g, b] = label_colour(k as u32);
+        writeln!(s, "comment label {k} {name}: {r} {g} {b}").ok();
+    }
     writeln!(
         s,
-        "ply\nformat ascii 1.0\ncomment quadmesh predict: edges coloured by predicted label\n\
-         element vertex {}\nproperty double x\nproperty double y\nproperty double z\n\
+        "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n\
          element face {}\nproperty list uchar int vertex_indices\n\
-         element edge {}\nproperty int vertex1\nproperty int vertex2\n\
          property uchar red\nproperty uchar green\nproperty uchar blue\nend_header",
         mesh.num_vertices(),
         mesh.num_faces(),
-        mesh.num_edges()
     )
     .ok();
     for v in mesh.vertices() {
         let p = mesh.position(v);
         writeln!(s, "{} {} {}", p.x, p.y, p.z).ok();
     }
-    for f in mesh.faces() {
+    for (k, f) in mesh.faces().enumerate() {
         let c: Vec<String> = mesh
             .face_vertices(f)
             .map(|v| index[v.index()].to_string())
             .collect();
-        writeln!(s, "{} {}", c.len(), c.join(" ")).ok();
+        let [r, g, b] = label_colour(labels.get(k).copied().unwrap_or(0));
+        writeln!(s, "{} {} {r} {g} {b}", c.len(), c.join(" ")).ok();
     }
-    for (k, e) in mesh.edges().enumerate() {
-        let [a, b] = mesh.edge_vertices(e);
-        let [r, g, bl] = colour(labels.get(k).copied().unwrap_or(0));
-        writeln!(s, "{} {} {r} {g} {bl}", index[a.index()], index[b.index()]).ok();
-    }
-    let tmp = out.with_extension("ply.tmp");
-    std::fs::write(&tmp, s)?;
-    std::fs::rename(&tmp, out)
+    s
 }

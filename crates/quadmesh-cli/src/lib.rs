@@ -118,7 +118,8 @@ pub enum Command {
     Train(TrainCmd),
     /// Loss and confusion matrix of a trained model on a data folder's test split
     Eval(EvalCmd),
-    /// Class and probabilities per mesh; a segmenter writes MESH.seg.ply
+    /// Class and probabilities per mesh; a segmenter writes a PLY with per-face colours and a
+    /// .fseg label file per mesh (into --out DIR, else next to the mesh)
     Predict(PredictCmd),
     /// Print a shell completion script (e.g. `quadmesh completions bash > quadmesh.bash`)
     Completions {

@@ -1412,9 +1412,77 @@ fn tiny_segmenter(dir: &Path) -> (PathBuf, PathBuf) {
     (root, model)
 }
 
-/// `predict` with a segmenter writes `<mesh>.seg.ply`: the mesh's vertices and
-/// faces, then every edge of the mesh once, coloured by its label, with the
-/// per-label counts that the printed line reports.
+/// The faces of a `predict` PLY with per-face colours: checks the header (vertices, then
+/// faces with `red`/`green`/`blue` face properties, no other element) and returns, per face,
+/// its corner positions and its colour.
+fn ply_faces(ply: &str) -> Vec<(Vec<[f64; 3]>, [u8; 3])> {
+    let (header, body) = ply.split_once("end_header\n").expect("header");
+    let elements: Vec<&str> = header
+        .lines()
+        .filter_map(|l| l.strip_prefix("element "))
+        .collect();
+    assert_eq!(
+        elements.len(),
+        2,
+        "vertex and face elements only:\n{header}"
+    );
+    let count = |e: &str| -> usize {
+        e.split_whitespace()
+            .nth(1)
+            .and_then(|n| n.parse().ok())
+            .expect("count")
+    };
+    let (nv, nf) = (count(elements[0]), count(elements[1]));
+    let face_props: Vec<&str> = header
+        .split("element face")
+        .nth(1)
+        .expect("face element")
+        .lines()
+        .filter(|l| l.starts_with("property"))
+        .collect();
+    assert_eq!(
+        face_props,
+        [
+            "property list uchar int vertex_indices",
+            "property uchar red",
+            "property uchar green",
+            "property uchar blue"
+        ]
+    );
+    let lines: Vec<&str> = body.lines().collect();
+    assert_eq!(lines.len(), nv + nf, "one line per element");
+    let vertices: Vec<[f64; 3]> = lines[..nv]
+        .iter()
+        .map(|l| {
+            let c: Vec<f64> = l
+                .split_whitespace()
+                .map(|t| t.parse().expect("x"))
+                .collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    lines[nv..]
+        .iter()
+        .map(|l| {
+            let t: Vec<usize> = l
+                .split_whitespace()
+                .map(|t| t.parse().expect("number"))
+                .collect();
+            assert_eq!(t.len(), 1 + t[0] + 3, "corners then red green blue: {l}");
+            let corners = t[1..=t[0]].iter().map(|&i| vertices[i]).collect();
+            let rgb = [t[1 + t[0]], t[2 + t[0]], t[3 + t[0]]].map(|c| c as u8);
+            (corners, rgb)
+        })
+        .collect()
+}
+
+/// `predict` with a segmenter writes, next to the mesh, `<mesh>.seg.ply`: the mesh's
+/// vertices and faces (in the mesh file's face order), each face with its predicted label's
+/// colour as PLY face colours, and `<mesh>.seg.fseg`: one label per face, whose per-label
+/// counts the printed line reports and which the data-set reader takes as the mesh's
+/// labels. With `--out DIR` the files are `DIR/<stem>.seg.ply` and `DIR/<stem>.fseg`; a
+/// second mesh of the same stem, or a DIR that holds the mesh's own labels, is one error
+/// line and exit status 1, the other meshes still written.
 #[test]
 fn predict_with_a_segmenter_writes_a_coloured_ply() {
     let c = corpus("seg-ply");
@@ -1434,7 +1502,7 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
     assert_no_panic(&o, "predict with a segmenter");
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stderr}");
-    // `<mesh>: <E> edges labelled [n0, n1] -> <ply>`
+    // `<mesh>: <F> faces labelled [n0, n1] (<E> edges) -> <ply>, <fseg>`
     let counts: Vec<usize> = stdout
         .split_once('[')
         .and_then(|(_, r)| r.split_once(']'))
@@ -1445,57 +1513,92 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
                 .collect()
         })
         .expect("label counts in the output");
-    let mesh = quadmesh_core::read_mesh(&mesh_path).expect("mesh");
-    let ply = std::fs::read_to_string(root.join("fat/test/m0.obj.seg.ply")).expect("ply");
-    let (header, body) = ply.split_once("end_header\n").expect("header");
-    let count = |element: &str| -> usize {
-        header
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("element {element} ")))
-            .and_then(|n| n.parse().ok())
-            .expect("element count")
-    };
-    let (nv, nf, ne) = (count("vertex"), count("face"), count("edge"));
-    assert_eq!(
-        (nv, nf, ne),
-        (mesh.num_vertices(), mesh.num_faces(), mesh.num_edges())
+    let ply_path = root.join("fat/test/m0.obj.seg.ply");
+    let fseg_path = root.join("fat/test/m0.obj.seg.fseg");
+    assert!(
+        stdout.contains(&format!(
+            "-> {}, {}",
+            ply_path.display(),
+            fseg_path.display()
+        )),
+        "{stdout}"
     );
-    let lines: Vec<&str> = body.lines().collect();
-    assert_eq!(lines.len(), nv + nf + ne, "one line per element");
-    let mut mesh_edges = std::collections::BTreeSet::new();
-    for face in &lines[nv..nv + nf] {
-        let idx: Vec<usize> = face
-            .split_whitespace()
-            .map(|t| t.parse().expect("index"))
+    let mesh = quadmesh_core::read_mesh(&mesh_path).expect("mesh");
+    let faces = ply_faces(&std::fs::read_to_string(&ply_path).expect("ply"));
+    assert_eq!(faces.len(), mesh.num_faces());
+    for ((corners, _), f) in faces.iter().zip(mesh.faces()) {
+        let want: Vec<[f64; 3]> = mesh
+            .face_vertices(f)
+            .map(|v| mesh.position(v).to_array())
             .collect();
-        assert_eq!(idx[0], 4, "quads");
-        assert_eq!(idx.len(), 5);
-        for k in 0..4 {
-            let (a, b) = (idx[1 + k], idx[1 + (k + 1) % 4]);
-            assert!(a < nv && b < nv);
-            mesh_edges.insert((a.min(b), a.max(b)));
-        }
+        assert_eq!(
+            corners, &want,
+            "faces in the mesh's order, corners in order"
+        );
     }
-    assert_eq!(mesh_edges.len(), ne, "faces describe the mesh's edges");
+    let labels = quadmesh_train::dataset::parse_labels(
+        &std::fs::read_to_string(&fseg_path).expect("fseg"),
+        &fseg_path,
+    )
+    .expect("the label file parses");
+    assert_eq!(labels.len(), mesh.num_faces());
     let palette = [[228, 26, 28], [55, 126, 184]];
-    let mut seen = std::collections::BTreeSet::new();
     let mut per_label = vec![0usize; palette.len()];
-    for edge in &lines[nv + nf..] {
-        let t: Vec<usize> = edge
-            .split_whitespace()
-            .map(|t| t.parse().expect("number"))
-            .collect();
-        assert_eq!(t.len(), 5, "vertex1 vertex2 red green blue");
-        let key = (t[0].min(t[1]), t[0].max(t[1]));
-        assert!(mesh_edges.contains(&key), "edge {key:?} is a mesh edge");
-        assert!(seen.insert(key), "edge {key:?} listed once");
-        let label = palette
-            .iter()
-            .position(|c| c[..] == t[2..])
-            .expect("a label colour");
-        per_label[label] += 1;
+    for ((_, rgb), &l) in faces.iter().zip(&labels) {
+        assert_eq!(
+            *rgb, palette[l as usize],
+            "the face's colour is its label's"
+        );
+        per_label[l as usize] += 1;
     }
-    assert_eq!(per_label, counts, "colours match the printed label counts");
+    assert_eq!(per_label, counts, "labels match the printed label counts");
+    assert_eq!(per_label.iter().sum::<usize>(), mesh.num_faces());
+
+    // --out DIR: <stem>.seg.ply and <stem>.fseg; the label file is a data set's: a copy of
+    // the mesh beside it reads it as its labels.
+    let out = c.dir.join("predicted");
+    let thin = root.join("thin/test/m0.obj");
+    let o = quadmesh(&[
+        "predict".as_ref(),
+        os(&model),
+        os(&mesh_path),
+        os(&thin),
+        "--out".as_ref(),
+        os(&out),
+    ]);
+    assert_no_panic(&o, "predict --out");
+    // The second m0 would replace the first's files.
+    check(
+        &o,
+        &out.join("m0.seg.ply"),
+        Some("also the output of"),
+        "same stem",
+    );
+    let fed = out.join("m0.obj");
+    std::fs::copy(&mesh_path, &fed).expect("copy mesh");
+    match quadmesh_train::dataset::read_labels(&fed, &mesh).expect("labels read back") {
+        quadmesh_train::dataset::SegLabels::Faces(back) => assert_eq!(back, labels),
+        other => panic!("per-face labels expected: {other:?}"),
+    }
+    let again = ply_faces(&std::fs::read_to_string(out.join("m0.seg.ply")).expect("ply"));
+    assert_eq!(again, faces, "the same prediction wherever it is written");
+    // --out DIR holding the mesh's own labels: refused, the labels untouched.
+    let own = root.join("fat/test/m0.fseg");
+    let before = std::fs::read(&own).expect("own labels");
+    let o = quadmesh(&[
+        "predict".as_ref(),
+        os(&model),
+        os(&mesh_path),
+        "--out".as_ref(),
+        os(&root.join("fat/test")),
+    ]);
+    check(
+        &o,
+        &own,
+        Some("is the label file of"),
+        "--out the mesh's folder",
+    );
+    assert_eq!(std::fs::read(&own).expect("own labels"), before);
 }
 
 /// `eval` of a segmenter on data with a label it has no output for must be

@@ -107,7 +107,12 @@ fn add_faces(faces: &mut FaceMetrics, chunk: &[Prepared], probabilities: &[f32],
         let end = start + v.num_edges() * classes;
         let rows = probabilities.get(start..end).unwrap_or_default();
         let predicted = face_predictions(&v.mesh, rows, classes);
-        faces.add(p.entry.path.clone(), &v.mesh, v.face_labels.clone(), predicted);
+        faces.add(
+            p.entry.path.clone(),
+            &v.mesh,
+            v.face_labels.clone(),
+            predicted,
+        );
         start = end;
     }
 }

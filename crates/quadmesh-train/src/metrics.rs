@@ -109,7 +109,10 @@ impl EpochMetrics {
             }
             for k in 0..n {
                 s.push(',');
-                let iou = self.test_iou.as_ref().and_then(|v| v.get(k).copied().flatten());
+                let iou = self
+                    .test_iou
+                    .as_ref()
+                    .and_then(|v| v.get(k).copied().flatten());
                 s.push_str(&opt(iou));
             }
         }

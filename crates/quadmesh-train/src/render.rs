@@ -106,7 +106,8 @@ fn shaded(c: u8, shade: f64) -> u8 {
 /// and are nearer the viewer than what `depth` holds there.
 fn fill_triangle(img: &mut Image, depth: &mut [f64], tri: [DVec3; 3], colour: [u8; 3]) {
     let [a, b, c] = tri;
-    let edge = |p: DVec3, q: DVec3, x: f64, y: f64| (q.x - p.x) * (y - p.y) - (q.y - p.y) * (x - p.x);
+    let edge =
+        |p: DVec3, q: DVec3, x: f64, y: f64| (q.x - p.x) * (y - p.y) - (q.y - p.y) * (x - p.x);
     let area = edge(a, b, c.x, c.y);
     if !area.is_finite() || area == 0.0 {
         return;

@@ -50,8 +50,8 @@ use crate::error::TrainError;
 use crate::metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary};
 use crate::model::{Model, Net};
 use crate::plot::{COLORS, Series, line_plot};
-use crate::render::{SheetRow, segmentation_sheet};
 use crate::prep::{NormStats, Prepared, write_atomic};
+use crate::render::{SheetRow, segmentation_sheet};
 
 /// Checkpoint state besides the weights (`state.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
