@@ -1601,6 +1601,37 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
     assert_eq!(std::fs::read(&own).expect("own labels"), before);
 }
 
+/// `eval` of a segmenter prints the edge confusion matrix, then the face one with the face
+/// accuracy plain and area-weighted and each label's IoU with their mean, then the loss.
+#[test]
+fn eval_of_a_segmenter_prints_the_face_metrics() {
+    let c = corpus("seg-eval-faces");
+    let (root, model) = tiny_segmenter(&c.dir);
+    let o = quadmesh(&["eval".as_ref(), os(&model), os(&root)]);
+    assert_no_panic(&o, "eval of a segmenter");
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let at = |needle: &str| {
+        stdout
+            .find(needle)
+            .unwrap_or_else(|| panic!("`{needle}` missing:\n{stdout}"))
+    };
+    assert!(at("edges:") < at("faces:") && at("faces:") < at("face accuracy "));
+    assert!(at("face accuracy ") < at("IoU: part0 ") && at("IoU: part0 ") < at("loss "));
+    // The two test meshes' faces are counted.
+    let faces: usize = ["fat", "thin"]
+        .iter()
+        .map(|class| {
+            let mesh = quadmesh_core::read_mesh(&root.join(class).join("test/m0.obj"));
+            mesh.expect("mesh").num_faces()
+        })
+        .sum();
+    assert!(
+        stdout.contains(&format!(" over {faces} faces of 2 meshes")),
+        "{stdout}"
+    );
+}
+
 /// `eval` of a segmenter on data with a label it has no output for must be
 /// an error naming the label file (the cross-entropy's gather once panicked:
 /// `index 7 out of bounds for dimension of size 2`).
