@@ -1451,23 +1451,21 @@ fn ply_faces(ply: &str) -> Vec<(Vec<[f64; 3]>, [u8; 3])> {
     );
     let lines: Vec<&str> = body.lines().collect();
     assert_eq!(lines.len(), nv + nf, "one line per element");
+    fn numbers<T: std::str::FromStr>(line: &str) -> Vec<T> {
+        let parse = |t: &str| t.parse().ok().unwrap_or_else(|| panic!("number: {t}"));
+        line.split_whitespace().map(parse).collect()
+    }
     let vertices: Vec<[f64; 3]> = lines[..nv]
         .iter()
         .map(|l| {
-            let c: Vec<f64> = l
-                .split_whitespace()
-                .map(|t| t.parse().expect("x"))
-                .collect();
+            let c: Vec<f64> = numbers(l);
             [c[0], c[1], c[2]]
         })
         .collect();
     lines[nv..]
         .iter()
         .map(|l| {
-            let t: Vec<usize> = l
-                .split_whitespace()
-                .map(|t| t.parse().expect("number"))
-                .collect();
+            let t: Vec<usize> = numbers(l);
             assert_eq!(t.len(), 1 + t[0] + 3, "corners then red green blue: {l}");
             let corners = t[1..=t[0]].iter().map(|&i| vertices[i]).collect();
             let rgb = [t[1 + t[0]], t[2 + t[0]], t[3 + t[0]]].map(|c| c as u8);
@@ -1622,7 +1620,7 @@ fn eval_of_a_segmenter_prints_the_face_metrics() {
     let faces: usize = ["fat", "thin"]
         .iter()
         .map(|class| {
-            let mesh = quadmesh_core::read_mesh(&root.join(class).join("test/m0.obj"));
+            let mesh = quadmesh_core::read_mesh(root.join(class).join("test/m0.obj"));
             mesh.expect("mesh").num_faces()
         })
         .sum();

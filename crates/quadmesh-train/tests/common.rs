@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use quadmesh_core::testing::{cube_sphere, torus};
 use quadmesh_core::{Mesh, write_mesh};
-use quadmesh_train::TrainConfig;
+use quadmesh_train::{EpochMetrics, TrainConfig};
 
 /// A fresh, empty temporary folder unique to this process and `name`.
 pub fn temp_dir(name: &str) -> PathBuf {
@@ -75,4 +75,24 @@ pub fn tiny_config(root: &Path, cache_dir: &Path, epochs: usize) -> TrainConfig 
     c.run.progress = false;
     c.run.verbose = false;
     c
+}
+
+/// A fresh folder for test `name` with the tiny dataset in `data/`, and [`tiny_config`] on it
+/// (cache in `cache/`) training into `run/`: `(folder, data root, config)`.
+pub fn tiny_run(name: &str, epochs: usize) -> (PathBuf, PathBuf, TrainConfig) {
+    let dir = temp_dir(name);
+    let root = dir.join("data");
+    tiny_dataset(&root);
+    let mut config = tiny_config(&root, &dir.join("cache"), epochs);
+    config.run.out = dir.join("run");
+    (dir, root, config)
+}
+
+/// The epochs of `<out>/metrics.jsonl`.
+pub fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .expect("metrics.jsonl")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("metrics line parses"))
+        .collect()
 }

@@ -45,14 +45,6 @@ fn tiny_args_with(
     }
 }
 
-fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics.jsonl")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("metrics line parses"))
-        .collect()
-}
-
 fn without_times(mut m: Vec<EpochMetrics>) -> Vec<EpochMetrics> {
     for e in &mut m {
         e.train_seconds = 0.0;
@@ -90,7 +82,7 @@ fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
         assert!(full.join(f).is_file(), "missing {f}");
     }
     TrainConfig::load(&full.join("config.toml")).expect("config parses");
-    let metrics = read_metrics(&full);
+    let metrics = common::read_metrics(&full);
     assert_eq!(metrics.len(), 3);
     assert!(
         metrics
@@ -131,7 +123,10 @@ fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
     };
     let resumed = train(&resume, &device).expect("resume");
     assert_eq!(resumed.history.len(), 3);
-    assert_eq!(without_times(read_metrics(&split)), without_times(metrics));
+    assert_eq!(
+        without_times(common::read_metrics(&split)),
+        without_times(metrics)
+    );
     let (a, _) = load_model(&split.join("last"), &device).expect("split weights");
     let (b, _) = load_model(&full.join("last"), &device).expect("full weights");
     let (a, b) = (a.parameter_values(), b.parameter_values());
@@ -271,7 +266,7 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
     }
 
     // Resuming from the checkpoint inside the window (epoch 3) gives the same model.
-    let metrics = read_metrics(&run);
+    let metrics = common::read_metrics(&run);
     std::fs::remove_dir_all(run.join("checkpoints/epoch-00004")).expect("drop epoch 4");
     std::fs::write(run.join("checkpoints/latest"), "epoch-00003").expect("latest");
     let resume = TrainArgs {
@@ -289,7 +284,10 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
             .all(|(x, y)| x.to_bits() == y.to_bits()),
         "resumed average differs"
     );
-    assert_eq!(without_times(read_metrics(&run)), without_times(metrics));
+    assert_eq!(
+        without_times(common::read_metrics(&run)),
+        without_times(metrics)
+    );
 
     // Without averaging the last model is the raw weights of the last epoch.
     let raw = dir.join("raw");
@@ -374,7 +372,7 @@ fn label_smoothing_reaches_the_training_loss_only() {
             c.optim.label_smoothing = a;
         });
         train(&args, &device).expect("train");
-        (out.clone(), read_metrics(&out))
+        (out.clone(), common::read_metrics(&out))
     };
     let (_, plain) = run("plain", 0.0);
     let (smooth_dir, smooth) = run("smooth", 0.5);

@@ -6,7 +6,6 @@
 mod common;
 
 use std::io::Read as _;
-use std::path::Path;
 
 use quadmesh_core::testing::grid;
 use quadmesh_train::dataset::{SegLabels, face_labels_from_edges, read_labels};
@@ -99,9 +98,7 @@ fn face_metrics_weigh_by_area_and_give_iou_per_label() {
 /// they are, and both survive the preprocessing cache.
 #[test]
 fn variants_carry_face_labels_through_the_cache() {
-    let dir = common::temp_dir("seg-face-labels");
-    let root = dir.join("data");
-    common::tiny_dataset(&root);
+    let (dir, root, _) = common::tiny_run("seg-face-labels", 1);
     // Replace one mesh's face labels by edge labels.
     let eseg_mesh = root.join("ring/train/m1.obj");
     let mesh = quadmesh_core::read_mesh(&eseg_mesh).expect("mesh");
@@ -197,14 +194,6 @@ fn tile(img: &Image, row: usize, col: usize) -> Vec<&[u8]> {
         .collect()
 }
 
-fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics.jsonl")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("metrics line parses"))
-        .collect()
-}
-
 /// A tiny segmentation run: every epoch's face figures in `metrics.jsonl` and
 /// `metrics.csv`, the final ones in the summary, `summary.json` and `confusion-faces.txt`;
 /// `eval` gives the same face metrics and `predict` the same per-face labels; the truth of
@@ -212,12 +201,8 @@ fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
 /// label colours, truth on the right.
 #[test]
 fn a_segmentation_run_reports_face_metrics_and_draws_its_test_meshes() {
-    let dir = common::temp_dir("seg-faces");
-    let root = dir.join("data");
-    common::tiny_dataset(&root);
-    let mut config = common::tiny_config(&root, &dir.join("cache"), 2);
+    let (dir, root, mut config) = common::tiny_run("seg-faces", 2);
     config.task = Task::Segmentation;
-    config.run.out = dir.join("run");
     let device = default_device();
     let summary = train(&config, false, &device).expect("train");
     let faces = summary.faces.as_ref().expect("face metrics");
@@ -249,7 +234,7 @@ fn a_segmentation_run_reports_face_metrics_and_draws_its_test_meshes() {
 
     // The metrics files: the face figures of every evaluated epoch.
     let out = &config.run.out;
-    let history = read_metrics(out);
+    let history = common::read_metrics(out);
     assert_eq!(history.len(), 2);
     for m in &history {
         assert!(m.test_face_acc.is_some() && m.test_face_area_acc.is_some());
@@ -337,11 +322,7 @@ fn a_segmentation_run_reports_face_metrics_and_draws_its_test_meshes() {
 /// A classification run's files have no face figures (their format is unchanged).
 #[test]
 fn a_classification_run_has_no_face_figures() {
-    let dir = common::temp_dir("seg-cls");
-    let root = dir.join("data");
-    common::tiny_dataset(&root);
-    let mut config = common::tiny_config(&root, &dir.join("cache"), 1);
-    config.run.out = dir.join("run");
+    let (dir, _, config) = common::tiny_run("seg-cls", 1);
     let summary = train(&config, false, &default_device()).expect("train");
     assert!(summary.faces.is_none());
     let out = &config.run.out;
