@@ -1480,7 +1480,8 @@ fn ply_faces(ply: &str) -> Vec<(Vec<[f64; 3]>, [u8; 3])> {
 /// counts the printed line reports and which the data-set reader takes as the mesh's
 /// labels. With `--out DIR` the files are `DIR/<stem>.seg.ply` and `DIR/<stem>.fseg`; a
 /// second mesh of the same stem, or a DIR that holds the mesh's own labels, is one error
-/// line and exit status 1, the other meshes still written.
+/// line and exit status 1, the other meshes still written; a DIR that cannot be created is
+/// one error line.
 #[test]
 fn predict_with_a_segmenter_writes_a_coloured_ply() {
     let c = corpus("seg-ply");
@@ -1597,6 +1598,23 @@ fn predict_with_a_segmenter_writes_a_coloured_ply() {
         "--out the mesh's folder",
     );
     assert_eq!(std::fs::read(&own).expect("own labels"), before);
+    // An --out that cannot be created: one line naming it, before any prediction.
+    let blocked = c.dir.join("a-file").join("out");
+    std::fs::write(c.dir.join("a-file"), b"x").expect("write");
+    let o = quadmesh(&[
+        "predict".as_ref(),
+        os(&model),
+        os(&mesh_path),
+        "--out".as_ref(),
+        os(&blocked),
+    ]);
+    check(
+        &o,
+        &blocked,
+        Some("cannot write"),
+        "--out under a regular file",
+    );
+    assert!(text(&o).0.is_empty(), "nothing predicted");
 }
 
 /// `eval` of a segmenter prints the edge confusion matrix, then the face one with the face
