@@ -121,7 +121,8 @@ pub enum Command {
     Train(TrainCmd),
     /// Loss and confusion matrix of a trained model on a data folder's test split
     Eval(EvalCmd),
-    /// Class and probabilities per mesh; a segmenter writes MESH.seg.ply
+    /// Class and probabilities per mesh; a segmenter writes a PLY with per-face colours and a
+    /// .fseg label file per mesh (into --out DIR, else next to the mesh)
     Predict(PredictCmd),
     /// A seeded re-split of a data set: N meshes per class for training, the rest for test
     /// (the SHREC'11 "split 10"), as links (or copies) and a split.tsv

@@ -666,12 +666,12 @@ fn seseg_lines(
 }
 
 /// Run a label parser over a file, plain or gzip, with the limits of
-/// [`ReadLimits::from_env`].
+/// [`ReadLimits::current`].
 fn read_with<T>(
     path: &Path,
     parse: impl FnOnce(&mut LineReader<'_>, &Source) -> Result<Result<T, LabelError>, MeshError>,
 ) -> Result<T, LabelError> {
-    let limits = ReadLimits::from_env()?;
+    let limits = ReadLimits::current()?;
     let at = Source::file(path);
     let (mut reader, _) = open_lines(path, &at, &limits)?;
     let parsed = parse(&mut reader, &at);

@@ -8,6 +8,7 @@ use crate::config::Task;
 use crate::error::TrainError;
 use crate::eval::{EvalOptions, argmax, check_tta, tta_augment};
 use crate::input::{Conversion, read_for_model};
+use crate::metrics::face_predictions;
 use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::make_variants;
@@ -22,11 +23,15 @@ pub struct Prediction {
     pub class: Option<String>,
     /// Class probabilities (classification), in the order of the model's classes.
     pub probabilities: Vec<f32>,
-    /// Per-edge labels (segmentation), in the mesh's edge order.
+    /// Per-edge labels (segmentation), in the mesh's edge order (the argmax of each edge's
+    /// logits).
     pub edge_labels: Vec<u32>,
     /// How the file was made pure-quad for the model, when it was not
     /// ([`crate::input::read_for_model`]); the labels are then of the converted mesh.
     pub converted: Option<Conversion>,
+    /// Per-face labels (segmentation), in the face order of the mesh file (the order of a
+    /// `.fseg` file): [`crate::metrics::face_predictions`] of the edges' probabilities.
+    pub face_labels: Vec<u32>,
 }
 
 /// Predicts each mesh file with a trained model (model or run folder).
@@ -104,21 +109,28 @@ fn predict_one(
                 probabilities,
                 edge_labels: Vec::new(),
                 converted,
+                face_labels: Vec::new(),
             })
         }
         Task::Segmentation => {
-            let labels = evaluator
-                .step(&[(&variants[0], 0usize)][..])?
+            let forward = evaluator.step(&[(&variants[0], 0usize)][..])?;
+            let labels = forward
                 .predictions()
                 .into_iter()
                 .map(|l| l.max(0) as u32)
                 .collect();
+            let face_labels = face_predictions(
+                &variants[0].mesh,
+                &forward.probabilities(),
+                meta.classes.len(),
+            );
             Ok(Prediction {
                 path: path.to_owned(),
                 class: None,
                 probabilities: Vec::new(),
                 edge_labels: labels,
                 converted,
+                face_labels,
             })
         }
     }
