@@ -1718,22 +1718,40 @@ fn train_config_errors_are_one_line() {
         ]);
         runs += 1;
         let what = format!("quadmesh train --config {name}");
+        // A value out of range names the file and the key (before, only the key).
+        check(&o, &p, Some(problem), &what);
         if name.starts_with("zero_batch") || name.starts_with("groups") {
-            // a value out of range: the line names the key
-            assert_no_panic(&o, &what);
-            assert!(!o.status.success(), "{what}: succeeded");
-            let (stdout, stderr) = text(&o);
-            let all = format!("{stdout}{stderr}");
-            assert_eq!(all.lines().count(), 1, "{what}: one line expected\n{all}");
+            let (_, stderr) = text(&o);
             assert!(
-                all.starts_with("error: invalid config: ") && all.contains(problem),
-                "{what}: {all}"
+                stderr.contains(&format!("{name}: invalid config: ")),
+                "{what}: {stderr}"
             );
-        } else {
-            check(&o, &p, Some(problem), &what);
         }
         assert!(!c.dir.join("never").exists(), "{what}: wrote a run folder");
     }
+    // A value made out of range by an override: the file is named, with the options.
+    let good = c.dir.join("good.toml");
+    std::fs::write(&good, b"epochs = 1\n").expect("write");
+    let o = quadmesh(&[
+        "train".as_ref(),
+        "--config".as_ref(),
+        os(&good),
+        "--set".as_ref(),
+        "optim.batch_size=0".as_ref(),
+        "--out".as_ref(),
+        os(&c.dir.join("never")),
+    ]);
+    assert_no_panic(&o, "train --set optim.batch_size=0");
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(format!("{stdout}{stderr}").lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "{} with the command line's options: invalid config: optim.batch_size",
+            good.display()
+        )),
+        "{stderr}"
+    );
     for (name, problem) in [
         ("folder.obj", "cannot read"),
         ("missing.off", "cannot read"),

@@ -43,15 +43,28 @@ impl TrainArgs {
     /// The errors of [`TrainConfig::load`], [`TrainConfig::set`] and
     /// [`TrainConfig::validate`].
     pub fn resolve(&self) -> Result<TrainConfig, TrainError> {
-        let mut c = match &self.config {
-            Some(p) => TrainConfig::load(p)?,
+        let load = |path: &std::path::Path| {
+            TrainConfig::load(path)
+                .map(|c| (c, path.display().to_string()))
+                .map_err(|e| in_origin(e, path.display().to_string()))
+        };
+        let (mut c, mut origin) = match &self.config {
+            Some(p) => load(p)?,
             // A resumed run continues the configuration saved in its run folder.
             None if self.resume => {
                 let out = self.out.clone().unwrap_or(TrainConfig::quick().run.out);
-                TrainConfig::load(&crate::RunDir::new(out).config_path())?
+                load(&crate::RunDir::new(out).config_path())?
             }
-            None => TrainConfig::quick(),
+            None => (TrainConfig::quick(), "the quick preset".to_owned()),
         };
+        let changed = self.data.is_some()
+            || self.task.is_some()
+            || self.epochs.is_some()
+            || self.skip_bad
+            || !self.overrides.is_empty();
+        if changed {
+            origin.push_str(" with the command line's options");
+        }
         if let Some(d) = &self.data {
             c.data.root.clone_from(d);
         }
@@ -70,7 +83,7 @@ impl TrainArgs {
         for (k, v) in &self.overrides {
             c.set(k, v)?;
         }
-        c.validate()?;
+        c.validate().map_err(|e| in_origin(e, origin))?;
         Ok(c)
     }
 
@@ -107,5 +120,18 @@ impl TrainArgs {
             source,
         })?;
         Ok(out)
+    }
+}
+
+/// [`TrainError::InvalidConfig`] as [`TrainError::InvalidConfigIn`] naming `origin`; other
+/// errors as they are.
+fn in_origin(e: TrainError, origin: String) -> TrainError {
+    match e {
+        TrainError::InvalidConfig { field, reason } => TrainError::InvalidConfigIn {
+            origin,
+            field,
+            reason,
+        },
+        other => other,
     }
 }

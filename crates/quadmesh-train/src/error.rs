@@ -149,6 +149,17 @@ pub enum TrainError {
         /// The key.
         key: String,
     },
+    /// A config value out of range or inconsistent with another, in the configuration
+    /// `origin` describes (its file, and whether command-line options changed it).
+    #[error("{origin}: invalid config: {field}: {reason}")]
+    InvalidConfigIn {
+        /// Where the configuration came from (`configs/x.toml with command-line options`).
+        origin: String,
+        /// The offending field.
+        field: &'static str,
+        /// Why.
+        reason: &'static str,
+    },
     /// A config value out of range or inconsistent with another.
     #[error("invalid config: {field}: {reason}")]
     InvalidConfig {
