@@ -96,3 +96,26 @@ pub fn read_metrics(out: &Path) -> Vec<EpochMetrics> {
         .map(|l| serde_json::from_str(l).expect("metrics line parses"))
         .collect()
 }
+
+/// `metrics` with the wall-time columns zeroed (they differ between equal runs).
+pub fn without_times(mut metrics: Vec<EpochMetrics>) -> Vec<EpochMetrics> {
+    for e in &mut metrics {
+        e.train_seconds = 0.0;
+        e.eval_seconds = 0.0;
+    }
+    metrics
+}
+
+/// Copies the folder `from` to `to`, recursively.
+pub fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for entry in std::fs::read_dir(from).expect("read_dir") {
+        let p = entry.expect("entry").path();
+        let dst = to.join(p.file_name().expect("name"));
+        if p.is_dir() {
+            copy_tree(&p, &dst);
+        } else {
+            std::fs::copy(&p, &dst).expect("copy");
+        }
+    }
+}

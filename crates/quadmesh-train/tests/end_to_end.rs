@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use quadmesh_train::{
-    Device, EpochMetrics, EvalOptions, InputFeatures, Net, Readout, RunSummary, Task, TrainArgs,
-    TrainConfig, TrainError, default_device, eval, eval_with, load_model, predict, predict_with,
+    Device, EvalOptions, InputFeatures, Net, Readout, RunSummary, Task, TrainArgs, TrainConfig,
+    TrainError, default_device, eval, eval_with, load_model, predict, predict_with,
 };
 
 /// Trains as `args` describe, as the command line does: resolved, then trained.
@@ -43,14 +43,6 @@ fn tiny_args_with(
         config: Some(config),
         ..TrainArgs::default()
     }
-}
-
-fn without_times(mut m: Vec<EpochMetrics>) -> Vec<EpochMetrics> {
-    for e in &mut m {
-        e.train_seconds = 0.0;
-        e.eval_seconds = 0.0;
-    }
-    m
 }
 
 #[test]
@@ -124,8 +116,8 @@ fn classification_run_writes_the_run_folder_and_resumes_bit_identically() {
     let resumed = train(&resume, &device).expect("resume");
     assert_eq!(resumed.history.len(), 3);
     assert_eq!(
-        without_times(common::read_metrics(&split)),
-        without_times(metrics)
+        common::without_times(common::read_metrics(&split)),
+        common::without_times(metrics)
     );
     let (a, _) = load_model(&split.join("last"), &device).expect("split weights");
     let (b, _) = load_model(&full.join("last"), &device).expect("full weights");
@@ -285,8 +277,8 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
         "resumed average differs"
     );
     assert_eq!(
-        without_times(common::read_metrics(&run)),
-        without_times(metrics)
+        common::without_times(common::read_metrics(&run)),
+        common::without_times(metrics)
     );
 
     // Without averaging the last model is the raw weights of the last epoch.

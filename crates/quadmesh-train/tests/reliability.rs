@@ -28,19 +28,6 @@ fn trained(dir: &Path, device: &Device) -> (PathBuf, PathBuf) {
     (root, out)
 }
 
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read_dir") {
-        let p = entry.expect("entry").path();
-        let dst = to.join(p.file_name().expect("name"));
-        if p.is_dir() {
-            copy_tree(&p, &dst);
-        } else {
-            std::fs::copy(&p, &dst).expect("copy");
-        }
-    }
-}
-
 fn one_line(e: &TrainError) -> String {
     let text = e.to_string();
     assert_eq!(text.lines().count(), 1, "one line: {text}");
@@ -59,7 +46,7 @@ fn eval_matches_classes_by_name() {
     let full = eval(&model, &root, &device).expect("eval");
 
     let only_ring = dir.join("only-ring");
-    copy_tree(&root.join("ring"), &only_ring.join("ring"));
+    common::copy_tree(&root.join("ring"), &only_ring.join("ring"));
     let sub = eval(&model, &only_ring, &device).expect("eval of a subset");
     assert_eq!(sub.confusion.classes, ["ball", "ring"]);
     assert_eq!(sub.confusion.counts[0], [0, 0], "no ball was given");
@@ -73,8 +60,8 @@ fn eval_matches_classes_by_name() {
     assert_eq!(sub.confusion.counts[1].iter().sum::<u64>(), 2);
 
     let renamed = dir.join("renamed");
-    copy_tree(&root.join("ring"), &renamed.join("donut"));
-    copy_tree(&root.join("ball"), &renamed.join("ball"));
+    common::copy_tree(&root.join("ring"), &renamed.join("donut"));
+    common::copy_tree(&root.join("ball"), &renamed.join("ball"));
     for options in [EvalOptions::default(), EvalOptions { tta: 1, seed: 3 }] {
         let err = eval_with(&model, &renamed, &options, &device).expect_err("unknown class");
         let text = one_line(&err);
@@ -89,7 +76,7 @@ fn eval_matches_classes_by_name() {
         );
     }
     let extra = dir.join("extra");
-    copy_tree(&root, &extra);
+    common::copy_tree(&root, &extra);
     for split in ["train", "test"] {
         common::put(
             &extra.join("cube").join(split).join("c.obj"),

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use quadmesh_train::{EpochMetrics, TrainArgs, default_device, load_model, train};
+use quadmesh_train::{TrainArgs, default_device, load_model, train};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -82,19 +82,6 @@ fn tiny_config(dir: &Path, root: &Path) -> PathBuf {
     path
 }
 
-fn metrics(out: &Path) -> Vec<EpochMetrics> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics.jsonl")
-        .lines()
-        .map(|l| {
-            let mut m: EpochMetrics = serde_json::from_str(l).expect("metrics line");
-            m.train_seconds = 0.0;
-            m.eval_seconds = 0.0;
-            m
-        })
-        .collect()
-}
-
 /// The epoch of `checkpoints/latest`, 0 before the first checkpoint.
 fn latest_epoch(out: &Path) -> usize {
     std::fs::read_to_string(out.join("checkpoints/latest"))
@@ -132,7 +119,7 @@ fn killed_and_resumed_runs_equal_an_uninterrupted_run() {
         (Some(a), Some(b)) if seen.len() > 1 => (*b - *a) / (seen.len() as u32 - 1),
         _ => Duration::from_millis(50),
     };
-    let want = metrics(&reference);
+    let want = common::without_times(common::read_metrics(&reference));
     assert_eq!(want.len(), EPOCHS);
     let want_weights = weights(&reference);
 
@@ -167,7 +154,11 @@ fn killed_and_resumed_runs_equal_an_uninterrupted_run() {
                 .unwrap_or(0)
         );
         finish(spawn(&config, &out, true), "resumed run");
-        assert_eq!(metrics(&out), want, "kill {k}: metrics differ");
+        assert_eq!(
+            common::without_times(common::read_metrics(&out)),
+            want,
+            "kill {k}: metrics differ"
+        );
         assert_eq!(
             weights(&out),
             want_weights,

@@ -24,35 +24,13 @@ fn tiny(root: &Path, out: &Path, epochs: usize) -> TrainConfig {
 
 /// `metrics.jsonl` without its wall-time columns.
 fn metrics(out: &Path) -> Vec<EpochMetrics> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics.jsonl")
-        .lines()
-        .map(|l| {
-            let mut m: EpochMetrics = serde_json::from_str(l).expect("metrics line");
-            m.train_seconds = 0.0;
-            m.eval_seconds = 0.0;
-            m
-        })
-        .collect()
+    common::without_times(common::read_metrics(out))
 }
 
 /// The final weights of run `out`, bit for bit.
 fn weights(out: &Path) -> Vec<u32> {
     let (net, _) = load_model(&out.join("last"), &default_device()).expect("last/ loads");
     net.parameter_values().iter().map(|x| x.to_bits()).collect()
-}
-
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read_dir") {
-        let p = entry.expect("entry").path();
-        let dst = to.join(p.file_name().expect("name"));
-        if p.is_dir() {
-            copy_tree(&p, &dst);
-        } else {
-            std::fs::copy(&p, &dst).expect("copy");
-        }
-    }
 }
 
 /// While one training holds a run folder, neither a new training nor `--resume` may write
@@ -131,9 +109,9 @@ fn reference_and_copy(name: &str) -> (std::path::PathBuf, TrainConfig, TrainConf
     let reference = tiny(&root, &dir.join("reference"), 3);
     train(&reference, false, &default_device()).expect("reference run");
     let broken = tiny(&root, &dir.join("broken"), 3);
-    copy_tree(&reference.run.out, &broken.run.out);
+    common::copy_tree(&reference.run.out, &broken.run.out);
     // The copy's preprocessing cache too, so both read the same prepared data.
-    copy_tree(&reference.data.cache_dir, &broken.data.cache_dir);
+    common::copy_tree(&reference.data.cache_dir, &broken.data.cache_dir);
     std::fs::write(broken.run.out.join("config.toml"), broken.to_toml()).expect("config");
     (dir, reference, broken)
 }
