@@ -95,6 +95,7 @@ fn bench_step(c: &mut Criterion) {
         stats: feature_stats(&data).expect("stats"),
         epoch: 0,
         test_acc: None,
+        train_edges: None,
     };
     let model = Model::init(meta, &ad).expect("paper network");
     model.net.materialize_params();
