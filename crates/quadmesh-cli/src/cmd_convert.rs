@@ -2,9 +2,17 @@
 //! polygon meshes to simplified pure-quad meshes.
 //!
 //! `IN` is a mesh file (`.obj`, `.off`, optionally `.gz`) or a data set
-//! folder (`<class>/<id>.off.gz` or `<class>/{train,test}/*.obj`); `OUT` is
-//! then a mesh file or the output folder (`<OUT>/<class>/{train,test}/<id>.obj`,
-//! converted in parallel). One line per mesh: V/E/F before and after,
+//! folder (`<class>/<id>.off.gz`, `<class>/{train,test}/*.obj`, or `{train,test}/*.obj`
+//! directly, with MeshCNN's `seg/` and `sseg/` label folders or labels beside the meshes);
+//! `OUT` is then a mesh file or the output folder (`<OUT>/<class>/{train,test}/<id>.obj`,
+//! `<OUT>/{train,test}/<id>.obj` for a set without classes, converted in parallel).
+//!
+//! Segmentation labels are carried through the conversion
+//! ([`crate::convert_tree::convert_file_labelled`]): for a folder, MeshCNN's layout or label
+//! files beside the meshes (`.fseg`, `.eseg`); for one file, `--labels FILE` or the label
+//! file found beside it (or in `../seg/`). A labelled mesh's output gets `.fseg`, `.cover`
+//! and `.source.json` beside it (docs/LABELS.md). A mesh whose labels are missing or do not
+//! match it is one error line naming the file (and the line), and the rest still convert. One line per mesh: V/E/F before and after,
 //! genus, minimum corner angle, share of non-convex quads, time. Any failure
 //! prints one line naming the file and makes the exit status non-zero. A folder
 //! conversion in which two inputs would be written to one output (`a.obj` and
@@ -20,7 +28,10 @@ use std::time::Duration;
 use quadmesh_ops::quadrangulate::{ConvertOptions, Method};
 use quadmesh_ops::simplify::SimplifyStatus;
 
-use crate::convert_tree::{ConvertJob, FileError, FileReport, convert_file, convert_tree};
+use crate::convert_tree::{
+    ConvertJob, FileError, FileReport, JobLabels, LabelSource, convert_file_labelled,
+    convert_tree, find_labels, given_labels,
+};
 use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 
 /// The arguments of `quadmesh convert`.
@@ -41,6 +52,15 @@ pub struct ConvertCmd {
     /// quads)
     #[arg(long, value_name = "split|pair", default_value = "pair", value_parser = method)]
     pub method: Method,
+    /// Segmentation labels of a single input mesh: `.fseg` (one 0-based label per face) or
+    /// MeshCNN's `.eseg`/`.eseg.gz` (one label per edge from 1, MeshCNN's edge order).
+    /// Without it, a label file beside the mesh (or in `../seg/`) is used when there is one
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<PathBuf>,
+    /// The number of labels of MeshCNN's label files (they hold 1..=N); default: the lines
+    /// of the set's `classes.txt`, else any label from 1 to 1024
+    #[arg(long, value_name = "N", value_parser = positive_u32)]
+    pub num_labels: Option<u32>,
 }
 
 impl ConvertCmd {
@@ -58,6 +78,13 @@ fn positive(v: &str) -> Result<usize, String> {
         .ok()
         .filter(|&n| n > 0)
         .ok_or_else(|| format!("`{v}` is not a positive integer"))
+}
+
+fn positive_u32(v: &str) -> Result<u32, String> {
+    v.parse::<u32>()
+        .ok()
+        .filter(|&n| n > 0 && n <= quadmesh_train::dataset::MAX_LABEL + 1)
+        .ok_or_else(|| format!("`{v}` is not an integer from 1 to 1024"))
 }
 
 fn method(v: &str) -> Result<Method, String> {
@@ -92,9 +119,21 @@ fn line(path: &Path, r: &FileReport) -> String {
         ),
         None => String::new(),
     };
+    let labels = match &r.labels {
+        Some(l) => format!(
+            ", {} labels ({}; {} pairs refused)",
+            l.labels,
+            match &l.source {
+                LabelSource::Meshcnn { .. } => "MeshCNN edges",
+                LabelSource::Faces(_) => "faces",
+            },
+            l.pairs_refused
+        ),
+        None => String::new(),
+    };
     format!(
         "{}: in V/E/F {v0}/{e0}/{f0} -> quads {v1}/{e1}/{f1}{pairing} -> out {v}/{e}/{f}, \
-         genus {}, min angle {:.1} deg, non-convex {:.1}%, {:.2} s{}",
+         genus {}, min angle {:.1} deg, non-convex {:.1}%{labels}, {:.2} s{}",
         shown(path),
         c.genus,
         c.min_corner_angle_deg,
@@ -160,7 +199,20 @@ fn summary(
 pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
     let options = args.options();
     if !args.input.is_dir() {
-        return match convert_file(&args.input, Some(&args.output), &options) {
+        let labels = match &args.labels {
+            Some(file) => match given_labels(file, args.num_labels) {
+                Some(found) => JobLabels::From(found),
+                None => {
+                    err_line(format_args!(
+                        "error: --labels {}: expected a .fseg, .eseg or .eseg.gz file",
+                        shown(file)
+                    ));
+                    return Ok(ExitCode::from(2));
+                }
+            },
+            None => find_labels(&args.input, args.num_labels).map_or(JobLabels::None, JobLabels::From),
+        };
+        return match convert_file_labelled(&args.input, Some(&args.output), &options, &labels) {
             Ok(rep) => {
                 out.line(line(&args.input, &rep))?;
                 Ok(ExitCode::SUCCESS)
@@ -170,6 +222,14 @@ pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
                 Ok(ExitCode::FAILURE)
             }
         };
+    }
+    if let Some(file) = &args.labels {
+        err_line(format_args!(
+            "error: --labels {} is for one mesh; a folder's labels are found beside its meshes \
+             or in its seg/ folder",
+            shown(file)
+        ));
+        return Ok(ExitCode::from(2));
     }
     // The first failed write, and the writer, shared by the worker threads.
     let shared: Mutex<(&mut Out, Option<StdoutError>)> = Mutex::new((out, None));
@@ -193,7 +253,13 @@ pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
             ControlFlow::Continue(())
         }
     };
-    let result = convert_tree(&args.input, &args.output, &options, &on_done);
+    let result = convert_tree(
+        &args.input,
+        &args.output,
+        &options,
+        args.num_labels,
+        &on_done,
+    );
     let (out, failed) = shared.into_inner().unwrap_or_else(PoisonError::into_inner);
     if let Some(e) = failed {
         return Err(e);

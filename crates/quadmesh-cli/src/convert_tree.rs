@@ -1,7 +1,21 @@
 //! The file side of `quadmesh convert`: one mesh file, or every mesh of a data set folder,
-//! read, converted with [`quadmesh_ops::quadrangulate::convert`] and written. Walking the
-//! input folder, probing the output folder and writing the results is application I/O, so
-//! it lives here and not in the operator crate.
+//! read, converted with [`quadmesh_ops::quadrangulate::convert`] (or, for a mesh with
+//! segmentation labels, [`convert_labelled`]) and written. Walking the input folder, probing
+//! the output folder and writing the results is application I/O, so it lives here and not
+//! in the operator crate.
+//!
+//! # Labels
+//! A labelled mesh (see [`JobLabels`] and docs/LABELS.md, "Converting a data set") is
+//! written as `<out>/<id>.obj` with, beside it:
+//! - `<id>.fseg`: one 0-based label per quad, in the written file's face order (what the
+//!   training data sets read);
+//! - `<id>.cover`: one line per face of the **input** mesh (file order): the 0-based index
+//!   of the output quad that covers it, which carries that face's label;
+//! - `<id>.source.json`: where the labels came from, so that a metric can score on the
+//!   original triangles: `mesh`, `labels` and `soft_labels` (absolute paths; `soft_labels`
+//!   is `null` without a `.seseg`), `label_format` (`meshcnn-eseg` or `fseg`),
+//!   `first_label` (1 for MeshCNN's files), `num_labels` (the label count checked, `null`
+//!   when none was known), `input_faces` and `output_faces`.
 
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -9,11 +23,17 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use quadmesh_core::{LoadReport, MeshError, write_mesh};
-use quadmesh_ops::quadrangulate::{
-    ConvertError, ConvertOptions, ConvertReport, convert, read_polygon_mesh,
+use quadmesh_core::labels::{
+    LabelError, LabelRange, MeshcnnEdges, read_eseg, read_seseg, write_label_file,
 };
-use quadmesh_train::Split;
+use quadmesh_core::{
+    BuildOptions, LoadReport, Mesh, MeshError, PolygonSoup, read_soup, write_atomic, write_mesh,
+};
+use quadmesh_ops::quadrangulate::{
+    ConvertError, ConvertOptions, ConvertReport, convert, convert_labelled,
+};
+use quadmesh_train::dataset::{MAX_LABEL, parse_labels};
+use quadmesh_train::{Split, TrainError};
 use rayon::prelude::*;
 
 /// Why a file (or folder) could not be converted.
@@ -35,8 +55,22 @@ pub enum FileErrorKind {
     #[error("cannot create folder: {0}")]
     CreateDir(#[source] std::io::Error),
     /// A folder holds no class folders with meshes.
-    #[error("no `<class>/<id>.off.gz` or `<class>/{{train,test}}/*.obj` meshes found")]
+    #[error(
+        "no `<class>/<id>.off.gz`, `<class>/{{train,test}}/*.obj` or `{{train,test}}/*.obj` \
+         meshes found"
+    )]
     NoMeshes,
+    /// A label file (MeshCNN's `.eseg` or `.seseg`) that does not match the mesh; the error
+    /// names the label file and the line.
+    #[error(transparent)]
+    Labels(LabelError),
+    /// A `.fseg` face label file that cannot be read or does not match the mesh.
+    #[error(transparent)]
+    FaceLabels(TrainError),
+    /// The mesh belongs to a labelled data set (or was given labels) but its label file is
+    /// missing.
+    #[error("no segmentation labels (expected {})", or_list(.0))]
+    MissingLabels(Vec<PathBuf>),
     /// The input of a folder conversion is not a folder.
     #[error("not a folder")]
     NotAFolder,
@@ -67,6 +101,11 @@ fn both(inputs: &[PathBuf]) -> String {
     }
 }
 
+fn or_list(paths: &[PathBuf]) -> String {
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    names.join(" or ")
+}
+
 fn more_outputs(more: usize) -> String {
     match more {
         0 => String::new(),
@@ -94,19 +133,71 @@ impl FileError {
     }
 }
 
+/// Where the segmentation labels of one mesh come from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LabelSource {
+    /// MeshCNN's hard edge labels (`.eseg`, plain or gzip: one label a line in MeshCNN's
+    /// edge numbering, labels `range.first..`), turned into face labels by
+    /// [`MeshcnnEdges::face_labels`]; and MeshCNN's soft labels (`.seseg`, `.seseg.gz`),
+    /// checked against the mesh (rows) and the label count (columns, `width`) when present.
+    Meshcnn {
+        /// The hard label file.
+        eseg: PathBuf,
+        /// The soft label file, if there is one.
+        soft: Option<PathBuf>,
+        /// The labels the hard file may hold.
+        range: LabelRange,
+        /// The columns of the soft file (`None`: as many as its first row has).
+        width: Option<usize>,
+    },
+    /// One 0-based label per face, in file order (`.fseg`, the format of the training data
+    /// sets).
+    Faces(PathBuf),
+}
+
+/// The labels of one conversion.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub enum JobLabels {
+    /// No labels: the plain conversion.
+    #[default]
+    None,
+    /// Labels from this source: [`convert_labelled`], and the label files of the module
+    /// docs written beside the output.
+    From(LabelSource),
+    /// The mesh needs labels (its data set is labelled) but none was found: the files
+    /// looked for. Converting it is a [`FileErrorKind::MissingLabels`] error.
+    Missing(Vec<PathBuf>),
+}
+
 /// One file of a folder conversion.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ConvertJob {
     /// Input mesh file.
     pub input: PathBuf,
-    /// Output file, `<out>/<class>/<split>/<id>.obj`.
+    /// Output file, `<out>/<class>/<split>/<id>.obj` (`<out>/<split>/<id>.obj` for a set
+    /// without classes).
     pub output: PathBuf,
-    /// Class (the input's class folder name).
-    pub class: String,
+    /// Class (the input's class folder name); `None` for a set without classes.
+    pub class: Option<String>,
     /// Train or test.
     pub split: Split,
     /// The file name without its mesh extensions.
     pub id: String,
+    /// Its segmentation labels.
+    pub labels: JobLabels,
+}
+
+/// What a labelled conversion did with the labels.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LabelReport {
+    /// Where they came from.
+    pub source: LabelSource,
+    /// Distinct labels on the output faces.
+    pub labels: usize,
+    /// Candidate triangle pairs left out because their labels differ.
+    pub pairs_refused: usize,
+    /// The label files written (`.fseg`, `.cover`, `.source.json`), when an output was.
+    pub written: Vec<PathBuf>,
 }
 
 /// Result of one file conversion.
@@ -120,6 +211,8 @@ pub struct FileReport {
     pub load: LoadReport,
     /// Counts and quality.
     pub report: ConvertReport,
+    /// What was done with the labels (a labelled conversion only).
+    pub labels: Option<LabelReport>,
     /// Wall time of reading, converting and writing this file.
     pub elapsed: Duration,
 }
@@ -154,28 +247,178 @@ pub fn convert_file(
     output: Option<&Path>,
     opts: &ConvertOptions,
 ) -> Result<FileReport, FileError> {
+    convert_file_labelled(input, output, opts, &JobLabels::None)
+}
+
+/// [`convert_file`] with labels: for [`JobLabels::From`] the labels are read and checked
+/// against the mesh, the mesh converted with [`convert_labelled`], and the label files of
+/// the module docs written beside `output` (before the mesh, so that a mesh is never
+/// written without its labels); [`JobLabels::Missing`] is an error.
+pub fn convert_file_labelled(
+    input: &Path,
+    output: Option<&Path>,
+    opts: &ConvertOptions,
+    labels: &JobLabels,
+) -> Result<FileReport, FileError> {
     let start = Instant::now();
+    let fail = |kind| FileError::new(input, kind);
     // Refuse an output that cannot be written before doing the work.
     if let Some(out) = output {
         check_output(out)?;
     }
     if let Some(kind) = crate::walk::not_regular(input) {
-        return Err(FileError::new(input, FileErrorKind::NotRegular(kind)));
+        return Err(fail(FileErrorKind::NotRegular(kind)));
     }
-    let (mesh, load) =
-        read_polygon_mesh(input).map_err(|e| FileError::new(input, FileErrorKind::Read(e)))?;
-    let (quad, report) =
-        convert(&mesh, opts).map_err(|e| FileError::new(input, FileErrorKind::Convert(e)))?;
+    let source = match labels {
+        JobLabels::None => None,
+        JobLabels::From(s) => Some(s),
+        JobLabels::Missing(looked) => {
+            return Err(fail(FileErrorKind::MissingLabels(looked.clone())));
+        }
+    };
+    // What `read_polygon_mesh` does, keeping the soup for MeshCNN's edge numbering.
+    let soup = read_soup(input).map_err(|e| fail(FileErrorKind::Read(e)))?;
+    let build = BuildOptions {
+        require_quads: false,
+        orient: true,
+    };
+    let (mesh, load) = Mesh::from_soup(&soup, &build).map_err(|e| fail(FileErrorKind::Read(e)))?;
+    let Some(source) = source else {
+        let (quad, report) = convert(&mesh, opts).map_err(|e| fail(FileErrorKind::Convert(e)))?;
+        if let Some(out) = output {
+            write_mesh(&quad, out).map_err(|e| fail(FileErrorKind::Write(e)))?;
+        }
+        return Ok(FileReport {
+            input: input.to_path_buf(),
+            output: output.map(Path::to_path_buf),
+            load,
+            report,
+            labels: None,
+            elapsed: start.elapsed(),
+        });
+    };
+    let faces = face_labels_of(&soup, &mesh, source).map_err(fail)?;
+    let conv =
+        convert_labelled(&mesh, &faces, opts).map_err(|e| fail(FileErrorKind::Convert(e)))?;
+    let mut distinct = conv.face_labels.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let mut written = Vec::new();
     if let Some(out) = output {
-        write_mesh(&quad, out).map_err(|e| FileError::new(input, FileErrorKind::Write(e)))?;
+        let stem = quadmesh_core::mesh_stem(out).unwrap_or("mesh");
+        let beside = |ext: &str| out.with_file_name(format!("{stem}.{ext}"));
+        let (fseg, cover, json) = (beside("fseg"), beside("cover"), beside("source.json"));
+        let write = |e| fail(FileErrorKind::Write(e));
+        write_label_file(&fseg, &conv.face_labels, 0).map_err(write)?;
+        write_label_file(&cover, &conv.covering_face, 0).map_err(write)?;
+        let text = source_json(input, source, mesh.num_faces(), conv.mesh.num_faces());
+        write_atomic(&json, text.as_bytes()).map_err(|source| {
+            write(MeshError::Write {
+                path: json.clone(),
+                source,
+            })
+        })?;
+        write_mesh(&conv.mesh, out).map_err(write)?;
+        written = vec![fseg, cover, json];
     }
     Ok(FileReport {
         input: input.to_path_buf(),
         output: output.map(Path::to_path_buf),
         load,
-        report,
+        report: conv.report,
+        labels: Some(LabelReport {
+            source: source.clone(),
+            labels: distinct.len(),
+            pairs_refused: conv.pairs_refused,
+            written,
+        }),
         elapsed: start.elapsed(),
     })
+}
+
+/// One label per face of `mesh` (built from `soup`), from `source`.
+fn face_labels_of(
+    soup: &PolygonSoup,
+    mesh: &Mesh,
+    source: &LabelSource,
+) -> Result<Vec<u32>, FileErrorKind> {
+    match source {
+        LabelSource::Meshcnn {
+            eseg,
+            soft,
+            range,
+            width,
+        } => {
+            let edges = MeshcnnEdges::of_soup(soup).map_err(FileErrorKind::Labels)?;
+            let hard =
+                read_eseg(eseg, edges.num_edges(), *range).map_err(FileErrorKind::Labels)?;
+            if let Some(soft) = soft {
+                read_seseg(soft, edges.num_edges(), *width).map_err(FileErrorKind::Labels)?;
+            }
+            edges.face_labels(&hard).map_err(FileErrorKind::Labels)
+        }
+        LabelSource::Faces(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| {
+                FileErrorKind::FaceLabels(TrainError::Read {
+                    path: path.clone(),
+                    source,
+                })
+            })?;
+            let labels = parse_labels(&text, path).map_err(FileErrorKind::FaceLabels)?;
+            if labels.len() != mesh.num_faces() {
+                return Err(FileErrorKind::FaceLabels(TrainError::LabelCount {
+                    path: path.clone(),
+                    what: "faces",
+                    expected: mesh.num_faces(),
+                    found: labels.len(),
+                }));
+            }
+            Ok(labels)
+        }
+    }
+}
+
+/// The text of `<id>.source.json` (module docs).
+fn source_json(
+    input: &Path,
+    source: &LabelSource,
+    input_faces: usize,
+    output_faces: usize,
+) -> String {
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .to_string_lossy()
+            .into_owned()
+    };
+    let (labels, soft, format, first, count) = match source {
+        LabelSource::Meshcnn {
+            eseg,
+            soft,
+            range,
+            width,
+        } => (
+            abs(eseg),
+            soft.as_deref().map(abs),
+            "meshcnn-eseg",
+            range.first,
+            width.map(|_| range.count),
+        ),
+        LabelSource::Faces(p) => (abs(p), None, "fseg", 0, None),
+    };
+    let value = serde_json::json!({
+        "mesh": abs(input),
+        "labels": labels,
+        "soft_labels": soft,
+        "label_format": format,
+        "first_label": first,
+        "num_labels": count,
+        "input_faces": input_faces,
+        "output_faces": output_faces,
+    });
+    let mut text = serde_json::to_string_pretty(&value).unwrap_or_default();
+    text.push('\n');
+    text
 }
 
 /// An output path must have a mesh extension, must not be a folder, and its
@@ -268,23 +511,198 @@ fn mesh_files(dir: &Path) -> Result<Vec<(String, PathBuf)>, FileError> {
     Ok(files)
 }
 
-/// The jobs of a folder conversion. Two input layouts are recognised, per
-/// class folder (classes are the sorted sub-folder names of `in_root`):
-/// - `<class>/{train,test}/<id>.<ext>`: the split is kept;
-/// - `<class>/<id>.<ext>` (the psb-tri layout): ids sorted (numerically
-///   when numeric), the 5th, 10th, 15th, ... id of each class is test, the
-///   others train.
+/// The label range of MeshCNN's `.eseg` files: `count` labels from 1 when known
+/// (`--num-labels`, else the line count of a `classes.txt` in `set`), else every label from
+/// 1 to the training data sets' largest ([`MAX_LABEL`] + 1) with the soft files' width
+/// taken from their first row.
+pub fn meshcnn_range(num_labels: Option<u32>, set: Option<&Path>) -> (LabelRange, Option<usize>) {
+    let from_file = || {
+        let text = std::fs::read_to_string(set?.join("classes.txt")).ok()?;
+        let n = text.lines().filter(|l| !l.trim().is_empty()).count();
+        u32::try_from(n).ok().filter(|&n| n > 0)
+    };
+    match num_labels.or_else(from_file) {
+        Some(n) => (LabelRange::meshcnn(n), Some(n as usize)),
+        None => (LabelRange::meshcnn(MAX_LABEL + 1), None),
+    }
+}
+
+/// The first of `names` in `dir` that is a file.
+fn first_file(dir: &Path, names: &[String]) -> Option<PathBuf> {
+    names.iter().map(|n| dir.join(n)).find(|p| p.is_file())
+}
+
+/// The labels of a mesh at `dir/<stem>.<ext>` found beside it: `<stem>.fseg` (0-based face
+/// labels; preferred, as for the training data sets), else `<stem>.eseg` or `.eseg.gz`
+/// (MeshCNN's edge labels, with `<stem>.seseg` or `.seseg.gz` as soft labels when there is
+/// one). `Err` holds the files looked for.
+pub fn labels_beside(
+    mesh: &Path,
+    num_labels: Option<u32>,
+) -> Result<LabelSource, Vec<PathBuf>> {
+    let dir = mesh.parent().unwrap_or(Path::new(""));
+    let stem = quadmesh_core::mesh_stem(mesh).unwrap_or_default();
+    let fseg = dir.join(format!("{stem}.fseg"));
+    if fseg.is_file() {
+        return Ok(LabelSource::Faces(fseg));
+    }
+    let hard = [format!("{stem}.eseg"), format!("{stem}.eseg.gz")];
+    let Some(eseg) = first_file(dir, &hard) else {
+        return Err(vec![fseg, dir.join(&hard[0])]);
+    };
+    let soft = first_file(dir, &[format!("{stem}.seseg"), format!("{stem}.seseg.gz")]);
+    let (range, width) = meshcnn_range(num_labels, None);
+    Ok(LabelSource::Meshcnn {
+        eseg,
+        soft,
+        range,
+        width,
+    })
+}
+
+/// The labels of mesh `id` of a set in MeshCNN's layout (`set/seg/<id>.eseg[.gz]`, and
+/// `set/sseg/<id>.seseg[.gz]`, which must exist when `set/sseg/` does). `Err` holds the
+/// files looked for.
+pub fn meshcnn_labels(
+    set: &Path,
+    id: &str,
+    num_labels: Option<u32>,
+) -> Result<LabelSource, Vec<PathBuf>> {
+    let (seg, sseg) = (set.join("seg"), set.join("sseg"));
+    let hard = [format!("{id}.eseg"), format!("{id}.eseg.gz")];
+    let softs = [format!("{id}.seseg.gz"), format!("{id}.seseg")];
+    let Some(eseg) = first_file(&seg, &hard) else {
+        return Err(vec![seg.join(&hard[0])]);
+    };
+    let soft = first_file(&sseg, &softs);
+    if soft.is_none() && sseg.is_dir() {
+        return Err(vec![sseg.join(&softs[0]), sseg.join(&softs[1])]);
+    }
+    let (range, width) = meshcnn_range(num_labels, Some(set));
+    Ok(LabelSource::Meshcnn {
+        eseg,
+        soft,
+        range,
+        width,
+    })
+}
+
+/// The labels a single mesh file is converted with when none is given: those beside it
+/// ([`labels_beside`]), else, for `set/{train,test}/<id>.obj` with a `set/seg/` folder,
+/// MeshCNN's ([`meshcnn_labels`]); `None` when there are none (a plain conversion).
+pub fn find_labels(mesh: &Path, num_labels: Option<u32>) -> Option<LabelSource> {
+    if let Ok(found) = labels_beside(mesh, num_labels) {
+        return Some(found);
+    }
+    let dir = mesh.parent()?;
+    let split = dir.file_name()?.to_str()?;
+    if split != Split::Train.dir() && split != Split::Test.dir() {
+        return None;
+    }
+    let set = dir.parent()?;
+    let set = if set.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        set
+    };
+    if !set.join("seg").is_dir() {
+        return None;
+    }
+    meshcnn_labels(set, quadmesh_core::mesh_stem(mesh)?, num_labels).ok()
+}
+
+/// The labels of `--labels FILE` for `mesh`: `.fseg` is 0-based face labels, `.eseg` or
+/// `.eseg.gz` MeshCNN's edge labels (soft labels taken from `<stem>.seseg[.gz]` beside the
+/// file, or from `../sseg/` when the file lies in a `seg/` folder). `None` for another
+/// name.
+pub fn given_labels(file: &Path, num_labels: Option<u32>) -> Option<LabelSource> {
+    let name = file.file_name()?.to_str()?.to_ascii_lowercase();
+    if name.ends_with(".fseg") {
+        return Some(LabelSource::Faces(file.to_path_buf()));
+    }
+    let full = file.file_name()?.to_str()?;
+    let stem = if name.ends_with(".eseg") {
+        &full[..full.len() - 5]
+    } else if name.ends_with(".eseg.gz") {
+        &full[..full.len() - 8]
+    } else {
+        return None;
+    };
+    let dir = file.parent().unwrap_or(Path::new(""));
+    let softs = [format!("{stem}.seseg"), format!("{stem}.seseg.gz")];
+    let in_seg = dir.file_name().is_some_and(|n| n == "seg");
+    let set = in_seg.then(|| dir.parent().unwrap_or(Path::new("")));
+    let soft = first_file(dir, &softs).or_else(|| first_file(&set?.join("sseg"), &softs));
+    let (range, width) = meshcnn_range(num_labels, set);
+    Some(LabelSource::Meshcnn {
+        eseg: file.to_path_buf(),
+        soft,
+        range,
+        width,
+    })
+}
+
+/// The jobs of a folder conversion. The input layouts recognised:
+/// - `<set>/{train,test}/<id>.<ext>` beside `<set>/seg/<id>.eseg` and
+///   `<set>/sseg/<id>.seseg[.gz]` (MeshCNN's segmentation layout as shipped, COSEG): every
+///   mesh is labelled ([`meshcnn_labels`]) and written to `<out_root>/<split>/<id>.obj`;
+/// - `<set>/{train,test}/<id>.<ext>` without `seg/` (a set without classes, as the first
+///   layout's output): written to `<out_root>/<split>/<id>.obj`;
+/// - per class folder (classes are the sorted sub-folder names of `in_root`),
+///   `<class>/{train,test}/<id>.<ext>`: the split is kept;
+/// - `<class>/<id>.<ext>` (the psb-tri layout): ids sorted (numerically when numeric), the
+///   5th, 10th, 15th, ... id of each class is test, the others train; these write
+///   `<out_root>/<class>/<split>/<id>.obj`.
 ///
-/// `<ext>` is `obj`, `off`, `obj.gz` or `off.gz`. Each job writes
-/// `<out_root>/<class>/<split>/<id>.obj`. Inputs that would be written to one output
-/// (`a.obj` and `a.off.gz`) are refused: [`FileErrorKind::Collision`] names the first such
-/// output in job order and its inputs.
-pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, FileError> {
+/// A set is without classes when it holds both `train/` and `test/` (the rule of
+/// `quadmesh_train::dataset`). `<ext>` is `obj`, `off`, `obj.gz` or `off.gz`. In all but
+/// the first layout a mesh's labels are those beside it ([`labels_beside`]); when any mesh
+/// of the folder has labels, every mesh must ([`JobLabels::Missing`] otherwise). Inputs
+/// that would be written to one output (`a.obj` and `a.off.gz`) are refused:
+/// [`FileErrorKind::Collision`] names the first such output in job order and its inputs.
+pub fn tree_jobs(
+    in_root: &Path,
+    out_root: &Path,
+    num_labels: Option<u32>,
+) -> Result<Vec<ConvertJob>, FileError> {
     if !in_root.is_dir() {
         return Err(FileError::new(in_root, FileErrorKind::NotAFolder));
     }
     let mut jobs = Vec::new();
-    for class_dir in sorted_entries(in_root)?.into_iter().filter(|p| p.is_dir()) {
+    let beside = |path: &Path| match labels_beside(path, num_labels) {
+        Ok(found) => JobLabels::From(found),
+        Err(_) => JobLabels::None,
+    };
+    let classless = quadmesh_train::dataset::is_classless(in_root);
+    if classless {
+        let meshcnn = in_root.join("seg").is_dir();
+        for split in [Split::Train, Split::Test] {
+            for (id, input) in mesh_files(&in_root.join(split.dir()))? {
+                let labels = if meshcnn {
+                    match meshcnn_labels(in_root, &id, num_labels) {
+                        Ok(found) => JobLabels::From(found),
+                        Err(looked) => JobLabels::Missing(looked),
+                    }
+                } else {
+                    beside(&input)
+                };
+                jobs.push(ConvertJob {
+                    output: out_root.join(split.dir()).join(format!("{id}.obj")),
+                    input,
+                    class: None,
+                    split,
+                    id,
+                    labels,
+                });
+            }
+        }
+    }
+    let class_dirs = if classless {
+        Vec::new()
+    } else {
+        sorted_entries(in_root)?
+    };
+    for class_dir in class_dirs.into_iter().filter(|p| p.is_dir()) {
         let Some(class) = class_dir.file_name().and_then(|n| n.to_str()) else {
             continue;
         };
@@ -294,12 +712,14 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Fil
                 .join(&class)
                 .join(split.dir())
                 .join(format!("{id}.obj"));
+            let labels = beside(&input);
             jobs.push(ConvertJob {
                 input,
                 output,
-                class: class.clone(),
+                class: Some(class.clone()),
                 split,
                 id,
+                labels,
             });
         };
         let (train, test) = (class_dir.join("train"), class_dir.join("test"));
@@ -324,6 +744,16 @@ pub fn tree_jobs(in_root: &Path, out_root: &Path) -> Result<Vec<ConvertJob>, Fil
     }
     if jobs.is_empty() {
         return Err(FileError::new(in_root, FileErrorKind::NoMeshes));
+    }
+    // A labelled folder: a mesh without labels would make a data set that cannot train.
+    if jobs.iter().any(|j| matches!(j.labels, JobLabels::From(_))) {
+        for j in &mut jobs {
+            if j.labels == JobLabels::None {
+                j.labels = JobLabels::Missing(
+                    labels_beside(&j.input, num_labels).err().unwrap_or_default(),
+                );
+            }
+        }
     }
     refuse_collisions(&jobs)?;
     Ok(jobs)
@@ -360,7 +790,9 @@ pub type OnDone<'a> =
     dyn Fn(&ConvertJob, &Result<FileReport, FileError>) -> ControlFlow<()> + Sync + 'a;
 
 /// Convert every mesh of a data set folder (see [`tree_jobs`] for the
-/// layouts) in parallel with rayon, writing `<out_root>/<class>/<split>/<id>.obj`.
+/// layouts and labels) in parallel with rayon, writing `<out_root>/<class>/<split>/<id>.obj`
+/// (`<out_root>/<split>/<id>.obj` for a set without classes) and the label files of the
+/// module docs beside each labelled mesh.
 /// `on_done` is called (from worker threads) as each file finishes; when it breaks, jobs
 /// not started yet are not run. Per-file failures are collected in the report, not
 /// returned early. The output root is created and probed with a small write first: if that
@@ -369,10 +801,11 @@ pub fn convert_tree(
     in_root: &Path,
     out_root: &Path,
     opts: &ConvertOptions,
+    num_labels: Option<u32>,
     on_done: &OnDone<'_>,
 ) -> Result<TreeReport, FileError> {
     let start = Instant::now();
-    let jobs = tree_jobs(in_root, out_root)?;
+    let jobs = tree_jobs(in_root, out_root, num_labels)?;
     probe_output_root(out_root)?;
     let stop = AtomicBool::new(false);
     let results: Vec<Result<FileReport, FileError>> = jobs
@@ -381,7 +814,7 @@ pub fn convert_tree(
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = convert_file(&job.input, Some(&job.output), opts);
+            let r = convert_file_labelled(&job.input, Some(&job.output), opts, &job.labels);
             if on_done(job, &r).is_break() {
                 stop.store(true, Ordering::Relaxed);
             }
@@ -427,10 +860,10 @@ mod tests {
         write(&root.join("in/Ant/train/a.off"), TETRAHEDRON);
         write(&root.join("in/Ant/test/b.off"), TETRAHEDRON);
         let out = root.join("out");
-        let jobs = tree_jobs(&root.join("in"), &out).expect("layout");
+        let jobs = tree_jobs(&root.join("in"), &out, None).expect("layout");
         let summary: Vec<(String, Split, String)> = jobs
             .iter()
-            .map(|j| (j.class.clone(), j.split, j.id.clone()))
+            .map(|j| (j.class.clone().unwrap_or_default(), j.split, j.id.clone()))
             .collect();
         let mut expected = vec![
             ("Ant".to_string(), Split::Train, "a".to_string()),
@@ -450,7 +883,7 @@ mod tests {
 
         let opts = ConvertOptions::default();
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let rep = convert_tree(&root.join("in"), &out, &opts, &|_, _| {
+        let rep = convert_tree(&root.join("in"), &out, &opts, None, &|_, _| {
             done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             ControlFlow::Continue(())
         })
@@ -485,7 +918,7 @@ mod tests {
             matches!(&err.kind, FileErrorKind::Read(e) if e.topology().is_some()),
             "{err}"
         );
-        let err = tree_jobs(&root, &root.join("out")).expect_err("no meshes");
+        let err = tree_jobs(&root, &root.join("out"), None).expect_err("no meshes");
         assert!(matches!(err.kind, FileErrorKind::NoMeshes));
         let _ = std::fs::remove_dir_all(&root);
     }

@@ -4,7 +4,7 @@
 //! ```text
 //! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
 //! quadmesh features FILE|DIR...   per-channel min/mean/max of the edge features
-//! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
+//! quadmesh convert IN OUT [--target-edges N] [--method split|pair] [--labels FILE]
 //! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
 //! quadmesh resplit DATA OUT --train N [--seed S] [--copy]   a seeded re-split
 //! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
@@ -114,8 +114,9 @@ pub enum Command {
     /// Per-channel min/mean/max of the edge features the network sees, and the number of
     /// boundary edges
     Features(PathsArgs),
-    /// Triangle/polygon meshes (a file, or a <class>/... folder) to pure-quad meshes,
-    /// optionally simplified to about N edges
+    /// Triangle/polygon meshes (a file, or a <class>/... or {train,test}/ folder) to
+    /// pure-quad meshes, optionally simplified to about N edges; segmentation labels carried
+    /// (MeshCNN's seg/ layout, or label files beside the meshes)
     Convert(ConvertCmd),
     /// Train a classifier or segmenter (`cargo xtask train` is the same command)
     Train(TrainCmd),

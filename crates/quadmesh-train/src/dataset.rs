@@ -10,6 +10,20 @@
 //! mesh; every mesh must be a valid pure-quad mesh. A folder with a mesh file name
 //! (`x.obj/`) is listed too, so that it fails with `is a directory` instead of vanishing.
 //!
+//! ## Without classes
+//! ```text
+//! <root>/train/*.obj (with labels beside)
+//! <root>/test/...
+//! ```
+//! A root that holds **both** `train/` and `test/` folders directly is one data set without
+//! classes ([`Dataset::classless`]): its meshes are those two folders' mesh files, other
+//! folders beside them (MeshCNN's `seg/`, `sseg/`) are ignored, and [`Dataset::classes`]
+//! holds one name, the root folder's. This is the layout `quadmesh convert` writes for a
+//! segmentation set (COSEG). It serves segmentation only: [`Dataset::load`] for
+//! classification, and evaluating a classifier on it, fail with one line
+//! ([`TrainError::ClasslessClassification`]). A root with only one of the two folders is
+//! read as a class layout (and `train` taken for a class).
+//!
 //! # Bad files
 //! By default the first mesh that cannot be loaded stops a run with one error naming the
 //! file and the problem. With `skip_bad` ([`crate::config::DataConfig::skip_bad`],
@@ -65,6 +79,9 @@ pub struct Dataset {
     pub test: Vec<MeshEntry>,
     /// Mesh files left out because they could not be loaded (only with `skip_bad`).
     pub skipped: Vec<Skipped>,
+    /// Whether the root holds `train/` and `test/` directly (a data set without classes;
+    /// see the module docs): then `classes` is the root folder's name alone.
+    pub classless: bool,
 }
 
 /// A mesh file left out of a dataset by `skip_bad`.
@@ -122,6 +139,13 @@ pub fn mesh_stem(path: &Path) -> String {
     )
 }
 
+/// Whether `root` holds both `train/` and `test/` folders directly: a data set without
+/// classes (module docs, "Without classes").
+#[must_use]
+pub fn is_classless(root: &Path) -> bool {
+    root.join(Split::Train.dir()).is_dir() && root.join(Split::Test.dir()).is_dir()
+}
+
 fn sorted_entries(dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(TrainError::read(dir))? {
@@ -152,6 +176,11 @@ impl Dataset {
     /// The errors of [`Dataset::scan`]; with `skip_bad`, [`TrainError::NoGoodMeshes`] when
     /// every mesh of a class's split is bad.
     pub fn load(data: &DataConfig, task: Task) -> Result<Self, TrainError> {
+        if task == Task::Classification && is_classless(&data.root) {
+            return Err(TrainError::ClasslessClassification {
+                root: data.root.clone(),
+            });
+        }
         let ds = Self::scan_checked(
             &data.root,
             data.max_per_class,
@@ -183,18 +212,26 @@ impl Dataset {
         let mut classes = Vec::new();
         let mut train = Vec::new();
         let mut test = Vec::new();
-        for dir in sorted_entries(root)? {
-            let hidden = dir
-                .file_name()
-                .and_then(|n| n.to_str())
-                .is_none_or(|n| n.starts_with('.'));
+        let classless = is_classless(root);
+        let class_dirs: Vec<PathBuf> = if classless {
+            vec![root.to_owned()]
+        } else {
+            sorted_entries(root)?
+        };
+        for dir in class_dirs {
+            let hidden = !classless
+                && dir
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .is_none_or(|n| n.starts_with('.'));
             if hidden || !dir.is_dir() {
                 continue;
             }
             let class = dir
                 .file_name()
                 .and_then(|n| n.to_str())
-                .unwrap_or_default()
+                .filter(|n| !n.is_empty())
+                .unwrap_or("all")
                 .to_owned();
             let index = classes.len();
             for split in [Split::Train, Split::Test] {
@@ -281,6 +318,7 @@ impl Dataset {
             train,
             test,
             skipped,
+            classless,
         })
     }
 

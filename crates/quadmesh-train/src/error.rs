@@ -47,6 +47,17 @@ pub enum TrainError {
         /// The dataset root.
         root: PathBuf,
     },
+    /// A data set without classes (`<root>/{train,test}/*.obj` directly) given for
+    /// classification, which needs class folders.
+    #[error(
+        "{}: holds train/ and test/ directly, a data set without classes: it can be used for \
+         segmentation (--task segmentation), classification needs <root>/<class>/{{train,test}}/",
+        root.display()
+    )]
+    ClasslessClassification {
+        /// The dataset root.
+        root: PathBuf,
+    },
     /// A class folder lacks a split folder.
     #[error("{}: class `{class}` has no `{split}` folder", path.display())]
     MissingSplit {

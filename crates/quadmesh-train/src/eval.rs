@@ -188,6 +188,11 @@ pub fn eval_with(
     check_tta(&model.meta, options)?;
     let mut ds = Dataset::scan(data, 0)?;
     if model.meta.task == Task::Classification {
+        if ds.classless {
+            return Err(TrainError::ClasslessClassification {
+                root: data.to_owned(),
+            });
+        }
         match_classes(&mut ds, &model.meta.classes)?;
     }
     let settings = PrepSettings {
