@@ -27,7 +27,8 @@ use quadmesh_core::labels::{
     LabelError, LabelRange, MeshcnnEdges, read_eseg, read_seseg, write_label_file,
 };
 use quadmesh_core::{
-    BuildOptions, LoadReport, Mesh, MeshError, PolygonSoup, read_soup, write_atomic, write_mesh,
+    BuildOptions, LoadReport, Mesh, MeshError, PolygonSoup, Source, read_soup, write_atomic,
+    write_mesh,
 };
 use quadmesh_ops::quadrangulate::{
     ConvertError, ConvertOptions, ConvertReport, convert, convert_labelled,
@@ -147,7 +148,8 @@ pub enum LabelSource {
         soft: Option<PathBuf>,
         /// The labels the hard file may hold.
         range: LabelRange,
-        /// The columns of the soft file (`None`: as many as its first row has).
+        /// The fewest columns the soft file may have (the label count; more are allowed,
+        /// each row as wide as the first; `None`: any).
         width: Option<usize>,
     },
     /// One 0-based label per face, in file order (`.fseg`, the format of the training data
@@ -353,7 +355,19 @@ fn face_labels_of(
             let hard =
                 read_eseg(eseg, edges.num_edges(), *range).map_err(FileErrorKind::Labels)?;
             if let Some(soft) = soft {
-                read_seseg(soft, edges.num_edges(), *width).map_err(FileErrorKind::Labels)?;
+                // Columns beyond the labels are allowed (COSEG chairs' soft files have a
+                // fourth, all-zero column for 3 labels); fewer are not.
+                let rows =
+                    read_seseg(soft, edges.num_edges(), None).map_err(FileErrorKind::Labels)?;
+                if let Some(need) = *width
+                    && rows.width() < need
+                {
+                    return Err(FileErrorKind::Labels(LabelError::Width {
+                        at: Source::file(soft).at_line(Some(1)),
+                        expected: need,
+                        found: rows.width(),
+                    }));
+                }
             }
             edges.face_labels(&hard).map_err(FileErrorKind::Labels)
         }
