@@ -29,8 +29,8 @@ use quadmesh_ops::quadrangulate::{ConvertOptions, Method};
 use quadmesh_ops::simplify::SimplifyStatus;
 
 use crate::convert_tree::{
-    ConvertJob, FileError, FileReport, JobLabels, LabelSource, convert_file_labelled,
-    convert_tree, find_labels, given_labels,
+    ConvertJob, FileError, FileReport, JobLabels, LabelSource, convert_file_labelled, convert_tree,
+    find_labels, given_labels,
 };
 use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 
@@ -210,7 +210,9 @@ pub fn run(args: &ConvertCmd, out: &mut Out) -> CmdResult {
                     return Ok(ExitCode::from(2));
                 }
             },
-            None => find_labels(&args.input, args.num_labels).map_or(JobLabels::None, JobLabels::From),
+            None => {
+                find_labels(&args.input, args.num_labels).map_or(JobLabels::None, JobLabels::From)
+            }
         };
         return match convert_file_labelled(&args.input, Some(&args.output), &options, &labels) {
             Ok(rep) => {

@@ -352,8 +352,7 @@ fn face_labels_of(
             width,
         } => {
             let edges = MeshcnnEdges::of_soup(soup).map_err(FileErrorKind::Labels)?;
-            let hard =
-                read_eseg(eseg, edges.num_edges(), *range).map_err(FileErrorKind::Labels)?;
+            let hard = read_eseg(eseg, edges.num_edges(), *range).map_err(FileErrorKind::Labels)?;
             if let Some(soft) = soft {
                 // Columns beyond the labels are allowed (COSEG chairs' soft files have a
                 // fourth, all-zero column for 3 labels); fewer are not.
@@ -550,10 +549,7 @@ fn first_file(dir: &Path, names: &[String]) -> Option<PathBuf> {
 /// labels; preferred, as for the training data sets), else `<stem>.eseg` or `.eseg.gz`
 /// (MeshCNN's edge labels, with `<stem>.seseg` or `.seseg.gz` as soft labels when there is
 /// one). `Err` holds the files looked for.
-pub fn labels_beside(
-    mesh: &Path,
-    num_labels: Option<u32>,
-) -> Result<LabelSource, Vec<PathBuf>> {
+pub fn labels_beside(mesh: &Path, num_labels: Option<u32>) -> Result<LabelSource, Vec<PathBuf>> {
     let dir = mesh.parent().unwrap_or(Path::new(""));
     let stem = quadmesh_core::mesh_stem(mesh).unwrap_or_default();
     let fseg = dir.join(format!("{stem}.fseg"));
@@ -764,7 +760,9 @@ pub fn tree_jobs(
         for j in &mut jobs {
             if j.labels == JobLabels::None {
                 j.labels = JobLabels::Missing(
-                    labels_beside(&j.input, num_labels).err().unwrap_or_default(),
+                    labels_beside(&j.input, num_labels)
+                        .err()
+                        .unwrap_or_default(),
                 );
             }
         }
