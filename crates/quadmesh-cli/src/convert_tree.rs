@@ -911,6 +911,74 @@ mod tests {
     }
 
     #[test]
+    fn set_layouts_without_classes_and_their_labels() {
+        let root = temp_dir("sets");
+        // MeshCNN's layout: labels in seg/ and sseg/, split kept, no class folder.
+        let set = root.join("coseg_x");
+        write(&set.join("train/1.obj"), TETRAHEDRON);
+        write(&set.join("train/2.obj"), TETRAHEDRON);
+        write(&set.join("test/3.obj"), TETRAHEDRON);
+        write(&set.join("seg/1.eseg"), "1\n");
+        write(&set.join("seg/3.eseg.gz"), "1\n");
+        write(&set.join("sseg/1.seseg.gz"), "1\n");
+        write(&set.join("sseg/3.seseg"), "1\n");
+        write(&set.join("classes.txt"), "1\n2\n\n");
+        let out = root.join("out");
+        let jobs = tree_jobs(&set, &out, None).expect("layout");
+        let outputs: Vec<&Path> = jobs.iter().map(|j| j.output.as_path()).collect();
+        assert_eq!(
+            outputs,
+            [
+                out.join("train/1.obj"),
+                out.join("train/2.obj"),
+                out.join("test/3.obj")
+            ]
+        );
+        assert!(jobs.iter().all(|j| j.class.is_none()));
+        let meshcnn = |eseg: &str, soft: &str| {
+            JobLabels::From(LabelSource::Meshcnn {
+                eseg: set.join(eseg),
+                soft: Some(set.join(soft)),
+                range: LabelRange::meshcnn(2),
+                width: Some(2),
+            })
+        };
+        assert_eq!(jobs[0].labels, meshcnn("seg/1.eseg", "sseg/1.seseg.gz"));
+        assert_eq!(
+            jobs[1].labels,
+            JobLabels::Missing(vec![set.join("seg/2.eseg")])
+        );
+        assert_eq!(jobs[2].labels, meshcnn("seg/3.eseg.gz", "sseg/3.seseg"));
+        // --num-labels wins over classes.txt.
+        let jobs = tree_jobs(&set, &out, Some(5)).expect("layout");
+        assert!(matches!(
+            &jobs[0].labels,
+            JobLabels::From(LabelSource::Meshcnn { range, width: Some(5), .. })
+                if *range == LabelRange::meshcnn(5)
+        ));
+        // Without seg/: a set without classes, labels beside the meshes (.fseg first).
+        std::fs::remove_dir_all(set.join("seg")).expect("rm");
+        write(&set.join("train/1.fseg"), "0\n");
+        write(&set.join("train/1.eseg"), "1\n");
+        let jobs = tree_jobs(&set, &out, None).expect("layout");
+        assert_eq!(
+            jobs[0].labels,
+            JobLabels::From(LabelSource::Faces(set.join("train/1.fseg")))
+        );
+        // One mesh labelled: every other one needs labels too.
+        assert_eq!(
+            jobs[1].labels,
+            JobLabels::Missing(vec![set.join("train/2.fseg"), set.join("train/2.eseg")])
+        );
+        // Unlabelled: plain jobs.
+        std::fs::remove_file(set.join("train/1.fseg")).expect("rm");
+        std::fs::remove_file(set.join("train/1.eseg")).expect("rm");
+        let jobs = tree_jobs(&set, &out, None).expect("layout");
+        assert!(jobs.iter().all(|j| j.labels == JobLabels::None));
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
     fn conversion_errors_name_the_file() {
         let root = temp_dir("errors");
         let missing = root.join("missing.off");

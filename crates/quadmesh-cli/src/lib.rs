@@ -281,6 +281,34 @@ mod tests {
     }
 
     #[test]
+    fn convert_label_arguments() {
+        let argv = [
+            "convert",
+            "a.obj",
+            "b.obj",
+            "--labels",
+            "seg/a.eseg",
+            "--num-labels",
+            "4",
+        ];
+        match parse(&argv).expect("parse") {
+            Command::Convert(c) => {
+                assert_eq!(c.labels, Some(PathBuf::from("seg/a.eseg")));
+                assert_eq!(c.num_labels, Some(4));
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse(&["convert", "a", "b"]).expect("parse") {
+            Command::Convert(c) => assert_eq!((c.labels, c.num_labels), (None, None)),
+            other => panic!("{other:?}"),
+        }
+        for bad in ["0", "1025", "x", "-1"] {
+            let e = parse(&["convert", "a", "b", "--num-labels", bad]).expect_err(bad);
+            assert_eq!(e.exit_code(), 2, "{bad}");
+        }
+    }
+
+    #[test]
     fn train_arguments_keep_the_order_of_the_overrides() {
         let Command::Train(_) = parse(&["train"]).expect("no arguments") else {
             panic!("not train")
