@@ -12,15 +12,11 @@ use quadmesh_core::labels::{MeshcnnEdges, write_label_file};
 
 const LABELS: u32 = 3;
 
-fn quadmesh(args: &[&std::ffi::OsStr]) -> Output {
+fn quadmesh(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_quadmesh"))
-        .args(args)
+        .args(args.iter().map(|a| a.as_ref()))
         .output()
         .expect("run quadmesh")
-}
-
-fn os(p: &Path) -> &std::ffi::OsStr {
-    p.as_os_str()
 }
 
 fn text(o: &Output) -> (String, String) {
@@ -50,15 +46,14 @@ fn temp_dir(tag: &str) -> Dir {
 /// triangle of the third label inside the first band, an odd region.
 fn torus(n: usize, m: usize, island: bool) -> (String, Vec<u32>) {
     let (big, small) = (2.0 + 0.05 * n as f64, 0.7);
-    let mut s = String::new();
-    for i in 0..n {
-        let u = std::f64::consts::TAU * i as f64 / n as f64;
-        for j in 0..m {
-            let v = std::f64::consts::TAU * j as f64 / m as f64;
+    let angle = |k: usize, of: usize| std::f64::consts::TAU * k as f64 / of as f64;
+    let mut s: String = (0..n * m)
+        .map(|k| {
+            let (u, v) = (angle(k / m, n), angle(k % m, m));
             let r = big + small * v.cos();
-            s += &format!("v {} {} {}\n", r * u.cos(), r * u.sin(), small * v.sin());
-        }
-    }
+            format!("v {} {} {}\n", r * u.cos(), r * u.sin(), small * v.sin())
+        })
+        .collect();
     let mut labels = Vec::new();
     for i in 0..n {
         for j in 0..m {
@@ -179,20 +174,15 @@ fn check_output(out: &Path, split: &str, id: &str, input_labels: &[u32]) {
     .expect("source.json parses");
     let mesh = json["mesh"].as_str().expect("mesh path");
     assert!(mesh.ends_with(&format!("{split}/{id}.obj")), "{json}");
-    assert!(
-        json["labels"]
+    for (key, file) in [
+        ("labels", format!("seg/{id}.eseg")),
+        ("soft_labels", format!("sseg/{id}.seseg")),
+    ] {
+        let path = json[key]
             .as_str()
-            .expect("labels")
-            .ends_with(&format!("seg/{id}.eseg")),
-        "{json}"
-    );
-    assert!(
-        json["soft_labels"]
-            .as_str()
-            .expect("soft")
-            .ends_with(&format!("sseg/{id}.seseg")),
-        "{json}"
-    );
+            .unwrap_or_else(|| panic!("{key}: {json}"));
+        assert!(path.ends_with(&file), "{key}: {json}");
+    }
     assert_eq!(json["input_faces"], input_labels.len());
     assert_eq!(json["output_faces"], quads);
     assert_eq!(json["first_label"], 1);
@@ -220,13 +210,13 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
     let meshes = meshcnn_set(&set);
     let out = d.0.join("out");
     let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&set),
-        os(&out),
-        "--num-labels".as_ref(),
-        "3".as_ref(),
-        "--target-edges".as_ref(),
-        "150".as_ref(),
+        &"convert",
+        &set,
+        &out,
+        &"--num-labels",
+        &"3",
+        &"--target-edges",
+        &"150",
     ]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
@@ -250,15 +240,15 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
     // Training reads the set without classes.
     let run = d.0.join("run");
     let o = quadmesh(&[
-        "train".as_ref(),
-        "--task".as_ref(),
-        "segmentation".as_ref(),
-        "--config".as_ref(),
-        os(&tiny_config(&d.0)),
-        "--data".as_ref(),
-        os(&out),
-        "--out".as_ref(),
-        os(&run),
+        &"train",
+        &"--task",
+        &"segmentation",
+        &"--config",
+        &tiny_config(&d.0),
+        &"--data",
+        &out,
+        &"--out",
+        &run,
     ]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "train: {stdout}\n{stderr}");
@@ -267,13 +257,13 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
 
     // Classification needs classes: one line saying so.
     let o = quadmesh(&[
-        "train".as_ref(),
-        "--config".as_ref(),
-        os(&tiny_config(&d.0)),
-        "--data".as_ref(),
-        os(&out),
-        "--out".as_ref(),
-        os(&d.0.join("run-cls")),
+        &"train",
+        &"--config",
+        &tiny_config(&d.0),
+        &"--data",
+        &out,
+        &"--out",
+        &d.0.join("run-cls"),
     ]);
     let (_, stderr) = text(&o);
     assert!(!o.status.success());
@@ -286,13 +276,7 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
 
     // Converted again (split), the set without classes keeps its labels (`.fseg` beside).
     let again = d.0.join("again");
-    let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&out),
-        os(&again),
-        "--method".as_ref(),
-        "split".as_ref(),
-    ]);
+    let o = quadmesh(&[&"convert", &out, &again, &"--method", &"split"]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.contains("labels (faces"), "{stdout}");
@@ -317,11 +301,11 @@ fn one_labelled_file_is_converted_with_its_labels() {
     // Found in ../seg/ by itself.
     let out = d.0.join("a.obj");
     let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&set.join("train/7.obj")),
-        os(&out),
-        "--num-labels".as_ref(),
-        "3".as_ref(),
+        &"convert",
+        &set.join("train/7.obj"),
+        &out,
+        &"--num-labels",
+        &"3",
     ]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
@@ -341,37 +325,19 @@ fn one_labelled_file_is_converted_with_its_labels() {
     let given = d.0.join("given.fseg");
     write_label_file(&given, &labels, 0).expect("fseg");
     let out = d.0.join("b.obj");
-    let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&plain),
-        os(&out),
-        "--labels".as_ref(),
-        os(&given),
-    ]);
+    let o = quadmesh(&[&"convert", &plain, &out, &"--labels", &given]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
     assert_eq!(numbers(&d.0.join("b.fseg")).len(), face_count(&out));
     // Without labels anywhere: the plain conversion, no label files.
-    let o = quadmesh(&["convert".as_ref(), os(&plain), os(&d.0.join("c.obj"))]);
+    let o = quadmesh(&[&"convert", &plain, &d.0.join("c.obj")]);
     assert!(o.status.success(), "{:?}", text(&o));
     assert!(!d.0.join("c.fseg").exists());
     // A --labels file of another kind, and one of the wrong length.
-    let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&plain),
-        os(&d.0.join("d.obj")),
-        "--labels".as_ref(),
-        os(&plain),
-    ]);
+    let o = quadmesh(&[&"convert", &plain, &d.0.join("d.obj"), &"--labels", &plain]);
     assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
     write_label_file(&given, &labels[1..], 0).expect("fseg");
-    let o = quadmesh(&[
-        "convert".as_ref(),
-        os(&plain),
-        os(&d.0.join("e.obj")),
-        "--labels".as_ref(),
-        os(&given),
-    ]);
+    let o = quadmesh(&[&"convert", &plain, &d.0.join("e.obj"), &"--labels", &given]);
     let (_, stderr) = text(&o);
     assert!(!o.status.success());
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -430,13 +396,7 @@ fn bad_label_files_are_one_line_each() {
         let text_before = eseg_text(&set);
         spoil(&set, &text_before);
         let out = d.0.join(format!("out{k}"));
-        let o = quadmesh(&[
-            "convert".as_ref(),
-            os(&set),
-            os(&out),
-            "--num-labels".as_ref(),
-            "3".as_ref(),
-        ]);
+        let o = quadmesh(&[&"convert", &set, &out, &"--num-labels", &"3"]);
         let (stdout, stderr) = text(&o);
         assert_eq!(o.status.code(), Some(1), "{what}: {stdout}\n{stderr}");
         let errors: Vec<&str> = stderr.lines().collect();
@@ -479,7 +439,7 @@ fn bad_label_files_are_one_line_each() {
             write_label_file(set.join(split).join(format!("{id}.fseg")), &labels, 0).expect("fseg");
         }
     }
-    let o = quadmesh(&["convert".as_ref(), os(&set), os(&d.0.join("plain-out"))]);
+    let o = quadmesh(&[&"convert", &set, &d.0.join("plain-out")]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{stdout}\n{stderr}");
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
