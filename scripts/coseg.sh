@@ -18,6 +18,9 @@ out=${1:?usage: coseg.sh OUT [QUADMESH_BINARY] [COSEG_DIR]}
 # The default binary is the release build that `cargo xtask` makes (`cargo quadmesh`).
 qm=${2:-"target/release/xtask quadmesh"}
 src=${3:-../shared/datasets/coseg}
+for set in aliens chairs vases; do
+  [ -d "$src/coseg_$set" ] || { echo "coseg.sh: $src/coseg_$set: no such folder" >&2; exit 2; }
+done
 status=0
 for spec in aliens:4:2250 chairs:3:1500 vases:4:1500; do
   IFS=: read -r set labels edges <<<"$spec"
