@@ -12,8 +12,10 @@
 //! files beside the meshes (`.fseg`, `.eseg`); for one file, `--labels FILE` or the label
 //! file found beside it (or in `../seg/`). A labelled mesh's output gets `.fseg`, `.cover`
 //! and `.source.json` beside it (docs/LABELS.md). A mesh whose labels are missing or do not
-//! match it is one error line naming the file (and the line), and the rest still convert. One line per mesh: V/E/F before and after,
-//! genus, minimum corner angle, share of non-convex quads, time. Any failure
+//! match it is one error line naming the file (and the line), and the rest still convert.
+//!
+//! One line per mesh: V/E/F before and after, genus, minimum corner angle, share of
+//! non-convex quads, the labels carried (if any), time. Any failure
 //! prints one line naming the file and makes the exit status non-zero. A folder
 //! conversion in which two inputs would be written to one output (`a.obj` and
 //! `a.off.gz` -> `a.obj`) is refused before anything is converted; entries that are not

@@ -333,6 +333,10 @@ fn one_labelled_file_is_converted_with_its_labels() {
     let o = quadmesh(&[&"convert", &plain, &d.0.join("c.obj")]);
     assert!(o.status.success(), "{:?}", text(&o));
     assert!(!d.0.join("c.fseg").exists());
+    // --labels with a folder: a usage error.
+    let o = quadmesh(&[&"convert", &set, &d.0.join("f"), &"--labels", &given]);
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    assert!(text(&o).1.contains("is for one mesh"), "{:?}", text(&o));
     // A --labels file of another kind, and one of the wrong length.
     let o = quadmesh(&[&"convert", &plain, &d.0.join("d.obj"), &"--labels", &plain]);
     assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
