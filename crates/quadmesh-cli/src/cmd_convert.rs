@@ -40,11 +40,13 @@ use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 #[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
 pub struct ConvertCmd {
     /// Input mesh file (.obj, .off, optionally .gz) or data set folder
-    /// (`<class>/<id>.off.gz` or `<class>/{train,test}/*.obj`)
+    /// (`<class>/<id>.off.gz`, `<class>/{train,test}/*.obj`, or `{train,test}/*.obj` with
+    /// MeshCNN's `seg/` and `sseg/` or label files beside the meshes)
     #[arg(value_name = "IN")]
     pub input: PathBuf,
     /// Output mesh file, or the output folder of a data set
-    /// (`OUT/<class>/{train,test}/<id>.obj`)
+    /// (`OUT/<class>/{train,test}/<id>.obj`, or `OUT/{train,test}/<id>.obj`; labelled meshes
+    /// get `<id>.fseg`, `<id>.cover` and `<id>.source.json` beside them)
     #[arg(value_name = "OUT")]
     pub output: PathBuf,
     /// Simplify each mesh to about N edges
