@@ -4,7 +4,7 @@
 //! ```text
 //! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
 //! quadmesh features FILE|DIR...   per-channel min/mean/max of the edge features
-//! quadmesh convert IN OUT [--target-edges N] [--method split|pair]
+//! quadmesh convert IN OUT [--target-edges N] [--method split|pair] [--labels FILE]
 //! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
 //! quadmesh resplit DATA OUT --train N [--seed S] [--copy]   a seeded re-split
 //! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
@@ -114,8 +114,9 @@ pub enum Command {
     /// Per-channel min/mean/max of the edge features the network sees, and the number of
     /// boundary edges
     Features(PathsArgs),
-    /// Triangle/polygon meshes (a file, or a <class>/... folder) to pure-quad meshes,
-    /// optionally simplified to about N edges
+    /// Triangle/polygon meshes (a file, or a <class>/... or {train,test}/ folder) to
+    /// pure-quad meshes, optionally simplified to about N edges; segmentation labels carried
+    /// (MeshCNN's seg/ layout, or label files beside the meshes)
     Convert(ConvertCmd),
     /// Train a classifier or segmenter (`cargo xtask train` is the same command)
     Train(TrainCmd),
@@ -277,6 +278,34 @@ mod tests {
             Err(K::ValueValidation)
         );
         assert_eq!(convert(&["a", "b", "--fast"]), Err(K::UnknownArgument));
+    }
+
+    #[test]
+    fn convert_label_arguments() {
+        let argv = [
+            "convert",
+            "a.obj",
+            "b.obj",
+            "--labels",
+            "seg/a.eseg",
+            "--num-labels",
+            "4",
+        ];
+        match parse(&argv).expect("parse") {
+            Command::Convert(c) => {
+                assert_eq!(c.labels, Some(PathBuf::from("seg/a.eseg")));
+                assert_eq!(c.num_labels, Some(4));
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse(&["convert", "a", "b"]).expect("parse") {
+            Command::Convert(c) => assert_eq!((c.labels, c.num_labels), (None, None)),
+            other => panic!("{other:?}"),
+        }
+        for bad in ["0", "1025", "x", "-1"] {
+            let e = parse(&["convert", "a", "b", "--num-labels", bad]).expect_err(bad);
+            assert_eq!(e.exit_code(), 2, "{bad}");
+        }
     }
 
     #[test]
