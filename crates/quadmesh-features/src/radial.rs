@@ -20,12 +20,14 @@
 //! tessellation of the same surface. The sign of the alignment follows the surface's
 //! orientation; it is made outward by the sign of the signed volume the faces enclose seen
 //! from `c`, so a closed mesh and its flipped (or mirrored) copy give the same rows. An open
-//! surface gets the orientation whose volume seen from `c` is positive (a mesh whose volume
-//! is exactly zero, such as a flat one, keeps its own).
+//! surface gets the orientation whose volume seen from `c` is positive; a mesh whose volume
+//! is zero to within rounding (a flat one, or an open one symmetric about `c`) has no
+//! outward side, and its alignment is the unsigned `|cos|`, which a rigid motion's rounding
+//! cannot flip.
 //!
 //! Degenerate geometry reads as neutral values, so the output is always finite: a mesh with
 //! zero area uses the vertex mean as `c`; a zero `R` gives distance 1 everywhere; a zero
-//! normal or a midpoint at `c` gives alignment 0. Distances are clamped to
+//! normal or a midpoint at `c` (to within rounding) gives alignment 0. Distances are clamped to
 //! [`RADIAL_DISTANCE_MAX`].
 
 use glam::DVec3;
@@ -110,6 +112,9 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
     } else {
         0.0
     };
+    // A volume that is rounding noise against radius times area has no sign to trust.
+    let area2: f64 = faces.iter().map(|(_, a2)| a2.length()).sum();
+    let oriented = volume6.abs() > RADIUS_NOISE * radius * area2;
     let outward = if volume6 < 0.0 { -1.0 } else { 1.0 };
     for e in mesh.edges() {
         let [a, b] = mesh.edge_vertices(e);
@@ -126,8 +131,16 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
             .flatten()
             .map(|f| faces[f.index()].1.normalize_or_zero())
             .sum();
-        let alignment = match (n.try_normalize(), d.try_normalize()) {
-            (Some(n), Some(d)) => (outward * n.dot(d)).clamp(-1.0, 1.0),
+        // A midpoint at the centre (to within the same noise as the radius) has no radial
+        // direction: normalising the noise of a rigid motion would give any alignment.
+        let radial = if d.length() > RADIUS_NOISE * extent {
+            d.try_normalize()
+        } else {
+            None
+        };
+        let alignment = match (n.try_normalize(), radial) {
+            (Some(n), Some(d)) if oriented => (outward * n.dot(d)).clamp(-1.0, 1.0),
+            (Some(n), Some(d)) => n.dot(d).abs().min(1.0),
             _ => 0.0,
         };
         let distance = if distance.is_finite() { distance } else { 1.0 };
