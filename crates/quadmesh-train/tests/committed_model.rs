@@ -1,0 +1,65 @@
+//! The trained model committed under `models/` loads and predicts, on a triangle mesh made
+//! here (converted on the fly) and on a pure-quad one.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use quadmesh_core::testing::cube_sphere;
+use quadmesh_train::{default_device, predict};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A cube-sphere of 6 x 3 x 3 quads with each quad cut into two triangles (108 triangles),
+/// written as OBJ: pairing gives 108 edges, a 1->4 split 432, about the model's 500.
+fn triangle_sphere(path: &Path) {
+    let mesh = cube_sphere(3, true).mesh();
+    let mut text = String::new();
+    let index: std::collections::HashMap<_, _> = mesh
+        .vertices()
+        .enumerate()
+        .map(|(i, v)| (v, i + 1))
+        .collect();
+    for v in mesh.vertices() {
+        let p = mesh.position(v);
+        writeln!(text, "v {} {} {}", p.x, p.y, p.z).ok();
+    }
+    for f in mesh.faces() {
+        let c: Vec<usize> = mesh.face_vertices(f).map(|v| index[&v]).collect();
+        writeln!(
+            text,
+            "f {} {} {}\nf {} {} {}",
+            c[0], c[1], c[2], c[0], c[2], c[3]
+        )
+        .ok();
+    }
+    std::fs::write(path, text).expect("write");
+}
+
+#[test]
+fn the_committed_shrec11_model_predicts_a_triangle_mesh() {
+    let model = repo().join("models/shrec11-pair");
+    let dir = std::env::temp_dir().join(format!("quadmesh-committed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let tri = dir.join("sphere.obj");
+    triangle_sphere(&tri);
+    let quad = dir.join("quad.obj");
+    quadmesh_core::write_mesh(&cube_sphere(5, true).mesh(), &quad).expect("write");
+    let (meta, predictions) = predict(&model, &[tri, quad], &default_device()).expect("predict");
+    assert_eq!(meta.classes.len(), 30);
+    assert_eq!(meta.train_edges, Some(500));
+    assert!(meta.classes.iter().any(|c| c == "two_balls"));
+    for p in &predictions {
+        let class = p.class.as_deref().expect("a class");
+        assert!(meta.classes.iter().any(|c| c == class));
+        assert_eq!(p.probabilities.len(), 30);
+        let sum: f32 = p.probabilities.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-4, "{sum}");
+    }
+    // The triangle mesh was converted (to about the model's 500 edges), the quad one not.
+    let c = predictions[0].converted.as_ref().expect("converted");
+    assert!(c.edges >= 250 && c.edges <= 750, "{c}");
+    assert!(predictions[1].converted.is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}
