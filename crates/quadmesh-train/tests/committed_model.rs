@@ -1,7 +1,8 @@
 //! The trained model committed under `models/` loads and predicts, on a triangle mesh made
 //! here (converted on the fly) and on a pure-quad one.
 
-use std::fmt::Write as _;
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use quadmesh_core::testing::cube_sphere;
@@ -11,39 +12,15 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// A cube-sphere of 6 x 3 x 3 quads with each quad cut into two triangles (108 triangles),
-/// written as OBJ: pairing gives 108 edges, a 1->4 split 432, about the model's 500.
-fn triangle_sphere(path: &Path) {
-    let mesh = cube_sphere(3, true).mesh();
-    let mut text = String::new();
-    let index: std::collections::HashMap<_, _> = mesh
-        .vertices()
-        .enumerate()
-        .map(|(i, v)| (v, i + 1))
-        .collect();
-    for v in mesh.vertices() {
-        let p = mesh.position(v);
-        writeln!(text, "v {} {} {}", p.x, p.y, p.z).ok();
-    }
-    for f in mesh.faces() {
-        let c: Vec<usize> = mesh.face_vertices(f).map(|v| index[&v]).collect();
-        writeln!(
-            text,
-            "f {} {} {}\nf {} {} {}",
-            c[0], c[1], c[2], c[0], c[2], c[3]
-        )
-        .ok();
-    }
-    std::fs::write(path, text).expect("write");
-}
-
 #[test]
 fn the_committed_shrec11_model_predicts_a_triangle_mesh() {
     let model = repo().join("models/shrec11-pair");
     let dir = std::env::temp_dir().join(format!("quadmesh-committed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("mkdir");
     let tri = dir.join("sphere.obj");
-    triangle_sphere(&tri);
+    // 6 x 3 x 3 quads as 108 triangles: pairing gives 108 edges, a 1->4 split 432, about
+    // the model's 500.
+    common::write_triangulated(&cube_sphere(3, true).mesh(), &tri);
     let quad = dir.join("quad.obj");
     quadmesh_core::write_mesh(&cube_sphere(5, true).mesh(), &quad).expect("write");
     let (meta, predictions) = predict(&model, &[tri, quad], &default_device()).expect("predict");

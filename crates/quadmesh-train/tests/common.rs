@@ -119,3 +119,32 @@ pub fn copy_tree(from: &Path, to: &Path) {
         }
     }
 }
+
+/// Writes `mesh` to `path` as an OBJ triangle mesh, each quad cut into two triangles along
+/// its first diagonal; returns the triangle count.
+pub fn write_triangulated(mesh: &Mesh, path: &Path) -> usize {
+    use std::fmt::Write as _;
+    let index: std::collections::HashMap<_, _> = mesh
+        .vertices()
+        .enumerate()
+        .map(|(i, v)| (v, i + 1))
+        .collect();
+    let mut text = String::new();
+    for v in mesh.vertices() {
+        let p = mesh.position(v);
+        writeln!(text, "v {} {} {}", p.x, p.y, p.z).ok();
+    }
+    let mut triangles = 0;
+    for f in mesh.faces() {
+        let c: Vec<usize> = mesh.face_vertices(f).map(|v| index[&v]).collect();
+        writeln!(
+            text,
+            "f {} {} {}\nf {} {} {}",
+            c[0], c[1], c[2], c[0], c[2], c[3]
+        )
+        .ok();
+        triangles += 2;
+    }
+    std::fs::write(path, text).expect("write");
+    triangles
+}

@@ -145,3 +145,23 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
         ),
     );
 }
+
+/// SHREC'11 split 16, pairing alone (`configs/shrec11-pair.toml`): README's row and RESULTS'
+/// section give the mean and the per-seed final-epoch one-pass figures of
+/// `docs/results/shrec11-pair-s{0,1,2}.json`.
+#[test]
+fn shrec11_figures_are_the_committed_summaries() {
+    let one: Vec<f64> = (0..3)
+        .map(|seed| {
+            let s = summary(&format!("shrec11-pair-s{seed}.json"));
+            assert_eq!(s.seed, seed);
+            assert_eq!(s.classes.len(), 30);
+            s.test_acc
+        })
+        .collect();
+    let mean = pct(one.iter().sum::<f64>() / 3.0);
+    let seeds = one.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
+    let phrase = format!("{mean}% ({seeds}, mean of 3 seeds, final epoch, one pass)");
+    assert_says(&prose("README.md"), "README.md", &phrase);
+    assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
+}

@@ -3,40 +3,9 @@
 
 mod common;
 
-use std::fmt::Write as _;
-use std::path::Path;
-
 use quadmesh_core::testing::cube_sphere;
 use quadmesh_train::input::read_for_model;
 use quadmesh_train::{ModelMeta, default_device, predict, train};
-
-/// A cube-sphere with every quad cut into two triangles, as OBJ.
-fn triangle_obj(path: &Path, n: usize) -> usize {
-    let mesh = cube_sphere(n, true).mesh();
-    let mut text = String::new();
-    for v in mesh.vertices() {
-        let p = mesh.position(v);
-        writeln!(text, "v {} {} {}", p.x, p.y, p.z).ok();
-    }
-    let index: std::collections::HashMap<_, _> = mesh
-        .vertices()
-        .enumerate()
-        .map(|(i, v)| (v, i + 1))
-        .collect();
-    let mut triangles = 0;
-    for f in mesh.faces() {
-        let c: Vec<usize> = mesh.face_vertices(f).map(|v| index[&v]).collect();
-        writeln!(
-            text,
-            "f {} {} {}\nf {} {} {}",
-            c[0], c[1], c[2], c[0], c[2], c[3]
-        )
-        .ok();
-        triangles += 2;
-    }
-    std::fs::write(path, text).expect("write");
-    triangles
-}
 
 #[test]
 fn a_triangle_mesh_is_converted_to_the_models_size() {
@@ -56,7 +25,7 @@ fn a_triangle_mesh_is_converted_to_the_models_size() {
     // 6 x 4 x 4 quads = 96 quads as 192 triangles: pairing gives 96 quads (192 edges),
     // brought to the model's size (within the rule's factors).
     let tri = dir.join("sphere.obj");
-    let triangles = triangle_obj(&tri, 4);
+    let triangles = common::write_triangulated(&cube_sphere(4, true).mesh(), &tri);
     let (mesh, conversion) = read_for_model(&tri, Some(edges)).expect("converted");
     let conversion = conversion.expect("a triangle mesh is converted");
     assert_eq!(conversion.input_faces, triangles);
