@@ -180,6 +180,22 @@ pub fn run_eval(args: &EvalCmd, out: &mut Out) -> CmdResult {
                     out.line(report.confusion.to_table())?;
                     out.line("faces:")?;
                     out.line(faces.to_text())?;
+                    if let Some(t) = &report.triangles {
+                        let pct = |a: Option<f64>| {
+                            a.map_or_else(|| "-".to_owned(), |a| format!("{:.1}%", 100.0 * a))
+                        };
+                        out.line(format_args!(
+                            "original triangles of {} test mesh{} ({} triangles): face \
+                             accuracy {} (area-weighted {}), edge accuracy against the soft \
+                             labels {}",
+                            t.meshes,
+                            if t.meshes == 1 { "" } else { "es" },
+                            t.faces,
+                            pct(t.face_accuracy()),
+                            pct(t.face_area_accuracy()),
+                            pct(t.edge_accuracy())
+                        ))?;
+                    }
                 }
             }
             out.line(format_args!("loss {:.4}", report.loss))?;

@@ -255,6 +255,33 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
     assert!(run.join("last/model.json").is_file(), "a model was written");
     assert!(stdout.contains("face accuracy"), "{stdout}");
 
+    // The quad labels carried back to the original triangles: the truth itself scores
+    // 100% on the triangles and on MeshCNN's soft-labelled edges; one label everywhere
+    // scores less; `eval` prints the figures.
+    for (split, id, _) in &meshes {
+        let quad = out.join(split).join(format!("{id}.obj"));
+        let truth = numbers(&quad.with_extension("fseg"));
+        let mut right = quadmesh_train::transfer::TriangleMetrics::default();
+        assert!(right.add(&quad, &truth).expect("scores"));
+        assert_eq!(right.face_accuracy(), Some(1.0), "{split}/{id}");
+        assert_eq!(right.edge_accuracy(), Some(1.0), "{split}/{id}");
+        assert_eq!(right.faces, lines(&quad.with_extension("cover")).len());
+        let mut zero = quadmesh_train::transfer::TriangleMetrics::default();
+        zero.add(&quad, &vec![0; truth.len()]).expect("scores");
+        assert!(zero.face_accuracy().expect("faces") < 1.0, "{split}/{id}");
+    }
+    let o = quadmesh(&[&"eval", &run, &out]);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "eval: {stdout}\n{stderr}");
+    assert!(
+        stdout.contains("original triangles of 1 test mesh ("),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("edge accuracy against the soft labels "),
+        "{stdout}"
+    );
+
     // Classification needs classes: one line saying so.
     let o = quadmesh(&[
         &"train",

@@ -41,6 +41,15 @@ pub enum TrainError {
         /// The conversion's error.
         source: Box<quadmesh_ops::quadrangulate::ConvertError>,
     },
+    /// A label, cover or sidecar file of a converted labelled mesh cannot be read or does
+    /// not match its mesh ([`crate::transfer`]).
+    #[error("{message}")]
+    Labels {
+        /// The file.
+        path: PathBuf,
+        /// The one-line message, naming the file.
+        message: String,
+    },
     /// The dataset root holds no class folder.
     #[error("{}: no class folders (expected <root>/<class>/{{train,test}}/*.obj)", root.display())]
     NoClasses {

@@ -14,6 +14,7 @@ use crate::mix;
 use crate::model::{Model, ModelMeta};
 use crate::prep::{PrepSettings, Prepared, make_variants, prepare_all};
 use crate::step::{Evaluator, ValidStep};
+use crate::transfer::TriangleMetrics;
 
 /// An evaluation result.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,6 +27,10 @@ pub struct EvalReport {
     /// plain and area-weighted, IoU) and every test mesh's per-face prediction
     /// ([`FaceMetrics::meshes`], in the order of the test split); `None` for classification.
     pub faces: Option<FaceMetrics>,
+    /// Segmentation, by [`eval`] / [`eval_with`] on converted labelled meshes: the quad
+    /// predictions scored on the original triangle meshes ([`crate::transfer`]); `None`
+    /// when no test mesh has a `source.json`.
+    pub triangles: Option<TriangleMetrics>,
 }
 
 /// How [`eval_with`] evaluates.
@@ -93,6 +98,7 @@ pub(crate) fn evaluate(
             loss: loss_sum / weight.max(1) as f64,
             confusion,
             faces,
+            triangles: None,
         },
         pooled,
     ))
@@ -154,6 +160,7 @@ pub(crate) fn evaluate_mean(
         loss: loss / data.len().max(1) as f64,
         confusion,
         faces: None,
+        triangles: None,
     })
 }
 
@@ -215,7 +222,15 @@ pub fn eval_with(
         add_retessellations(&mut test, options.tta, options.seed)?;
         return evaluate_mean(&evaluator, &test, EVAL_BATCH);
     }
-    Ok(evaluate(&evaluator, &test, EVAL_BATCH, &[])?.0)
+    let mut report = evaluate(&evaluator, &test, EVAL_BATCH, &[])?.0;
+    if let Some(faces) = &report.faces {
+        let mut triangles = TriangleMetrics::default();
+        for m in &faces.meshes {
+            triangles.add(&m.path, &m.predicted)?;
+        }
+        report.triangles = (triangles.meshes > 0).then_some(triangles);
+    }
+    Ok(report)
 }
 
 /// Matches the data's classes to the model's by name: every entry's class becomes the

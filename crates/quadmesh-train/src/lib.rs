@@ -54,6 +54,7 @@ pub mod run_dir;
 pub mod step;
 mod topology;
 mod train;
+pub mod transfer;
 
 pub use args::TrainArgs;
 pub use config::{InputFeatures, Readout, Task, TrainConfig};
