@@ -238,7 +238,6 @@ pub struct PredictCmd {
 /// standard error and the others are still predicted; the exit status is then 1.
 pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let device = default_device();
-    let options = args.tta.options();
     if let Some(dir) = &args.out_dir
         && let Err(source) = std::fs::create_dir_all(dir)
     {
@@ -280,7 +279,7 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
     let together = if meshes.is_empty() {
         Ok(true)
     } else {
-        predict_and_print(args, &meshes, &options, &device, &mut written, out)?
+        predict_and_print(args, &meshes, &device, &mut written, out)?
     };
     match together {
         Ok(ok) => failed |= !ok,
@@ -291,7 +290,7 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
         Err(_) => {
             for path in &meshes {
                 let one = std::slice::from_ref(path);
-                match predict_and_print(args, one, &options, &device, &mut written, out)? {
+                match predict_and_print(args, one, &device, &mut written, out)? {
                     Ok(ok) => failed |= !ok,
                     Err(e) => {
                         report(e);
@@ -313,12 +312,12 @@ pub fn run_predict(args: &PredictCmd, out: &mut Out) -> CmdResult {
 fn predict_and_print(
     args: &PredictCmd,
     meshes: &[PathBuf],
-    options: &EvalOptions,
     device: &Device,
     written: &mut Written,
     out: &mut Out,
 ) -> Result<Result<bool, TrainError>, StdoutError> {
-    let (meta, predictions) = match predict_with(&args.model, meshes, options, device) {
+    let options = args.tta.options();
+    let (meta, predictions) = match predict_with(&args.model, meshes, &options, device) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e)),
     };

@@ -3,8 +3,9 @@
 //! on, so that `quadmesh predict MODEL MESH` works on a triangle mesh straight away.
 //!
 //! # The conversion rule
-//! A file whose faces are all quads is read as training reads it ([`read_mesh`]). Any other
-//! valid polygon mesh is read with [`read_polygon_mesh`] and made pure-quad by quadmesh-ops'
+//! A file whose faces are all quads is read as training reads it (`read_mesh`). Any other
+//! valid polygon mesh is built as `quadmesh_ops::quadrangulate::read_polygon_mesh` builds it
+//! (orientation repaired) from the same read of the file, and made pure-quad by quadmesh-ops'
 //! triangle pairing ([`convert`] with [`Method::Pair`]: every triangle pair a quad, anything
 //! left over split into quads). Then, when the model records the median edge count of its
 //! training meshes ([`crate::ModelMeta::train_edges`], written by every training since it
@@ -17,10 +18,8 @@
 
 use std::path::Path;
 
-use quadmesh_core::{Mesh, MeshError, TopologyError, read_mesh};
-use quadmesh_ops::quadrangulate::{
-    ConvertOptions, Method, convert, read_polygon_mesh, split_to_quads,
-};
+use quadmesh_core::{BuildOptions, Mesh, MeshError, TopologyError, read_soup};
+use quadmesh_ops::quadrangulate::{ConvertOptions, Method, convert, split_to_quads};
 
 use crate::error::TrainError;
 
@@ -51,19 +50,25 @@ impl std::fmt::Display for Conversion {
 /// it (see the module docs), and how it was converted if it was not pure-quad.
 ///
 /// # Errors
-/// The reading errors of [`read_mesh`] / [`read_polygon_mesh`];
+/// The reading errors of `read_mesh` / `read_polygon_mesh`;
 /// [`TrainError::Convert`] when the conversion fails.
 pub fn read_for_model(
     path: &Path,
     train_edges: Option<usize>,
 ) -> Result<(Mesh, Option<Conversion>), TrainError> {
-    match read_mesh(path) {
-        Ok(mesh) => Ok((mesh, None)),
+    // The file is read once; its soup is built as training builds it, or as a polygon mesh.
+    let soup = read_soup(path)?;
+    match Mesh::from_soup(&soup, &BuildOptions::default()) {
+        Ok((mesh, _)) => Ok((mesh, None)),
         Err(MeshError::Topology {
             kind: TopologyError::NonQuadFace { .. },
             ..
         }) => {
-            let (poly, _) = read_polygon_mesh(path)?;
+            let polygon = BuildOptions {
+                require_quads: false,
+                orient: true,
+            };
+            let (poly, _) = Mesh::from_soup(&soup, &polygon)?;
             let input_faces = poly.num_faces();
             let input_non_quads = poly
                 .faces()

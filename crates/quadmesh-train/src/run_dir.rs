@@ -240,11 +240,11 @@ impl RunDir {
                 let first = order.remove(i);
                 order.insert(0, first);
             }
-            (None, _, None) => note(&format!(
+            (None, _, None) => crate::say!(
                 "{}: no checkpoint yet (the run ended before its first); starting it afresh",
                 run.root.display()
-            )),
-            (None, latest, Some(newest)) => note(&format!(
+            ),
+            (None, latest, Some(newest)) => crate::say!(
                 "{}: {}; resuming from the newest kept checkpoint, {}",
                 run.latest_path().display(),
                 match latest.as_deref().map(str::trim) {
@@ -253,7 +253,7 @@ impl RunDir {
                     Some(name) => format!("names {}, which is not a kept checkpoint", quoted(name)),
                 },
                 dir_name(newest)
-            )),
+            ),
         }
         Ok((run, order))
     }
@@ -562,12 +562,6 @@ pub(crate) fn find_model_dir(dir: &Path) -> Result<PathBuf, TrainError> {
         .ok_or_else(|| TrainError::NotAModel {
             path: dir.to_owned(),
         })
-}
-
-/// Writes one line to standard error; a failing standard error is ignored (a message is
-/// never worth a panic or a lost run).
-pub(crate) fn note(line: &str) {
-    crate::say!("{line}");
 }
 
 /// The last component of `path`, for messages.

@@ -27,7 +27,7 @@ use crate::metrics::{Confusion, EpochMetrics, FaceMetrics};
 use crate::mix;
 use crate::model::{Model, ModelMeta, Net};
 use crate::prep::{PrepSettings, Prepared, feature_stats, prepare_all, progress_bar};
-use crate::run_dir::{Checkpoint, ModelSlot, RunDir, SummaryFile, TrainState, dir_name, note};
+use crate::run_dir::{Checkpoint, ModelSlot, RunDir, SummaryFile, TrainState, dir_name};
 use crate::step::{Evaluator, Learner, TrainBatch, TrainStep};
 
 /// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
@@ -518,10 +518,10 @@ fn start(
             let mut result = restore(config, first, net, optim);
             for dir in rest {
                 let Err(e) = &result else { break };
-                note(&format!(
+                crate::say!(
                     "{e}; resuming from the previous kept checkpoint, {}",
                     dir_name(dir)
-                ));
+                );
                 let (net, optim) = fresh()?;
                 result = restore(config, dir, net, optim);
             }
