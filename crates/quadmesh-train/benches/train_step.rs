@@ -26,7 +26,7 @@ use burn::nn::loss::CrossEntropyLossConfig;
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use quadmesh_train::config::{ModelConfig, OptimConfig};
 use quadmesh_train::dataset::Dataset;
-use quadmesh_train::prep::{Prepared, feature_stats, make_variants};
+use quadmesh_train::prep::{Prepared, VariantPlan, feature_stats, make_variants};
 use quadmesh_train::step::{Learner, TrainBatch, TrainStep};
 use quadmesh_train::{Model, ModelMeta, Task, default_device};
 
@@ -45,7 +45,8 @@ fn zoo_batch() -> Vec<Prepared> {
             let mesh = quadmesh_core::read_mesh(&entry.path).expect("zoo mesh reads");
             Prepared {
                 entry: entry.clone(),
-                variants: make_variants(&mesh, None, None, 1, 0).expect("zoo mesh prepares"),
+                variants: make_variants(&mesh, None, &VariantPlan::plain(&entry.path, None))
+                    .expect("zoo mesh prepares"),
             }
         })
         .collect();

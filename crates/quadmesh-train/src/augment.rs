@@ -26,6 +26,7 @@ use rand::seq::SliceRandom;
 use rand::{Rng, RngCore};
 
 use crate::config::AugmentConfig;
+use crate::error::TrainError;
 
 /// What one call of [`augment`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -105,6 +106,50 @@ pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
     };
     let (m, _) = quadmesh_ops::quadrangulate::convert(mesh, &opts).ok()?;
     (m.is_pure_quad() && m.num_edges() > 0).then_some(m)
+}
+
+/// Most 1->4 splits [`canonicalise`] makes before simplifying (a 16-edge mesh reaches
+/// 1,024 edges).
+pub const MAX_CANONICAL_SPLITS: usize = 3;
+
+/// The canonical tessellation of `mesh`'s surface with about `target_edges` edges, the same
+/// for every input of the same shape up to what the simplifier keeps of it: every quad split
+/// into four through its edge midpoints and centre (once, then again while the mesh has fewer
+/// than twice `target_edges` edges, at most [`MAX_CANONICAL_SPLITS`] times), then simplified
+/// with quadmesh-ops' geometric priority down to `target_edges`. The split erases the
+/// input's own edge pattern, so every quad the network reads is placed by the one
+/// simplifier, at one resolution, whoever meshed the input. Deterministic; genus, components
+/// and boundary loops are kept.
+///
+/// # Errors
+/// [`TrainError::Canonicalise`] (naming `path`) when a split or the simplification refuses
+/// the mesh.
+pub fn canonicalise(
+    mesh: &Mesh,
+    target_edges: usize,
+    path: &std::path::Path,
+) -> Result<Mesh, TrainError> {
+    use quadmesh_ops::quadrangulate::{
+        ConvertError, ConvertOptions, Method, convert, split_to_quads,
+    };
+    let err = |source: ConvertError| TrainError::Canonicalise {
+        path: path.to_owned(),
+        edges: target_edges,
+        source: Box::new(source),
+    };
+    let split = |m: &Mesh| split_to_quads(m).map_err(|e| err(ConvertError::Quadrangulate(e)));
+    let mut m = split(mesh)?;
+    for _ in 1..MAX_CANONICAL_SPLITS {
+        if m.num_edges() >= 2 * target_edges {
+            break;
+        }
+        m = split(&m)?;
+    }
+    let simplify = ConvertOptions {
+        method: Method::Pair,
+        target_edges: Some(target_edges),
+    };
+    Ok(convert(&m, &simplify).map_err(err)?.0)
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

@@ -109,6 +109,10 @@ impl std::str::FromStr for Task {
     }
 }
 
+/// The smallest `model.canonical_edges` (a cube has 12 edges; below this the simplifier has
+/// nothing to choose).
+pub const MIN_CANONICAL_EDGES: usize = 16;
+
 /// The whole training configuration (TOML).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -211,6 +215,12 @@ pub struct ModelConfig {
     /// What the network reads of each edge: `paper` (the 7 channels) or `radial` (those and
     /// 2 radial channels).
     pub features: InputFeatures,
+    /// Classification: re-tessellate every mesh the network reads (training variants, test
+    /// meshes, `eval`, `predict`) to this many edges before its features are computed
+    /// ([`crate::augment::canonicalise`]: split 1->4 until at least twice as many edges, then
+    /// simplified by quadmesh-ops' simplifier), so that the network sees one mesher's quads at
+    /// one resolution whoever meshed the input; 0 (the default): meshes are read as they are.
+    pub canonical_edges: usize,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -324,6 +334,7 @@ impl Default for ModelConfig {
             dropout: 0.0,
             readout: Readout::Last,
             features: InputFeatures::Paper,
+            canonical_edges: 0,
         }
     }
 }
@@ -368,6 +379,13 @@ impl ModelConfig {
             mean: 0.0,
             std: self.init_std,
         }
+    }
+
+    /// The canonical edge count every mesh is re-tessellated to, if on
+    /// ([`ModelConfig::canonical_edges`] above 0).
+    #[must_use]
+    pub fn canonical(&self) -> Option<usize> {
+        (self.canonical_edges > 0).then_some(self.canonical_edges)
     }
 
     /// quadmesh-nn's classifier config of this shape, for `num_classes` classes.
@@ -641,6 +659,15 @@ impl TrainConfig {
                 "model.norm_groups",
                 "every entry of model.channels must be divisible by it",
             );
+        }
+        if self.model.canonical_edges > 0 && self.task == Task::Segmentation {
+            return bad(
+                "model.canonical_edges",
+                "re-tessellation replaces the labelled edges, so it is for classification only",
+            );
+        }
+        if self.model.canonical_edges > 0 && self.model.canonical_edges < MIN_CANONICAL_EDGES {
+            return bad("model.canonical_edges", "must be 0 (off) or at least 16");
         }
         let a = &self.augment;
         if !(0.0..=1.0).contains(&a.slide_fraction) || !(0.0..=1.0).contains(&a.rotate_fraction) {

@@ -41,6 +41,17 @@ pub enum TrainError {
         /// The conversion's error.
         source: Box<quadmesh_ops::quadrangulate::ConvertError>,
     },
+    /// A mesh could not be re-tessellated to the model's canonical edge count
+    /// ([`crate::augment::canonicalise`]).
+    #[error("{}: re-tessellating it to the model's {edges} canonical edges failed: {source}", path.display())]
+    Canonicalise {
+        /// The mesh file.
+        path: PathBuf,
+        /// The model's `model.canonical_edges`.
+        edges: usize,
+        /// The conversion's error.
+        source: Box<quadmesh_ops::quadrangulate::ConvertError>,
+    },
     /// A label, cover or sidecar file of a converted labelled mesh cannot be read or does
     /// not match its mesh ([`crate::transfer`]).
     #[error("{message}")]

@@ -12,7 +12,7 @@ use crate::error::TrainError;
 use crate::metrics::{Confusion, FaceMetrics, face_predictions};
 use crate::mix;
 use crate::model::{Model, ModelMeta};
-use crate::prep::{PrepSettings, Prepared, make_variants, prepare_all};
+use crate::prep::{PrepSettings, Prepared, VariantPlan, make_variants, prepare_all};
 use crate::step::{Evaluator, ValidStep};
 use crate::transfer::TriangleMetrics;
 
@@ -207,6 +207,7 @@ pub fn eval_with(
         num_aug: 1,
         seed: 0,
         task: model.meta.task,
+        canonical_edges: model.meta.model.canonical(),
         cache_dir: None,
         progress: true,
     };
@@ -219,7 +220,7 @@ pub fn eval_with(
         device,
     };
     if options.tta > 0 {
-        add_retessellations(&mut test, options.tta, options.seed)?;
+        add_retessellations(&mut test, options, model.meta.model.canonical())?;
         return evaluate_mean(&evaluator, &test, EVAL_BATCH);
     }
     let mut report = evaluate(&evaluator, &test, EVAL_BATCH, &[])?.0;
@@ -292,18 +293,25 @@ pub(crate) fn tta_augment() -> AugmentConfig {
     }
 }
 
-/// Appends `k` re-tessellations of variant 0 to every prepared mesh (in parallel; each mesh's
-/// from its own seed, so the result does not depend on the thread count).
+/// Appends `options.tta` re-tessellations of variant 0 to every prepared mesh, each
+/// canonicalised again when the model has `canonical_edges` (in parallel; each mesh's from
+/// its own seed, so the result does not depend on the thread count).
 pub(crate) fn add_retessellations(
     data: &mut [Prepared],
-    k: usize,
-    seed: u64,
+    options: &EvalOptions,
+    canonical_edges: Option<usize>,
 ) -> Result<(), TrainError> {
     use rayon::prelude::*;
     let cfg = tta_augment();
     data.par_iter_mut().enumerate().try_for_each(|(i, p)| {
-        let s = mix(seed, i as u64 + 1);
-        let extra = make_variants(&p.variants[0].mesh, None, Some(&cfg), k, s)?;
+        let plan = VariantPlan {
+            augment: Some(&cfg),
+            count: options.tta,
+            seed: mix(options.seed, i as u64 + 1),
+            canonical_edges,
+            path: &p.entry.path,
+        };
+        let extra = make_variants(&p.variants[0].mesh, None, &plan)?;
         p.variants.extend(extra);
         Ok(())
     })

@@ -11,7 +11,7 @@ use crate::input::{Conversion, read_for_model};
 use crate::metrics::face_predictions;
 use crate::mix;
 use crate::model::{Model, ModelMeta};
-use crate::prep::make_variants;
+use crate::prep::{VariantPlan, make_variants};
 use crate::step::{Evaluator, ValidStep};
 
 /// The prediction for one mesh.
@@ -81,17 +81,25 @@ fn predict_one(
     options: &EvalOptions,
 ) -> Result<Prediction, TrainError> {
     let meta = &evaluator.model.meta;
-    let (mesh, converted) = read_for_model(path, meta.train_edges)?;
-    let mut variants = make_variants(&mesh, None, None, 1, 0)?;
+    let canonical = meta.model.canonical();
+    // A canonical model brings every mesh to its size itself: a non-quad file is only paired.
+    let sized = if canonical.is_some() {
+        None
+    } else {
+        meta.train_edges
+    };
+    let (mesh, converted) = read_for_model(path, sized)?;
+    let mut variants = make_variants(&mesh, None, &VariantPlan::plain(path, canonical))?;
     if options.tta > 0 {
-        let extra = make_variants(
-            &variants[0].mesh,
-            None,
-            Some(&tta_augment()),
-            options.tta,
-            mix(options.seed, 1),
-        )?;
-        variants.extend(extra);
+        let tta = tta_augment();
+        let plan = VariantPlan {
+            augment: Some(&tta),
+            count: options.tta,
+            seed: mix(options.seed, 1),
+            canonical_edges: canonical,
+            path,
+        };
+        variants.extend(make_variants(&variants[0].mesh, None, &plan)?);
     }
     match meta.task {
         Task::Classification => {

@@ -88,6 +88,8 @@ pub struct PrepSettings {
     pub seed: u64,
     /// Whether to read segmentation labels.
     pub task: Task,
+    /// The model's canonical edge count (train and test meshes alike), if any.
+    pub canonical_edges: Option<usize>,
     /// Cache folder; `None` disables the cache.
     pub cache_dir: Option<PathBuf>,
     /// Show a progress bar.
@@ -162,28 +164,58 @@ fn canonical(mesh: &Mesh, edge_labels: Option<&[u32]>) -> Result<(Mesh, Vec<u32>
     Ok((rebuilt, labels))
 }
 
-/// Preprocesses one loaded mesh into `count` variants (`augment_cfg = None`: one plain
-/// variant). `labels` are the mesh's segmentation labels, if any.
+/// How [`make_variants`] turns one mesh into variants.
+#[derive(Clone, Copy, Debug)]
+pub struct VariantPlan<'a> {
+    /// The augmentation (`None`: one plain variant).
+    pub augment: Option<&'a AugmentConfig>,
+    /// Variants to make when augmenting.
+    pub count: usize,
+    /// Seed of the augmentation; variant `k` draws from its own stream.
+    pub seed: u64,
+    /// The model's canonical edge count ([`crate::config::ModelConfig::canonical_edges`]):
+    /// every variant is re-tessellated to it after its augmentation
+    /// ([`crate::augment::canonicalise`]); `None`: variants are read as they are.
+    pub canonical_edges: Option<usize>,
+    /// The mesh's file, named in errors.
+    pub path: &'a Path,
+}
+
+impl<'a> VariantPlan<'a> {
+    /// One plain variant of the mesh at `path`, canonicalised to `canonical_edges` if set.
+    #[must_use]
+    pub fn plain(path: &'a Path, canonical_edges: Option<usize>) -> Self {
+        VariantPlan {
+            augment: None,
+            count: 1,
+            seed: 0,
+            canonical_edges,
+            path,
+        }
+    }
+}
+
+/// Preprocesses one loaded mesh into the variants of `plan` (`plan.augment = None`: one
+/// plain variant). `labels` are the mesh's segmentation labels, if any.
 ///
 /// # Errors
 /// [`TrainError::Mesh`] if a variant cannot be rebuilt (never expected: augmentation keeps
-/// meshes valid).
+/// meshes valid); [`TrainError::Canonicalise`] when a variant cannot be re-tessellated to the
+/// canonical edge count.
 pub fn make_variants(
     mesh: &Mesh,
     labels: Option<&SegLabels>,
-    augment_cfg: Option<&AugmentConfig>,
-    count: usize,
-    seed: u64,
+    plan: &VariantPlan<'_>,
 ) -> Result<Vec<Variant>, TrainError> {
-    let count = if augment_cfg.is_some() {
-        count.max(1)
+    let count = if plan.augment.is_some() {
+        plan.count.max(1)
     } else {
         1
     };
     // Labels belong to the original edges and faces: never re-tessellate a labelled mesh
     // (the configuration refuses re-tessellation for segmentation).
     let kept;
-    let augment_cfg = match augment_cfg {
+    let augment_cfg = match plan.augment {
         Some(cfg) if labels.is_some() && cfg.retess => {
             kept = AugmentConfig {
                 retess: false,
@@ -193,6 +225,8 @@ pub fn make_variants(
         }
         other => other,
     };
+    let canonical_edges = plan.canonical_edges.filter(|_| labels.is_none());
+    let seed = plan.seed;
     (0..count)
         .map(|k| {
             let mut m = mesh.clone();
@@ -205,6 +239,9 @@ pub fn make_variants(
                     seed ^ (k as u64).wrapping_mul(quadmesh_core::rng::GOLDEN_GAMMA),
                 );
                 augment(&mut m, cfg, &mut rng);
+            }
+            if let Some(target) = canonical_edges {
+                m = crate::augment::canonicalise(&m, target, plan.path)?;
             }
             let (m, mut edge) = canonical(&m, edge_labels.as_deref().filter(|l| !l.is_empty()))?;
             if let Some(SegLabels::Faces(f)) = labels {
@@ -234,6 +271,11 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
         u8::from(train),
         u8::from(settings.task == Task::Segmentation),
     ]);
+    // Absent when off, so that the keys of runs without it are unchanged.
+    if let Some(edges) = settings.canonical_edges {
+        h.write(b"canonical");
+        h.write(&(edges as u64).to_le_bytes());
+    }
     if train {
         let aug = serde_json::to_vec(&settings.augment).unwrap_or_default();
         h.write_chunk(&aug);
@@ -315,13 +357,14 @@ fn prepare_one(entry: &MeshEntry, settings: &PrepSettings) -> Result<Prepared, T
         None
     };
     let seed = settings.seed ^ key;
-    let variants = make_variants(
-        &mesh,
-        labels.as_ref(),
-        train.then_some(&settings.augment),
-        settings.num_aug,
+    let plan = VariantPlan {
+        augment: train.then_some(&settings.augment),
+        count: settings.num_aug,
         seed,
-    )?;
+        canonical_edges: settings.canonical_edges,
+        path: &entry.path,
+    };
+    let variants = make_variants(&mesh, labels.as_ref(), &plan)?;
     if let Some(p) = &cache_path {
         // A cache that cannot be written only costs time on the next run.
         let _ = write_atomic(p, &encode(&variants));

@@ -403,7 +403,11 @@ fn finish(
     run.export_pooled(&data.test, &data.dataset.classes, &pooled)?;
     let tta = if config.run.final_tta > 0 && config.task == Task::Classification {
         let mut test = data.test.clone();
-        add_retessellations(&mut test, config.run.final_tta, config.seed)?;
+        let options = crate::eval::EvalOptions {
+            tta: config.run.final_tta,
+            seed: config.seed,
+        };
+        add_retessellations(&mut test, &options, config.model.canonical())?;
         let report: EvalReport = evaluate_mean(evaluator, &test, bs)?;
         let acc = report.confusion.accuracy();
         run.write_confusion_tta(&report.confusion)?;
@@ -442,6 +446,7 @@ fn prepare(config: &TrainConfig) -> Result<RunData, TrainError> {
         num_aug: config.augment.num_aug,
         seed: config.seed,
         task: config.task,
+        canonical_edges: config.model.canonical(),
         cache_dir: Some(config.data.cache_dir.clone()),
         progress: config.run.progress,
     };

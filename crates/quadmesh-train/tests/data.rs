@@ -10,7 +10,7 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
 use quadmesh_train::config::{AugmentConfig, InputFeatures, Readout, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
-use quadmesh_train::prep::{PrepSettings, feature_stats, make_variants, prepare_all};
+use quadmesh_train::prep::{PrepSettings, VariantPlan, feature_stats, make_variants, prepare_all};
 use quadmesh_train::{Split, Task, TrainError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -95,6 +95,7 @@ fn a_mesh_that_is_not_pure_quad_is_rejected_with_its_file_and_line() {
         num_aug: 1,
         seed: 0,
         task: Task::Classification,
+        canonical_edges: None,
         cache_dir: None,
         progress: false,
     };
@@ -143,7 +144,7 @@ fn labels_parse_and_are_counted() {
 #[test]
 fn variants_carry_the_features_crate_data() {
     let mesh = cube_sphere(3, true).mesh();
-    let vs = make_variants(&mesh, None, Some(&all_on()), 3, 5).expect("variants");
+    let vs = make_variants(&mesh, None, &plan(&all_on(), 3, 5)).expect("variants");
     assert_eq!(vs.len(), 3);
     for v in &vs {
         let d = quadmesh_features::compute(&v.mesh);
@@ -177,7 +178,7 @@ proptest! {
         prop_assert_eq!(m.num_faces(), mesh.num_faces());
         prop_assert!(m.positions().iter().all(|p| p.is_finite()));
         // And the preprocessed variants are consistent.
-        let vs = make_variants(&mesh, None, Some(&all_on()), 3, seed).expect("variants");
+        let vs = make_variants(&mesh, None, &plan(&all_on(), 3, seed)).expect("variants");
         prop_assert_eq!(vs.len(), 3);
         for v in &vs {
             prop_assert!(v.mesh.check_invariants().is_ok());
@@ -221,8 +222,8 @@ fn each_augmentation_does_what_it_says() {
     augment(&mut m, &off, &mut rng);
     assert_eq!(m.positions(), mesh.positions());
     // Deterministic for a seed.
-    let a = make_variants(&mesh, None, Some(&all_on()), 2, 9).expect("a");
-    let b = make_variants(&mesh, None, Some(&all_on()), 2, 9).expect("b");
+    let a = make_variants(&mesh, None, &plan(&all_on(), 2, 9)).expect("a");
+    let b = make_variants(&mesh, None, &plan(&all_on(), 2, 9)).expect("b");
     assert_eq!(a[1].features, b[1].features);
     assert_ne!(a[0].features, a[1].features);
 }
@@ -279,8 +280,8 @@ fn retessellation_is_a_new_quad_mesh_of_the_same_surface() {
     assert!(!augment(&mut b, &never, &mut rng).retessellated);
     assert_eq!(b.positions(), mesh.positions());
     // Deterministic for a seed; variants differ.
-    let v1 = make_variants(&mesh, None, Some(&retess_only()), 3, 4).expect("variants");
-    let v2 = make_variants(&mesh, None, Some(&retess_only()), 3, 4).expect("variants");
+    let v1 = make_variants(&mesh, None, &plan(&retess_only(), 3, 4)).expect("variants");
+    let v2 = make_variants(&mesh, None, &plan(&retess_only(), 3, 4)).expect("variants");
     for (x, y) in v1.iter().zip(&v2) {
         assert_eq!(x.features, y.features);
     }
@@ -442,6 +443,7 @@ fn preprocessing_is_cached_and_survives_a_corrupt_entry() {
         num_aug: 3,
         seed: 5,
         task: Task::Segmentation,
+        canonical_edges: None,
         cache_dir: Some(cache.clone()),
         progress: false,
     };
@@ -488,4 +490,15 @@ fn preprocessing_is_cached_and_survives_a_corrupt_entry() {
         assert!(mean.abs() < 1e-3, "channel {k}: mean {mean}");
     }
     let _unused: Option<Mesh> = None;
+}
+
+/// The plan of `count` augmented variants seeded by `seed`, without canonicalisation.
+fn plan(augment: &AugmentConfig, count: usize, seed: u64) -> VariantPlan<'_> {
+    VariantPlan {
+        augment: Some(augment),
+        count,
+        seed,
+        canonical_edges: None,
+        path: Path::new("generated"),
+    }
 }

@@ -11,7 +11,7 @@ use quadmesh_core::testing::grid;
 use quadmesh_train::dataset::{SegLabels, face_labels_from_edges, read_labels};
 use quadmesh_train::metrics::{face_area, face_predictions};
 use quadmesh_train::plot::{Image, label_colour};
-use quadmesh_train::prep::{PrepSettings, make_variants, prepare_all};
+use quadmesh_train::prep::{PrepSettings, VariantPlan, make_variants, prepare_all};
 use quadmesh_train::render::{BACKGROUND, FRAME, TILE};
 use quadmesh_train::{
     Confusion, EpochMetrics, EvalOptions, FaceMetrics, SummaryFile, Task, TrainConfig,
@@ -107,7 +107,12 @@ fn variants_carry_face_labels_through_the_cache() {
     let text: Vec<String> = edge_labels.iter().map(u32::to_string).collect();
     std::fs::write(eseg_mesh.with_extension("eseg"), text.join("\n")).expect("eseg");
     let labels = read_labels(&eseg_mesh, &mesh).expect("labels");
-    let v = make_variants(&mesh, Some(&labels), None, 1, 0).expect("variant");
+    let v = make_variants(
+        &mesh,
+        Some(&labels),
+        &VariantPlan::plain(std::path::Path::new("labelled"), None),
+    )
+    .expect("variant");
     assert_eq!(
         v[0].face_labels,
         face_labels_from_edges(&v[0].mesh, &v[0].labels)
@@ -120,6 +125,7 @@ fn variants_carry_face_labels_through_the_cache() {
         num_aug: 2,
         seed: 3,
         task: Task::Segmentation,
+        canonical_edges: None,
         cache_dir: Some(dir.join("cache")),
         progress: false,
     };

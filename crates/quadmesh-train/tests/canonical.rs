@@ -1,0 +1,160 @@
+//! Canonical re-tessellation (`model.canonical_edges`): every mesh the network reads,
+//! training variants, test meshes, `eval` and `predict` inputs alike, is re-tessellated to one
+//! edge count by one simplifier, whatever its own tessellation and resolution.
+
+mod common;
+
+use std::path::Path;
+
+use quadmesh_core::Mesh;
+use quadmesh_core::testing::{cube_sphere, grid, torus};
+use quadmesh_train::augment::canonicalise;
+use quadmesh_train::config::AugmentConfig;
+use quadmesh_train::dataset::Dataset;
+use quadmesh_train::prep::{PrepSettings, prepare_all};
+use quadmesh_train::{ModelMeta, Task, TrainError, default_device, predict, train};
+
+fn near(edges: usize, target: usize) -> bool {
+    edges <= target && edges * 10 >= target * 8
+}
+
+/// Within a quarter of the target either way (a thin torus stops above a small target: the
+/// simplifier keeps its genus).
+fn about(edges: usize, target: usize) -> bool {
+    edges * 4 <= target * 5 && edges * 4 >= target * 3
+}
+
+#[test]
+fn canonical_meshes_have_the_target_size_whatever_the_input() {
+    let target = 150;
+    let inputs: Vec<(&str, Mesh)> = vec![
+        ("cube-sphere 48 edges", cube_sphere(2, true).mesh()),
+        ("cube-sphere 192 edges", cube_sphere(4, true).mesh()),
+        ("cube-sphere 1,200 edges", cube_sphere(10, true).mesh()),
+        ("torus", torus(12, 6).mesh()),
+        ("open grid", grid(9, 7).mesh()),
+    ];
+    for (name, mesh) in &inputs {
+        let c = canonicalise(mesh, target, Path::new(name)).expect(name);
+        assert!(c.check_invariants().is_ok(), "{name}");
+        assert!(c.is_pure_quad(), "{name}");
+        assert!(
+            near(c.num_edges(), target),
+            "{name}: {} edges for {target}",
+            c.num_edges()
+        );
+        assert_eq!(c.genus(), mesh.genus(), "{name}: genus");
+        assert_eq!(
+            c.num_boundary_loops(),
+            mesh.num_boundary_loops(),
+            "{name}: boundary loops"
+        );
+        // Deterministic.
+        let again = canonicalise(mesh, target, Path::new(name)).expect(name);
+        assert_eq!(again.positions(), c.positions(), "{name}");
+        assert_eq!(again.face_corner_lists(), c.face_corner_lists(), "{name}");
+    }
+    // Two tessellations of one surface at 4x different resolutions land at one size.
+    let coarse = canonicalise(&inputs[1].1, target, Path::new("a")).expect("coarse");
+    let fine = canonicalise(&inputs[2].1, target, Path::new("b")).expect("fine");
+    assert!(coarse.num_edges().abs_diff(fine.num_edges()) * 10 <= target);
+}
+
+#[test]
+fn every_variant_of_a_canonical_run_is_canonical() {
+    let dir = common::temp_dir("canonical-prep");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let ds = Dataset::scan(&root, 0).expect("scan");
+    let settings = |canonical_edges| PrepSettings {
+        augment: AugmentConfig {
+            scale: false,
+            slide: false,
+            rotate: false,
+            retess: true,
+            retess_prob: 1.0,
+            ..AugmentConfig::default()
+        },
+        num_aug: 3,
+        seed: 1,
+        task: Task::Classification,
+        canonical_edges,
+        cache_dir: Some(dir.join("cache")),
+        progress: false,
+    };
+    let target = 100;
+    for split in [&ds.train, &ds.test] {
+        let plain = prepare_all(split, &settings(None), "t").expect("plain");
+        let canonical = prepare_all(split, &settings(Some(target)), "t").expect("canonical");
+        for (p, c) in plain.iter().zip(&canonical) {
+            for v in &c.variants {
+                assert!(
+                    about(v.num_edges(), target),
+                    "{}: {} edges",
+                    c.entry.path.display(),
+                    v.num_edges()
+                );
+            }
+            // The plain test mesh is read as it is; canonical differs from it.
+            assert_ne!(p.variants[0].num_edges(), c.variants[0].num_edges());
+        }
+    }
+    // The canonical entries are cached apart from the plain ones.
+    let entries = std::fs::read_dir(dir.join("cache")).expect("cache").count();
+    assert_eq!(entries, 2 * (ds.train.len() + ds.test.len()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_canonical_model_reads_every_input_canonicalised() {
+    let dir = common::temp_dir("canonical-model");
+    let root = dir.join("data");
+    common::tiny_dataset(&root);
+    let mut config = common::tiny_config(&root, &dir.join("cache"), 4);
+    config.run.out = dir.join("run");
+    config.run.export_pooled = 0;
+    config.model.canonical_edges = 90;
+    train(&config, false, &default_device()).expect("train");
+    let json = dir.join("run/last/model.json");
+    let meta = ModelMeta::load(&json).expect("model.json");
+    assert_eq!(meta.model.canonical(), Some(90));
+
+    // A mesh of another resolution than the training meshes.
+    let mesh_path = dir.join("sphere.obj");
+    common::put(&mesh_path, &cube_sphere(7, true).mesh());
+    let device = default_device();
+    let (_, with) = predict(&dir.join("run/last"), &[mesh_path.clone()], &device).expect("predict");
+    // The same weights reading the mesh as it is predict something else.
+    let text = std::fs::read_to_string(&json).expect("read");
+    let off = text.replace("\"canonical_edges\": 90", "\"canonical_edges\": 0");
+    assert_ne!(off, text, "model.json spells the field");
+    std::fs::write(&json, off).expect("write");
+    let (_, without) = predict(&dir.join("run/last"), &[mesh_path], &device).expect("predict");
+    assert_ne!(with[0].probabilities, without[0].probabilities);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn canonical_edges_are_refused_for_segmentation_and_below_the_minimum() {
+    let dir = common::temp_dir("canonical-config");
+    let mut config = common::tiny_config(&dir, &dir.join("cache"), 1);
+    config.model.canonical_edges = 8;
+    let err = config.validate().expect_err("too small");
+    assert!(
+        matches!(
+            err,
+            TrainError::InvalidConfig {
+                field: "model.canonical_edges",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    config.model.canonical_edges = 200;
+    assert!(config.validate().is_ok());
+    config.task = Task::Segmentation;
+    config.augment.retess = false;
+    let err = config.validate().expect_err("segmentation");
+    assert!(err.to_string().contains("classification only"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
