@@ -137,5 +137,60 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_ceiling, bench_step);
+/// What a canonical model adds to one prediction, next to what every prediction costs:
+/// `inference/canonicalise_*` re-tessellates the largest zoo training mesh to 1,800 edges
+/// (`model.canonical_edges` of the psb-quad config: a 1->4 split, then quadmesh-ops'
+/// simplifier), `inference/features_forward_*` computes that mesh's features and runs
+/// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
+/// the plain device, as `quadmesh predict` does for one mesh.
+fn bench_inference(c: &mut Criterion) {
+    let data = zoo_batch();
+    let mesh = &data[0].variants[0].mesh;
+    let path = data[0].entry.path.clone();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/psb-quad.toml");
+    let config = quadmesh_train::TrainConfig::load(&root).expect("configs/psb-quad.toml");
+    let device = default_device();
+    let meta = ModelMeta {
+        task: Task::Classification,
+        classes: (0..19).map(|k| format!("class{k}")).collect(),
+        model: config.model.clone(),
+        stats: feature_stats(&data).expect("stats"),
+        epoch: 0,
+        test_acc: None,
+        train_edges: None,
+    };
+    let model = Model::init(meta, &device).expect("psb-quad network");
+    let evaluator = quadmesh_train::step::Evaluator {
+        model: &model,
+        device: &device,
+    };
+    let target = 1800;
+    let mut group = c.benchmark_group("inference");
+    group.sample_size(20);
+    group.bench_function(
+        format!("canonicalise_{}_to_{target}", mesh.num_edges()),
+        |b| {
+            b.iter(|| {
+                quadmesh_train::augment::canonicalise(mesh, target, &path).expect("canonical")
+            })
+        },
+    );
+    group.bench_function(
+        format!("features_forward_psb-quad_{}", mesh.num_edges()),
+        |b| {
+            b.iter(|| {
+                use quadmesh_train::step::ValidStep as _;
+                let v =
+                    make_variants(mesh, None, &VariantPlan::plain(&path, None)).expect("variant");
+                evaluator
+                    .step(&[(&v[0], 0usize)][..])
+                    .expect("forward")
+                    .probabilities()
+            })
+        },
+    );
+    group.finish();
+}
+
+criterion_group!(benches, bench_ceiling, bench_step, bench_inference);
 criterion_main!(benches);
