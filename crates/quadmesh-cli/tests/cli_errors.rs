@@ -1691,6 +1691,11 @@ fn train_config_errors_are_one_line() {
             b"[optim]\nlearning_rate = 2\n",
             "unknown field `learning_rate`",
         ),
+        (
+            "unknown_model.toml",
+            b"[model]\nchanels = [8]\n",
+            "unknown field `chanels` in [model]",
+        ),
         ("type.toml", b"epochs = \"many\"\n", "invalid type"),
         ("negative.toml", b"seed = -1\n", "invalid value"),
         ("skip.toml", b"[data]\nskip_bad = 3\n", "expected a boolean"),

@@ -7,7 +7,8 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use common::{PairMerge, Rng, random_stencil, tensor2, test_device, values};
 use quadmesh_nn::{
-    MeshClassifier, MeshClassifierConfig, MeshSegmenterConfig, NnError, Readout, StencilBatch,
+    MeshClassifier, MeshClassifierConfig, MeshNetConfig, MeshSegmenterConfig, NnError, Readout,
+    StencilBatch,
 };
 
 fn small_classifier(classes: usize) -> MeshClassifierConfig {
@@ -248,4 +249,39 @@ fn tiny_classifier_overfits_eight_samples() {
         solved_at.is_some(),
         "did not reach 100% train accuracy in 150 steps"
     );
+}
+
+/// One shape config builds both networks: its defaults are the paper's classifier, and the
+/// segmenter takes the first `levels - 1` pool targets.
+#[test]
+fn one_shape_config_builds_both_networks() {
+    let paper = MeshClassifierConfig::new(5);
+    let from_net = MeshNetConfig::default().classifier(7, 5);
+    assert_eq!(from_net.channels, paper.channels);
+    assert_eq!(from_net.pool_targets, paper.pool_targets);
+    assert_eq!(from_net.fc_hidden, paper.fc_hidden);
+    assert_eq!(from_net.norm_groups, paper.norm_groups);
+    assert_eq!(from_net.dropout, paper.dropout);
+    assert_eq!(from_net.readout, paper.readout);
+    assert_eq!(from_net.input_channels, 7);
+    let net = MeshNetConfig {
+        channels: vec![8, 16, 16],
+        pool_targets: vec![40, 30, 20],
+        norm_groups: 4,
+        init_std: 0.1,
+        readout: Readout::Levels,
+        ..MeshNetConfig::default()
+    };
+    let seg = net.segmenter(9, 3);
+    assert_eq!(seg.pool_targets, [40, 30]);
+    assert_eq!((seg.input_channels, seg.num_classes), (9, 3));
+    let cls = net.classifier(9, 4);
+    assert_eq!(cls.readout, Readout::Levels);
+    assert!(matches!(
+        cls.initializer,
+        burn::nn::Initializer::Normal { std, .. } if std == 0.1
+    ));
+    let device = test_device();
+    assert!(seg.init(&device).is_ok());
+    assert!(cls.init(&device).is_ok());
 }

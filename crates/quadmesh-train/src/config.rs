@@ -9,9 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use burn::nn::Initializer;
 use burn::optim::{AdamConfig, AdamWConfig, ModuleOptimizer};
-use quadmesh_nn::{MeshClassifierConfig, MeshSegmenterConfig};
+use quadmesh_nn::{MeshClassifierConfig, MeshNetConfig, MeshSegmenterConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::error::TrainError;
@@ -31,44 +30,8 @@ pub enum Task {
 /// `last`, `levels` and `levels_max` in TOML and in `model.json` (see [`readout_spelling`]).
 pub use quadmesh_nn::Readout;
 
-/// The TOML/JSON spelling of [`Readout`] (`last`, `levels`, `levels_max`: the spelling of
-/// every config file and `model.json` written so far), for `#[serde(with)]`.
-pub mod readout_spelling {
-    use quadmesh_nn::Readout;
-    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
-
-    const NAMES: [&str; 3] = ["last", "levels", "levels_max"];
-
-    /// The spelling of `readout`.
-    #[must_use]
-    pub fn name(readout: Readout) -> &'static str {
-        match readout {
-            Readout::Last => NAMES[0],
-            Readout::Levels => NAMES[1],
-            Readout::LevelsMax => NAMES[2],
-        }
-    }
-
-    /// Writes the spelling.
-    ///
-    /// # Errors
-    /// The serializer's.
-    pub fn serialize<S: Serializer>(readout: &Readout, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(name(*readout))
-    }
-
-    /// Reads the spelling.
-    ///
-    /// # Errors
-    /// An unknown variant, naming the three spellings.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Readout, D::Error> {
-        let text = String::deserialize(d)?;
-        [Readout::Last, Readout::Levels, Readout::LevelsMax]
-            .into_iter()
-            .find(|r| name(*r) == text)
-            .ok_or_else(|| D::Error::unknown_variant(&text, &NAMES))
-    }
-}
+/// The spelling of the readout in configuration files (quadmesh-nn's).
+pub use quadmesh_nn::readout_spelling;
 
 /// What the network reads of each edge (`model.features`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -191,27 +154,18 @@ pub struct AugmentConfig {
     pub retess_max: f64,
 }
 
-/// Network shape (paper table 2 for classification).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+/// What the network is and reads (`[model]`): quadmesh-nn's [`MeshNetConfig`] (the shape:
+/// channels, pool targets, head, norms, initialisation; its keys sit directly in `[model]`)
+/// and the input the network reads of each mesh.
+///
+/// Its keys are checked against the known ones when a configuration is read
+/// ([`TrainConfig::from_toml`]): `#[serde(flatten)]` cannot deny unknown fields itself.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ModelConfig {
-    /// Output channels of each level.
-    pub channels: Vec<usize>,
-    /// Target edges after each level's pooling (classification: one per level;
-    /// segmentation: the first `levels - 1` entries are used, so one config serves both).
-    pub pool_targets: Vec<usize>,
-    /// Hidden width of the classifier's fully connected head.
-    pub fc_hidden: usize,
-    /// Groups of the group norms.
-    pub norm_groups: usize,
-    /// Standard deviation of the normal weight initialisation.
-    pub init_std: f64,
-    /// Classification: dropout probability on the head's two fully connected inputs while
-    /// training (0: none, the paper's network).
-    pub dropout: f64,
-    /// Classification: what the head reads (`last`, the paper's; `levels`; `levels_max`).
-    #[serde(with = "readout_spelling")]
-    pub readout: Readout,
+    /// The network's shape (quadmesh-nn).
+    #[serde(flatten)]
+    pub net: MeshNetConfig,
     /// What the network reads of each edge: `paper` (the 7 channels) or `radial` (those and
     /// 2 radial channels).
     pub features: InputFeatures,
@@ -323,22 +277,6 @@ impl Default for AugmentConfig {
     }
 }
 
-impl Default for ModelConfig {
-    fn default() -> Self {
-        Self {
-            channels: vec![64, 128, 256, 256],
-            pool_targets: vec![1100, 900, 600, 400],
-            fc_hidden: 100,
-            norm_groups: 16,
-            init_std: 0.02,
-            dropout: 0.0,
-            readout: Readout::Last,
-            features: InputFeatures::Paper,
-            canonical_edges: 0,
-        }
-    }
-}
-
 impl Default for OptimConfig {
     fn default() -> Self {
         Self {
@@ -372,12 +310,12 @@ impl Default for RunConfig {
 }
 
 impl ModelConfig {
-    /// The weight initialiser: `N(0, init_std)`.
+    /// The keys of `[model]`: the shape's and the input's.
     #[must_use]
-    pub fn initializer(&self) -> Initializer {
-        Initializer::Normal {
-            mean: 0.0,
-            std: self.init_std,
+    pub fn keys() -> Vec<String> {
+        match toml::Table::try_from(Self::default()) {
+            Ok(t) => t.keys().cloned().collect(),
+            Err(_) => Vec::new(),
         }
     }
 
@@ -388,31 +326,17 @@ impl ModelConfig {
         (self.canonical_edges > 0).then_some(self.canonical_edges)
     }
 
-    /// quadmesh-nn's classifier config of this shape, for `num_classes` classes.
+    /// quadmesh-nn's classifier config of this shape and input, for `num_classes` classes.
     #[must_use]
     pub fn classifier(&self, num_classes: usize) -> MeshClassifierConfig {
-        MeshClassifierConfig::new(num_classes)
-            .with_input_channels(self.features.channels())
-            .with_channels(self.channels.clone())
-            .with_pool_targets(self.pool_targets.clone())
-            .with_fc_hidden(self.fc_hidden)
-            .with_norm_groups(self.norm_groups)
-            .with_dropout(self.dropout)
-            .with_readout(self.readout)
-            .with_initializer(self.initializer())
+        self.net.classifier(self.features.channels(), num_classes)
     }
 
-    /// quadmesh-nn's segmenter config of this shape (the first `levels - 1` pool targets),
-    /// for `num_parts` parts.
+    /// quadmesh-nn's segmenter config of this shape and input (the first `levels - 1` pool
+    /// targets), for `num_parts` parts.
     #[must_use]
     pub fn segmenter(&self, num_parts: usize) -> MeshSegmenterConfig {
-        let levels = self.channels.len();
-        MeshSegmenterConfig::new(num_parts)
-            .with_input_channels(self.features.channels())
-            .with_channels(self.channels.clone())
-            .with_pool_targets(self.pool_targets[..levels.saturating_sub(1)].to_vec())
-            .with_norm_groups(self.norm_groups)
-            .with_initializer(self.initializer())
+        self.net.segmenter(self.features.channels(), num_parts)
     }
 }
 
@@ -457,10 +381,10 @@ impl TrainConfig {
         let mut c = Self::default();
         c.epochs = 100;
         c.augment.num_aug = 8;
-        c.model.channels = vec![32, 64, 64];
-        c.model.pool_targets = vec![450, 300, 200];
-        c.model.fc_hidden = 64;
-        c.model.norm_groups = 8;
+        c.model.net.channels = vec![32, 64, 64];
+        c.model.net.pool_targets = vec![450, 300, 200];
+        c.model.net.fc_hidden = 64;
+        c.model.net.norm_groups = 8;
         c.optim.niter = 50;
         c.optim.niter_decay = 50;
         c
@@ -472,10 +396,22 @@ impl TrainConfig {
     /// [`TrainError::ConfigParse`] (with line and column) for bad TOML, unknown keys or
     /// wrong types, and the errors of [`TrainConfig::validate`].
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, TrainError> {
-        let config: Self = toml::from_str(text).map_err(|e| TrainError::ConfigParse {
+        let parse_err = |e| TrainError::ConfigParse {
             path: path.to_owned(),
             source: Box::new(e),
-        })?;
+        };
+        let table: toml::Table = toml::from_str(text).map_err(parse_err)?;
+        if let Some(toml::Value::Table(model)) = table.get("model") {
+            let known = ModelConfig::keys();
+            if let Some(key) = model.keys().find(|k| !known.contains(k)) {
+                return Err(TrainError::UnknownModelKey {
+                    path: path.to_owned(),
+                    key: key.clone(),
+                    known: known.join(", "),
+                });
+            }
+        }
+        let config: Self = toml::from_str(text).map_err(parse_err)?;
         config.validate()?;
         Ok(config)
     }
@@ -610,16 +546,16 @@ impl TrainConfig {
         if self.augment.num_aug == 0 {
             return bad("augment.num_aug", "must be at least 1");
         }
-        if !(0.0..1.0).contains(&self.model.dropout) {
+        if !(0.0..1.0).contains(&self.model.net.dropout) {
             return bad("model.dropout", "must lie in 0..1");
         }
-        if self.model.dropout > 0.0 && self.task == Task::Segmentation {
+        if self.model.net.dropout > 0.0 && self.task == Task::Segmentation {
             return bad(
                 "model.dropout",
                 "dropout is on the classifier's head; the segmenter has none",
             );
         }
-        if self.model.readout != Readout::Last && self.task == Task::Segmentation {
+        if self.model.net.readout != Readout::Last && self.task == Task::Segmentation {
             return bad(
                 "model.readout",
                 "the readout is the classifier's head; the segmenter has none",
@@ -634,13 +570,13 @@ impl TrainConfig {
         if self.optim.average_last > self.epochs {
             return bad("optim.average_last", "must not exceed epochs");
         }
-        if self.model.channels.is_empty() {
+        if self.model.net.channels.is_empty() {
             return bad("model.channels", "needs at least one level");
         }
-        let levels = self.model.channels.len();
+        let levels = self.model.net.channels.len();
         let ok = match self.task {
-            Task::Classification => self.model.pool_targets.len() == levels,
-            Task::Segmentation => self.model.pool_targets.len() + 1 >= levels,
+            Task::Classification => self.model.net.pool_targets.len() == levels,
+            Task::Segmentation => self.model.net.pool_targets.len() + 1 >= levels,
         };
         if !ok {
             return bad(
@@ -648,12 +584,13 @@ impl TrainConfig {
                 "classification needs one target per level, segmentation at least one per level but the last",
             );
         }
-        if self.model.norm_groups == 0
+        if self.model.net.norm_groups == 0
             || self
                 .model
+                .net
                 .channels
                 .iter()
-                .any(|c| c % self.model.norm_groups != 0)
+                .any(|c| c % self.model.net.norm_groups != 0)
         {
             return bad(
                 "model.norm_groups",

@@ -174,6 +174,16 @@ pub enum TrainError {
         /// The parser's error, with line and column.
         source: Box<toml::de::Error>,
     },
+    /// A configuration file's `[model]` names a key that is not a model key.
+    #[error("{}: unknown field `{key}` in [model], expected one of {known}", path.display())]
+    UnknownModelKey {
+        /// The configuration file.
+        path: PathBuf,
+        /// The key.
+        key: String,
+        /// The keys of `[model]`.
+        known: String,
+    },
     /// An override names a key that is not in the config.
     #[error("unknown config key `{key}` (keys look like `optim.lr` or `seed`)")]
     UnknownKey {

@@ -66,10 +66,10 @@ pub fn tiny_config(root: &Path, cache_dir: &Path, epochs: usize) -> TrainConfig 
     c.data.root = root.to_owned();
     c.data.cache_dir = cache_dir.to_owned();
     c.augment.num_aug = 2;
-    c.model.channels = vec![8, 8];
-    c.model.pool_targets = vec![60, 40];
-    c.model.fc_hidden = 8;
-    c.model.norm_groups = 4;
+    c.model.net.channels = vec![8, 8];
+    c.model.net.pool_targets = vec![60, 40];
+    c.model.net.fc_hidden = 8;
+    c.model.net.norm_groups = 4;
     c.optim.batch_size = 4;
     c.optim.lr = 1e-2;
     c.run.progress = false;

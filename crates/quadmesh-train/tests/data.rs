@@ -324,7 +324,7 @@ fn retessellation_is_refused_for_segmentation_and_out_of_range_values() {
 fn regularisation_keys_are_validated() {
     let with = |f: &dyn Fn(&mut Config)| {
         let mut c = Config::quick();
-        c.model.dropout = 0.3;
+        c.model.net.dropout = 0.3;
         c.optim.weight_decay = 0.1;
         c.optim.average_last = 20;
         f(&mut c);
@@ -334,9 +334,11 @@ fn regularisation_keys_are_validated() {
     for (name, f) in [
         (
             "model.dropout",
-            &(|c: &mut Config| c.model.dropout = 1.0) as &dyn Fn(&mut Config),
+            &(|c: &mut Config| c.model.net.dropout = 1.0) as &dyn Fn(&mut Config),
         ),
-        ("model.dropout", &|c: &mut Config| c.model.dropout = -0.1),
+        ("model.dropout", &|c: &mut Config| {
+            c.model.net.dropout = -0.1
+        }),
         ("model.dropout", &|c: &mut Config| {
             c.task = Task::Segmentation;
         }),
@@ -356,11 +358,11 @@ fn regularisation_keys_are_validated() {
             c.optim.label_smoothing = f64::NAN
         }),
         ("run.final_tta", &|c: &mut Config| {
-            (c.task, c.model.dropout, c.run.final_tta) = (Task::Segmentation, 0.0, 2);
+            (c.task, c.model.net.dropout, c.run.final_tta) = (Task::Segmentation, 0.0, 2);
         }),
         ("model.readout", &|c: &mut Config| {
-            (c.task, c.model.dropout) = (Task::Segmentation, 0.0);
-            c.model.readout = Readout::Levels;
+            (c.task, c.model.net.dropout) = (Task::Segmentation, 0.0);
+            c.model.net.readout = Readout::Levels;
         }),
     ] {
         match with(f) {
@@ -376,7 +378,11 @@ fn regularisation_keys_are_validated() {
     c.set("optim.label_smoothing", "0.1").expect("set");
     assert_eq!(c.optim.label_smoothing, 0.1);
     assert_eq!(
-        (c.optim.average_last, c.model.dropout, c.optim.weight_decay),
+        (
+            c.optim.average_last,
+            c.model.net.dropout,
+            c.optim.weight_decay
+        ),
         (5, 0.25, 0.05)
     );
     for (text, readout) in [
@@ -385,7 +391,7 @@ fn regularisation_keys_are_validated() {
         ("levels_max", Readout::LevelsMax),
     ] {
         c.set("model.readout", text).expect("set");
-        assert_eq!(c.model.readout, readout);
+        assert_eq!(c.model.net.readout, readout);
     }
     assert!(c.set("model.readout", "everything").is_err());
     for (text, features) in [

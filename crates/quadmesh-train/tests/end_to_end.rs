@@ -214,7 +214,7 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
     let regularised = |c: &mut TrainConfig| {
         c.optim.average_last = 2;
         c.optim.weight_decay = 0.1;
-        c.model.dropout = 0.2;
+        c.model.net.dropout = 0.2;
         c.run.final_tta = 2;
     };
     let run = dir.join("avg");
@@ -285,7 +285,7 @@ fn weight_average_is_the_mean_of_the_last_epochs_and_resumes_bit_identically() {
     let raw = dir.join("raw");
     let args = tiny_args_with(&root, &raw, Task::Classification, 2, |c| {
         c.optim.weight_decay = 0.1;
-        c.model.dropout = 0.2;
+        c.model.net.dropout = 0.2;
     });
     train(&args, &device).expect("train raw");
     let (last, _) = load_model(&raw.join("last"), &device).expect("raw last");
@@ -306,11 +306,11 @@ fn multi_level_readout_trains_and_reloads() {
     let out = dir.join("run");
     let device = default_device();
     let args = tiny_args_with(&root, &out, Task::Classification, 2, |c| {
-        c.model.readout = Readout::LevelsMax;
+        c.model.net.readout = Readout::LevelsMax;
     });
     let summary = train(&args, &device).expect("train");
     let (net, meta) = load_model(&out.join("last"), &device).expect("load");
-    assert_eq!(meta.model.readout, Readout::LevelsMax);
+    assert_eq!(meta.model.net.readout, Readout::LevelsMax);
     let Net::Classifier(c) = &net else {
         panic!("a classifier")
     };

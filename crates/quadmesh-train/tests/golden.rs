@@ -44,7 +44,7 @@ fn golden_config(dir: &Path, root: &Path, task: Task, epochs: usize) -> TrainCon
     let mut c = common::tiny_config(root, &dir.join("cache"), epochs);
     c.seed = 11;
     c.task = task;
-    c.model.init_std = 0.2;
+    c.model.net.init_std = 0.2;
     c.optim.niter = 2;
     c.optim.niter_decay = 2;
     c.run.out = dir.join(format!("{task:?}"));

@@ -14,8 +14,8 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
         (350, 700, 1050)
     );
     assert_eq!(c.augment.num_aug, 30);
-    assert_eq!(c.model.channels, [64, 128, 256, 256]);
-    assert_eq!(c.model.pool_targets, [1100, 900, 600, 400]);
+    assert_eq!(c.model.net.channels, [64, 128, 256, 256]);
+    assert_eq!(c.model.net.pool_targets, [1100, 900, 600, 400]);
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let paper = TrainConfig::load(&root.join("paper.toml")).expect("paper.toml");
     let mut want = TrainConfig::default();
@@ -38,7 +38,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     (want.optim.niter, want.optim.niter_decay) = (125, 125);
     want.optim.label_smoothing = 0.1;
     want.run.out = "runs/psb-quad".into();
-    want.model.readout = Readout::Levels;
+    want.model.net.readout = Readout::Levels;
     want.model.features = InputFeatures::Radial;
     want.run.final_tta = 32;
     want.run.progress = false;
@@ -75,7 +75,7 @@ fn config_errors_name_the_key() {
     c.set("task", "segmentation").expect("set");
     c.set("data.root", "elsewhere").expect("set");
     assert_eq!(c.optim.lr, 1e-4);
-    assert_eq!(c.model.channels, [16, 32, 32, 32]);
+    assert_eq!(c.model.net.channels, [16, 32, 32, 32]);
     assert_eq!(c.task, Task::Segmentation);
     assert_eq!(c.data.root, std::path::PathBuf::from("elsewhere"));
     assert!(matches!(

@@ -58,24 +58,25 @@ impl FlopModel {
     /// The classifier of a config's model section.
     pub fn from_model(model: &ModelConfig) -> Self {
         let input_channels = model.features.channels();
-        let last = model.channels.last().copied().unwrap_or(input_channels);
-        let levels_sum = model.channels.iter().sum::<usize>() + last;
-        let readout = match model.readout {
+        let net = &model.net;
+        let last = net.channels.last().copied().unwrap_or(input_channels);
+        let levels_sum = net.channels.iter().sum::<usize>() + last;
+        let readout = match net.readout {
             Readout::Last => last,
             Readout::Levels => levels_sum,
             Readout::LevelsMax => 2 * levels_sum,
         };
         Self {
             input_channels,
-            levels: model
+            levels: net
                 .channels
                 .iter()
                 .copied()
-                .zip(model.pool_targets.iter().copied())
+                .zip(net.pool_targets.iter().copied())
                 .collect(),
             stack: 1 + quadmesh_train::prep::STENCIL,
             readout,
-            fc_hidden: model.fc_hidden,
+            fc_hidden: net.fc_hidden,
         }
     }
 
