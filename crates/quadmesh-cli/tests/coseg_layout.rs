@@ -249,11 +249,45 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
         &out,
         &"--out",
         &run,
+        &"--epochs",
+        &"4",
     ]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "train: {stdout}\n{stderr}");
     assert!(run.join("last/model.json").is_file(), "a model was written");
     assert!(stdout.contains("face accuracy"), "{stdout}");
+    // Every evaluated epoch is also scored on the original triangles, and `best/` is the
+    // epoch of the best triangle face accuracy.
+    let epochs: Vec<serde_json::Value> = std::fs::read_to_string(run.join("metrics.jsonl"))
+        .expect("metrics.jsonl")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json line"))
+        .collect();
+    assert!(!epochs.is_empty());
+    let tri: Vec<f64> = epochs
+        .iter()
+        .map(|e| {
+            e["test_tri_acc"]
+                .as_f64()
+                .expect("test_tri_acc every epoch")
+        })
+        .collect();
+    assert!(epochs.iter().all(|e| e["test_soft_edge_acc"].is_f64()));
+    assert!(tri.iter().all(|a| (0.0..=1.0).contains(a)));
+    let csv = std::fs::read_to_string(run.join("metrics.csv")).expect("metrics.csv");
+    assert!(
+        csv.lines()
+            .next()
+            .expect("header")
+            .ends_with(",test_tri_acc,test_tri_area_acc,test_soft_edge_acc")
+    );
+    let best: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("best/model.json")).expect("best/model.json"),
+    )
+    .expect("json");
+    let best_epoch = best["epoch"].as_u64().expect("epoch") as usize;
+    let top = tri.iter().copied().fold(f64::MIN, f64::max);
+    assert_eq!(tri[best_epoch - 1], top, "best/ is the best triangle epoch");
 
     // The quad labels carried back to the original triangles: the truth itself scores
     // 100% on the triangles and on MeshCNN's soft-labelled edges; one label everywhere

@@ -53,6 +53,16 @@ pub struct EpochMetrics {
     /// the truth nor the prediction).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub test_iou: Option<Vec<Option<f64>>>,
+    /// Segmentation on converted meshes, when evaluated: face accuracy on the original
+    /// triangles (each takes its covering quad's prediction; [`crate::transfer`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_tri_acc: Option<f64>,
+    /// The same weighted by triangle area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_tri_area_acc: Option<f64>,
+    /// MeshCNN's edge accuracy against the soft labels of the original triangle meshes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_soft_edge_acc: Option<f64>,
 }
 
 impl EpochMetrics {
@@ -79,7 +89,8 @@ impl EpochMetrics {
 
     /// [`EpochMetrics::CSV_HEADER`] followed, for a segmentation run of `parts` labels, by
     /// `test_face_acc,test_face_area_acc,test_mean_iou,test_iou_0,...` (one IoU column per
-    /// label), the columns of [`EpochMetrics::csv_row_parts`].
+    /// label) and `test_tri_acc,test_tri_area_acc,test_soft_edge_acc` (empty without
+    /// original triangles), the columns of [`EpochMetrics::csv_row_parts`].
     #[must_use]
     pub fn csv_header(parts: Option<usize>) -> String {
         let mut s = Self::CSV_HEADER.to_owned();
@@ -88,6 +99,7 @@ impl EpochMetrics {
             for k in 0..n {
                 s.push_str(&format!(",test_iou_{k}"));
             }
+            s.push_str(",test_tri_acc,test_tri_area_acc,test_soft_edge_acc");
         }
         s
     }
@@ -115,8 +127,23 @@ impl EpochMetrics {
                     .and_then(|v| v.get(k).copied().flatten());
                 s.push_str(&opt(iou));
             }
+            for v in [
+                self.test_tri_acc,
+                self.test_tri_area_acc,
+                self.test_soft_edge_acc,
+            ] {
+                s.push(',');
+                s.push_str(&opt(v));
+            }
         }
         s
+    }
+
+    /// Sets the original-triangle figures of `t`.
+    pub fn set_triangles(&mut self, t: &crate::transfer::TriangleMetrics) {
+        self.test_tri_acc = t.face_accuracy();
+        self.test_tri_area_acc = t.face_area_accuracy();
+        self.test_soft_edge_acc = t.edge_accuracy();
     }
 
     /// Sets the face figures of `faces` (a segmentation evaluation).

@@ -29,6 +29,7 @@ use crate::model::{Model, ModelMeta, Net};
 use crate::prep::{PrepSettings, Prepared, feature_stats, prepare_all, progress_bar};
 use crate::run_dir::{Checkpoint, ModelSlot, RunDir, SummaryFile, TrainState, dir_name};
 use crate::step::{Evaluator, Learner, TrainBatch, TrainStep};
+use crate::transfer::{TriangleMetrics, TriangleTruth};
 
 /// Burn's CPU backends seed a process-wide generator: model creation holds this lock.
 static INIT_LOCK: Mutex<()> = Mutex::new(());
@@ -42,7 +43,9 @@ pub struct RunSummary {
     pub classes: Vec<String>,
     /// Metrics of every epoch so far (including those of a resumed run's earlier part).
     pub history: Vec<EpochMetrics>,
-    /// Best test accuracy and its epoch.
+    /// Best test score and its epoch: the test accuracy for classification; for
+    /// segmentation the face accuracy on the original triangles when the test meshes carry
+    /// them, else the quad face accuracy (the figure `best/` is chosen by).
     pub best: Option<(usize, f64)>,
     /// Confusion matrix of the final model on the test split (meshes, or edges for
     /// segmentation).
@@ -129,6 +132,9 @@ struct RunData {
     test: Vec<Prepared>,
     classes: Vec<String>,
     prep_seconds: f64,
+    /// Segmentation: each test mesh's original triangles, when it was converted from a
+    /// labelled triangle mesh (`<id>.source.json`), scored every evaluated epoch.
+    triangles: Vec<Option<TriangleTruth>>,
 }
 
 /// What the loop carries from epoch to epoch (and a checkpoint restores).
@@ -218,9 +224,13 @@ pub fn train(
             m.test_acc = Some(acc);
             if let Some(faces) = &report.faces {
                 m.set_faces(faces);
+                if let Some(t) = score_triangles(faces, &data.triangles) {
+                    m.set_triangles(&t);
+                }
             }
-            if s.state.best.is_none_or(|(_, b)| acc > b) {
-                s.state.best = Some((s.state.epoch, acc));
+            let score = m.test_tri_acc.or(m.test_face_acc).unwrap_or(acc);
+            if s.state.best.is_none_or(|(_, b)| score > b) {
+                s.state.best = Some((s.state.epoch, score));
                 improved = true;
             }
             last = Some((report, pooled));
@@ -278,14 +288,18 @@ fn epoch_line(m: &EpochMetrics, epochs: usize) -> String {
             )
         })
         .unwrap_or_default();
-    let faces = match (m.test_face_acc, m.test_mean_iou) {
-        (Some(acc), iou) => format!(
-            " face_acc {:.2}% mean_iou {}",
-            100.0 * acc,
-            iou.map_or_else(|| "-".to_owned(), |v| format!("{:.2}%", 100.0 * v))
-        ),
+    let pct = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{:.2}%", 100.0 * v));
+    let mut faces = match (m.test_face_acc, m.test_mean_iou) {
+        (Some(acc), iou) => format!(" face_acc {:.2}% mean_iou {}", 100.0 * acc, pct(iou)),
         (None, _) => String::new(),
     };
+    if let Some(tri) = m.test_tri_acc {
+        faces.push_str(&format!(
+            " tri_acc {:.2}% soft_edge_acc {}",
+            100.0 * tri,
+            pct(m.test_soft_edge_acc)
+        ));
+    }
     format!(
         "epoch {:>4}/{} lr {:.2e} train_loss {:.4} train_acc {:.2}%{test}{faces} ({:.1} s + {:.1} s eval)",
         m.epoch,
@@ -360,6 +374,9 @@ fn train_epoch(
         test_face_area_acc: None,
         test_mean_iou: None,
         test_iou: None,
+        test_tri_acc: None,
+        test_tri_area_acc: None,
+        test_soft_edge_acc: None,
     };
     Ok((s, metrics))
 }
@@ -478,13 +495,36 @@ fn prepare(config: &TrainConfig) -> Result<RunData, TrainError> {
             prep_seconds
         );
     }
+    let triangles = match config.task {
+        Task::Classification => Vec::new(),
+        Task::Segmentation => test
+            .iter()
+            .map(|p| TriangleTruth::load(&p.entry.path, p.variants[0].mesh.num_faces()))
+            .collect::<Result<_, _>>()?,
+    };
     Ok(RunData {
         dataset,
         train,
         test,
         classes,
         prep_seconds,
+        triangles,
     })
+}
+
+/// The face predictions of `faces` (one mesh per test mesh, in test order) scored on the
+/// original triangles of the test meshes that have them; `None` when none has.
+fn score_triangles(
+    faces: &FaceMetrics,
+    truths: &[Option<TriangleTruth>],
+) -> Option<TriangleMetrics> {
+    let mut t = TriangleMetrics::default();
+    for (mesh, truth) in faces.meshes.iter().zip(truths) {
+        if let Some(truth) = truth {
+            t.score(truth, &mesh.predicted);
+        }
+    }
+    (t.meshes > 0).then_some(t)
 }
 
 /// The session at the start of training: a fresh seeded model and optimiser, or those of

@@ -83,18 +83,75 @@ impl TriangleMetrics {
     /// nothing, when the mesh has no `source.json`.
     ///
     /// # Errors
+    /// As [`TriangleTruth::load`].
+    pub fn add(&mut self, quad_path: &Path, predicted: &[u32]) -> Result<bool, TrainError> {
+        match TriangleTruth::load(quad_path, predicted.len())? {
+            Some(truth) => {
+                self.score(&truth, predicted);
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
+    /// Scores `predicted` (one label per quad of the mesh `truth` was loaded for) on its
+    /// original triangles.
+    pub fn score(&mut self, truth: &TriangleTruth, predicted: &[u32]) {
+        let label_of = |t: usize| {
+            predicted
+                .get(truth.cover[t] as usize)
+                .copied()
+                .unwrap_or(u32::MAX)
+        };
+        for (t, (&want, &area)) in truth.labels.iter().zip(&truth.areas).enumerate() {
+            self.faces += 1;
+            self.area += area;
+            if label_of(t) == want {
+                self.faces_right += 1;
+                self.area_right += area;
+            }
+        }
+        if let Some((soft, first_face)) = &truth.soft {
+            for (e, &t) in first_face.iter().enumerate() {
+                let Some(t) = t else { continue };
+                self.edges += 1;
+                if soft.value(e, label_of(t)) > 0.0 {
+                    self.edges_right += 1;
+                }
+            }
+        }
+        self.meshes += 1;
+    }
+}
+
+/// What scoring a converted test mesh on its original triangles needs, read once (training
+/// scores every evaluated epoch with it): per original triangle its label, area and
+/// covering quad, and with soft labels each MeshCNN edge's soft row and first face.
+#[derive(Clone, Debug)]
+pub struct TriangleTruth {
+    labels: Vec<u32>,
+    areas: Vec<f64>,
+    cover: Vec<u32>,
+    soft: Option<(quadmesh_core::labels::SoftLabels, Vec<Option<usize>>)>,
+}
+
+impl TriangleTruth {
+    /// The original triangles of the converted quad mesh `quad_path` (of `quads` faces), or
+    /// `None` when it has no `source.json`.
+    ///
+    /// # Errors
     /// A sidecar, cover file, original mesh or label file that cannot be read or does not
     /// match (each error names its file).
-    pub fn add(&mut self, quad_path: &Path, predicted: &[u32]) -> Result<bool, TrainError> {
+    pub fn load(quad_path: &Path, quads: usize) -> Result<Option<Self>, TrainError> {
         let json = quad_path.with_extension("source.json");
         if !json.is_file() {
-            return Ok(false);
+            return Ok(None);
         }
         let source: SourceFile = read_json(&json)?;
         let soup = quadmesh_core::read_soup(&source.mesh)?;
         let faces = soup.offsets.len().saturating_sub(1);
         let edges = MeshcnnEdges::of_soup(&soup).map_err(label_err(&source.mesh))?;
-        let truth = match source.label_format.as_str() {
+        let mut labels = match source.label_format.as_str() {
             "meshcnn-eseg" => {
                 let range = LabelRange {
                     first: source.first_label,
@@ -116,41 +173,35 @@ impl TriangleMetrics {
             )
             .map_err(label_err(&source.labels))?,
         };
+        labels.truncate(faces);
         let cover_path = quad_path.with_extension("cover");
         let cover = read_eseg(
             &cover_path,
             faces,
             LabelRange {
                 first: 0,
-                count: u32::try_from(predicted.len()).unwrap_or(u32::MAX),
+                count: u32::try_from(quads).unwrap_or(u32::MAX),
             },
         )
         .map_err(label_err(&cover_path))?;
-        let label_of = |t: usize| predicted[cover[t] as usize];
-        for (t, &want) in truth.iter().enumerate().take(faces) {
-            let area = triangle_area(&soup, t);
-            self.faces += 1;
-            self.area += area;
-            if label_of(t) == want {
-                self.faces_right += 1;
-                self.area_right += area;
+        let areas = (0..labels.len()).map(|t| triangle_area(&soup, t)).collect();
+        let soft = match &source.soft_labels {
+            Some(soft_path) => {
+                let soft =
+                    read_seseg(soft_path, edges.num_edges(), None).map_err(label_err(soft_path))?;
+                let first = (0..edges.num_edges())
+                    .map(|e| edges.edge_faces(e).into_iter().flatten().next())
+                    .collect();
+                Some((soft, first))
             }
-        }
-        if let Some(soft_path) = &source.soft_labels {
-            let soft =
-                read_seseg(soft_path, edges.num_edges(), None).map_err(label_err(soft_path))?;
-            for e in 0..edges.num_edges() {
-                let Some(t) = edges.edge_faces(e).into_iter().flatten().next() else {
-                    continue;
-                };
-                self.edges += 1;
-                if soft.value(e, label_of(t)) > 0.0 {
-                    self.edges_right += 1;
-                }
-            }
-        }
-        self.meshes += 1;
-        Ok(true)
+            None => None,
+        };
+        Ok(Some(TriangleTruth {
+            labels,
+            areas,
+            cover,
+            soft,
+        }))
     }
 }
 
