@@ -18,14 +18,19 @@
 //!   with static priorities and a union-find of edge groups).
 //! - [`simplify`](mod@simplify): priority-driven simplification with a stamped binary
 //!   heap, for data preparation.
+//! - [`decimate`]: quadric-error-metric triangle decimation (Garland and
+//!   Heckbert), and [`subdivide`]: one Catmull-Clark step of a quad mesh;
+//!   the held-out meshers of `examples/heldout_meshers.rs` are made of them.
 
 pub mod clean;
+pub mod decimate;
 pub mod ops;
 pub mod pool;
 pub mod pool_parallel;
 pub mod quadrangulate;
 pub mod record;
 pub mod simplify;
+pub mod subdivide;
 
 pub use clean::{CleanCounts, CleanScratch, clean, clean_around};
 pub use ops::{

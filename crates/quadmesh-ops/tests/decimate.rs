@@ -1,0 +1,272 @@
+//! Quadric-error-metric triangle decimation: fixtures and properties.
+
+mod common;
+
+use common::triangulate;
+use proptest::prelude::*;
+use quadmesh_core::testing::{
+    MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, scramble, torus,
+};
+use quadmesh_core::{DVec3, Mesh};
+use quadmesh_ops::decimate::{DecimateError, Decimator, decimate_triangles};
+
+fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
+    match Mesh::from_polygons(positions, faces) {
+        Ok(m) => m,
+        Err(e) => panic!("fixture must be valid: {e}"),
+    }
+}
+
+fn p(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, y, z)
+}
+
+/// Everything decimation promises about `out` made from `input` with
+/// `decimator` (already run to `target`).
+fn check_decimated(input: &Mesh, out: &Mesh, decimator: &mut Decimator, target: usize) {
+    out.check_connectivity().expect("valid connectivity");
+    assert!(out.is_compact());
+    for f in out.faces() {
+        assert_eq!(out.face_arity(f), 3, "face {f} is not a triangle");
+    }
+    assert_eq!(out.genus(), input.genus(), "genus");
+    assert_eq!(out.num_components(), input.num_components(), "components");
+    assert_eq!(
+        out.num_boundary_loops(),
+        input.num_boundary_loops(),
+        "boundary loops"
+    );
+    assert_eq!(out.num_faces(), decimator.num_faces());
+    let report = decimator.report().clone();
+    assert_eq!(report.faces, out.num_faces());
+    assert!(out.num_faces() <= input.num_faces());
+    assert_eq!(
+        report.collapses,
+        input.num_vertices() - out.num_vertices(),
+        "one vertex per collapse"
+    );
+    if report.reached {
+        assert!(out.num_faces() <= target);
+    } else {
+        assert!(out.num_faces() > target);
+        assert_eq!(
+            decimator.admissible_collapses(),
+            0,
+            "stopped above the target although a collapse was allowed"
+        );
+    }
+    let (lo, hi) = input.bounding_box().expect("non-empty");
+    let slack = 0.25 * (hi - lo).length();
+    for v in out.vertices() {
+        let q = out.position(v);
+        assert!(
+            q.cmpge(lo - slack).all() && q.cmple(hi + slack).all(),
+            "vertex {v} at {q} far outside the input's box {lo}..{hi}"
+        );
+    }
+}
+
+fn run(input: &Mesh, target: usize) -> (Mesh, Decimator) {
+    let mut d = Decimator::new(input).expect("a triangle mesh");
+    d.decimate_to(target);
+    let out = d.mesh().expect("decimated mesh builds");
+    (out, d)
+}
+
+/// A jittered sphere or torus, finely enough triangulated to decimate a lot.
+fn arb_fine_closed() -> impl Strategy<Value = MeshSpec> {
+    prop_oneof![
+        (3usize..8).prop_map(|n| cube_sphere(n, true)),
+        (8usize..16, 6usize..10).prop_map(|(u, v)| torus(u, v)),
+    ]
+    .prop_flat_map(scramble)
+}
+
+// ----- fixtures --------------------------------------------------------------
+
+/// A regular tetrahedron: every collapse would glue two faces together, so
+/// none is allowed.
+#[test]
+fn tetrahedron_is_kept() {
+    let v = [
+        p(1.0, 1.0, 1.0),
+        p(1.0, -1.0, -1.0),
+        p(-1.0, 1.0, -1.0),
+        p(-1.0, -1.0, 1.0),
+    ];
+    let m = polygons(
+        &v,
+        &[vec![0, 1, 2], vec![0, 3, 1], vec![0, 2, 3], vec![1, 3, 2]],
+    );
+    let (out, mut d) = run(&m, 0);
+    assert_eq!(out.num_faces(), 4);
+    assert!(!d.report().reached);
+    assert_eq!(d.admissible_collapses(), 0);
+    assert!(d.report().refused_link > 0);
+    check_decimated(&m, &out, &mut d, 0);
+}
+
+/// One triangle: every edge is on the boundary with both other edges, so
+/// nothing collapses. Two triangles sharing an edge:
+///
+/// ```text
+///  3 ----- 2
+///  |     / |
+///  |   /   |
+///  | /     |
+///  0 ----- 1
+/// ```
+///
+/// the diagonal 0-2 joins two boundary vertices through the inside (its
+/// collapse would pinch the disc), a boundary edge may collapse once, and
+/// then the triangle is left.
+#[test]
+fn small_discs() {
+    let v = [
+        p(0.0, 0.0, 0.0),
+        p(1.0, 0.0, 0.0),
+        p(1.0, 1.0, 0.0),
+        p(0.0, 1.0, 0.0),
+    ];
+    let one = polygons(&v[..3], &[vec![0, 1, 2]]);
+    let (out, mut d) = run(&one, 0);
+    assert_eq!(out.num_faces(), 1);
+    assert_eq!(d.admissible_collapses(), 0);
+    check_decimated(&one, &out, &mut d, 0);
+
+    let two = polygons(&v, &[vec![0, 1, 2], vec![0, 2, 3]]);
+    let (out, mut d) = run(&two, 0);
+    assert_eq!(out.num_faces(), 1);
+    assert_eq!(d.report().collapses, 1);
+    check_decimated(&two, &out, &mut d, 0);
+}
+
+/// An octahedron decimates to a tetrahedron at the least.
+#[test]
+fn octahedron_to_its_limit() {
+    let v = [
+        p(1.0, 0.0, 0.0),
+        p(-1.0, 0.0, 0.0),
+        p(0.0, 1.0, 0.0),
+        p(0.0, -1.0, 0.0),
+        p(0.0, 0.0, 1.0),
+        p(0.0, 0.0, -1.0),
+    ];
+    let f = [
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    let faces: Vec<Vec<u32>> = f.iter().map(|t| t.to_vec()).collect();
+    let m = polygons(&v, &faces);
+    let (out, mut d) = run(&m, 0);
+    assert!(out.num_faces() >= 4);
+    assert!(out.num_faces() < 8);
+    check_decimated(&m, &out, &mut d, 0);
+}
+
+#[test]
+fn quads_are_refused_naming_the_face() {
+    let m = grid(2, 2).mesh();
+    match Decimator::new(&m) {
+        Err(DecimateError::NotTriangle { face, arity: 4 }) => {
+            assert_eq!(Some(face), m.faces().next());
+        }
+        other => panic!("expected NotTriangle, got {other:?}"),
+    }
+}
+
+/// A flat grid stays flat and inside its rectangle (the quadric of a plane
+/// is singular, so positions come from the endpoints and midpoints), and
+/// keeps its one boundary loop.
+#[test]
+fn flat_grid_stays_flat() {
+    let m = triangulate(&grid(8, 6), &[false, true, true]);
+    let (out, mut d) = run(&m, 20);
+    check_decimated(&m, &out, &mut d, 20);
+    assert!(d.report().reached, "{:?}", d.report());
+    for v in out.vertices() {
+        let q = out.position(v);
+        assert_eq!(q.z, 0.0);
+        assert!(
+            (0.0..=8.0).contains(&q.x) && (0.0..=6.0).contains(&q.y),
+            "{q}"
+        );
+    }
+}
+
+/// The decimator keeps its state between targets: stopping on the way
+/// changes nothing.
+#[test]
+fn staged_equals_straight() {
+    let m = triangulate(&torus(12, 8), &[true, false]);
+    let mut staged = Decimator::new(&m).expect("triangles");
+    staged.decimate_to(120);
+    let mid = staged.mesh().expect("builds");
+    assert_eq!(mid.num_faces(), 120);
+    staged.decimate_to(60);
+    let (straight, _) = decimate_triangles(&m, 60).expect("decimates");
+    assert_eq!(staged.mesh().expect("builds"), straight);
+}
+
+/// Decimation is deterministic.
+#[test]
+fn same_input_same_output() {
+    let m = triangulate(&cube_sphere(6, true), &[false, true]);
+    let (a, ra) = decimate_triangles(&m, 100).expect("decimates");
+    let (b, rb) = decimate_triangles(&m, 100).expect("decimates");
+    assert_eq!(a, b);
+    assert_eq!(ra, rb);
+}
+
+// ----- properties --------------------------------------------------------------
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any valid triangle mesh (open or closed, one to three components) to
+    /// any target: valid, triangles only, same topology, and either at the
+    /// target or with no collapse left that the checks allow.
+    #[test]
+    fn decimation_keeps_the_mesh_valid(
+        spec in arb_quad_mesh(),
+        diag in proptest::collection::vec(any::<bool>(), 1..6),
+        frac in 0.0f64..1.0,
+    ) {
+        let m = triangulate(&spec, &diag);
+        let target = (frac * m.num_faces() as f64) as usize;
+        let (out, mut d) = run(&m, target);
+        check_decimated(&m, &out, &mut d, target);
+    }
+
+    /// Closed meshes decimate well below half their faces.
+    #[test]
+    fn closed_meshes_reach_a_third(
+        spec in arb_fine_closed(),
+        diag in proptest::collection::vec(any::<bool>(), 1..6),
+    ) {
+        let m = triangulate(&spec, &diag);
+        let target = m.num_faces() / 3;
+        let (out, mut d) = run(&m, target);
+        check_decimated(&m, &out, &mut d, target);
+        prop_assert!(d.report().reached, "{:?}", d.report());
+    }
+
+    /// Closed meshes of several components, down to nothing: every
+    /// component survives with its genus.
+    #[test]
+    fn closed_meshes_to_their_limit(
+        spec in arb_closed_quad_mesh(),
+        diag in proptest::collection::vec(any::<bool>(), 1..6),
+    ) {
+        let m = triangulate(&spec, &diag);
+        let (out, mut d) = run(&m, 0);
+        check_decimated(&m, &out, &mut d, 0);
+        prop_assert!(out.num_faces() >= 4 * out.num_components());
+    }
+}
