@@ -65,8 +65,12 @@ pub const MIN_NORMAL_COS: f64 = 0.0;
 
 /// A collapse is refused when a surviving face's shape quality
 /// `4 sqrt(3) area / (sum of squared edge lengths)` (1 for an equilateral
-/// triangle) would fall below this and below its quality before.
-pub const MIN_QUALITY: f64 = 0.02;
+/// triangle) would fall below this and below its quality before. It only
+/// stops near-zero-area faces: at 0.02 the check refused the collapses that
+/// clear the sliver triangles of psb-tri's grooved shafts (Bearing 348), and
+/// the decimation ate one side of the shaft instead (17% of its volume left
+/// at 166 triangles, 99.5% at this value).
+pub const MIN_QUALITY: f64 = 0.001;
 
 /// Relative determinant below which the quadric's 3x3 system counts as
 /// ill-conditioned (`|det A| <= EPS * |A|_F^3`).
@@ -202,7 +206,7 @@ impl Quadric {
             + 2.0 * (q[1] * q[1] + q[2] * q[2] + q[5] * q[5]);
         let norm = norm.sqrt();
         let det = a.determinant();
-        if !(norm > 0.0) || det.abs() <= SINGULAR_EPS * norm * norm * norm {
+        if norm.is_nan() || norm <= 0.0 || det.abs() <= SINGULAR_EPS * norm * norm * norm {
             return None;
         }
         let v = a.inverse() * -DVec3::new(q[3], q[6], q[8]);

@@ -270,3 +270,73 @@ proptest! {
         prop_assert!(out.num_faces() >= 4 * out.num_components());
     }
 }
+
+/// Signed enclosed volume of a closed, consistently oriented triangle mesh.
+fn volume(m: &Mesh) -> f64 {
+    let mut v = 0.0;
+    for f in m.faces() {
+        let c: Vec<DVec3> = m.face_vertices(f).map(|w| m.position(w)).collect();
+        v += c[0].dot(c[1].cross(c[2])) / 6.0;
+    }
+    v
+}
+
+/// A closed rod (radius 0.08, length 1) whose rings come in close pairs
+/// (gap `gap`), so that half of its side triangles are slivers, as on the
+/// grooved shafts of psb-tri's Bearing class.
+fn grooved_rod(gap: f64) -> Mesh {
+    let (nu, pairs, r) = (32usize, 40usize, 0.08);
+    let mut pos = Vec::new();
+    let mut ys = Vec::new();
+    for j in 0..pairs {
+        let y = -0.5 + j as f64 / (pairs - 1) as f64;
+        ys.push(y);
+        if j + 1 < pairs {
+            ys.push(y + gap);
+        }
+    }
+    for &y in &ys {
+        for i in 0..nu {
+            let a = i as f64 / nu as f64 * std::f64::consts::TAU;
+            pos.push(p(r * a.cos(), y, r * a.sin()));
+        }
+    }
+    let rings = ys.len();
+    let id = |i: usize, j: usize| (j * nu + i % nu) as u32;
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    for j in 0..rings - 1 {
+        for i in 0..nu {
+            faces.push(vec![id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+            faces.push(vec![id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+        }
+    }
+    let (c0, c1) = (pos.len() as u32, pos.len() as u32 + 1);
+    pos.push(p(0.0, -0.5, 0.0));
+    pos.push(p(0.0, 0.5, 0.0));
+    for i in 0..nu {
+        faces.push(vec![c0, id(i, 0), id(i + 1, 0)]);
+        faces.push(vec![c1, id(i + 1, rings - 1), id(i, rings - 1)]);
+    }
+    polygons(&pos, &faces)
+}
+
+/// The rod keeps its volume (within 5%) down to 166 triangles: the
+/// collapses that clear the slivers are not refused, and the quadrics keep
+/// the surface in place.
+#[test]
+fn grooved_rod_keeps_its_volume() {
+    for gap in [1e-5, 1e-4, 1e-3] {
+        let m = grooved_rod(gap);
+        assert!(volume(&m) > 0.0, "outward orientation");
+        for target in [300, 167] {
+            let (out, mut d) = run(&m, target);
+            check_decimated(&m, &out, &mut d, target);
+            assert!(d.report().reached);
+            let ratio = volume(&out) / volume(&m);
+            assert!(
+                ratio > 0.95,
+                "gap {gap}, {target} faces: volume ratio {ratio}"
+            );
+        }
+    }
+}

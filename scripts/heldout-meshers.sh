@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Held-out meshers for tessellation robustness (issue 20; docs/HELDOUT.md): pure-quad versions of
+# ../shared/datasets/psb-tri (<Class>/<id>.off.gz, triangles) made without quadmesh's converter or
+# its quad simplifier, in psb-quad's layout OUT/<mesher>/<Class>/{train,test}/<id>.obj, with the
+# benchmark's split rule (inside each class the 5th, 10th, 15th and 20th id are test):
+#   qem-pair4     QEM decimation to ~450 triangles, triangle pairing, one 1->4 split (~1,800 edges)
+#   qem-tri3      QEM to ~300 triangles, 1->3 split of every triangle               (~1,800 edges)
+#   qem-tri3-1k   QEM to ~167 triangles, 1->3 split                                  (~1,000 edges)
+#   qem-tri3-4k   QEM to ~667 triangles, 1->3 split                                  (~4,000 edges)
+#   qem-cc        QEM to ~150 triangles, 1->3 split, one Catmull-Clark step          (~3,600 edges)
+# qem-cc is kept out of every training and tuning decision. Every mesh is checked (valid pure-quad,
+# closed, the input's genus and components); a shape that fails is one line on stderr, the others
+# are still written, and the script exits non-zero at the end. Extra arguments go to the example
+# (--only-test: the 76 test shapes only). Deterministic; about 1 minute for all 380 shapes.
+#   scripts/heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test]
+set -euo pipefail
+out=${1:?usage: heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test]}
+shift
+src=../shared/datasets/psb-tri
+if [ $# -gt 0 ] && [[ $1 != --* ]]; then
+  src=$1
+  shift
+fi
+cargo run --release -q -p quadmesh-ops --example heldout_meshers -- "$src" "$out" "$@"
