@@ -23,7 +23,7 @@
 //! QEM is [`quadmesh_ops::decimate`]; one decimator per shape goes through
 //! the targets in decreasing order, which gives exactly what separate runs
 //! give. Every output is checked (valid pure-quad, closed, the input's genus
-//! and components); a shape that fails is one line on stderr and is left out.
+//! and components), in memory and again as read back from its file; a shape that fails is one line on stderr and is left out.
 //! Prints per mesher the count, the min/median/max edges, the enclosed volume
 //! over the input's (min/median/max), the median share of non-convex quads
 //! and the median smallest corner angle; then the time in a summary line; exits non-zero when any mesh failed.
@@ -229,8 +229,17 @@ fn run_shape(shape: &Shape, out: &Path) -> Vec<Outcome> {
             validate(&quad, &input)?;
             let dir = out.join(m.name).join(&shape.class).join(shape.split.dir());
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            quadmesh_core::write_mesh(&quad, dir.join(format!("{}.obj", shape.id)))
-                .map_err(|e| e.to_string())?;
+            let path = dir.join(format!("{}.obj", shape.id));
+            quadmesh_core::write_mesh(&quad, &path).map_err(|e| e.to_string())?;
+            // The file as a reader of psb-quad's layout sees it.
+            let back = quadmesh_core::read_mesh(&path).map_err(|e| format!("reading back: {e}"))?;
+            validate(&back, &input).map_err(|e| format!("read back: {e}"))?;
+            if back.num_edges() != quad.num_edges() || back.num_faces() != quad.num_faces() {
+                return Err(format!(
+                    "read back with other counts than written: {}",
+                    path.display()
+                ));
+            }
             let q = quadmesh_core::quality_report(&quad);
             Ok(Measured {
                 edges: quad.num_edges(),
