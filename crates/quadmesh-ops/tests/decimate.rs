@@ -2,24 +2,13 @@
 
 mod common;
 
-use common::triangulate;
+use common::{octahedron, p, polygons, tetrahedron, triangulate};
 use proptest::prelude::*;
 use quadmesh_core::testing::{
     MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, scramble, torus,
 };
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::decimate::{DecimateError, Decimator, decimate_triangles};
-
-fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
-    match Mesh::from_polygons(positions, faces) {
-        Ok(m) => m,
-        Err(e) => panic!("fixture must be valid: {e}"),
-    }
-}
-
-fn p(x: f64, y: f64, z: f64) -> DVec3 {
-    DVec3::new(x, y, z)
-}
 
 /// Everything decimation promises about `out` made from `input` with
 /// `decimator` (already run to `target`).
@@ -88,16 +77,7 @@ fn arb_fine_closed() -> impl Strategy<Value = MeshSpec> {
 /// none is allowed.
 #[test]
 fn tetrahedron_is_kept() {
-    let v = [
-        p(1.0, 1.0, 1.0),
-        p(1.0, -1.0, -1.0),
-        p(-1.0, 1.0, -1.0),
-        p(-1.0, -1.0, 1.0),
-    ];
-    let m = polygons(
-        &v,
-        &[vec![0, 1, 2], vec![0, 3, 1], vec![0, 2, 3], vec![1, 3, 2]],
-    );
+    let m = tetrahedron();
     let (out, mut d) = run(&m, 0);
     assert_eq!(out.num_faces(), 4);
     assert!(!d.report().reached);
@@ -144,26 +124,7 @@ fn small_discs() {
 /// An octahedron decimates to a tetrahedron at the least.
 #[test]
 fn octahedron_to_its_limit() {
-    let v = [
-        p(1.0, 0.0, 0.0),
-        p(-1.0, 0.0, 0.0),
-        p(0.0, 1.0, 0.0),
-        p(0.0, -1.0, 0.0),
-        p(0.0, 0.0, 1.0),
-        p(0.0, 0.0, -1.0),
-    ];
-    let f = [
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    let faces: Vec<Vec<u32>> = f.iter().map(|t| t.to_vec()).collect();
-    let m = polygons(&v, &faces);
+    let m = octahedron();
     let (out, mut d) = run(&m, 0);
     assert!(out.num_faces() >= 4);
     assert!(out.num_faces() < 8);

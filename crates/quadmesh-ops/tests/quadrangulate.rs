@@ -4,7 +4,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::triangulate;
+use common::{octahedron, p, polygons, tetrahedron, triangulate};
 use proptest::prelude::*;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
@@ -14,54 +14,6 @@ use quadmesh_ops::quadrangulate::{
 };
 
 // ----- fixtures ------------------------------------------------------------
-
-fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
-    match Mesh::from_polygons(positions, faces) {
-        Ok(m) => m,
-        Err(e) => panic!("fixture must be valid: {e}"),
-    }
-}
-
-fn p(x: f64, y: f64, z: f64) -> DVec3 {
-    DVec3::new(x, y, z)
-}
-
-/// A regular tetrahedron (4 triangles, closed).
-fn tetrahedron() -> Mesh {
-    let v = [
-        p(1.0, 1.0, 1.0),
-        p(1.0, -1.0, -1.0),
-        p(-1.0, 1.0, -1.0),
-        p(-1.0, -1.0, 1.0),
-    ];
-    polygons(
-        &v,
-        &[vec![0, 1, 2], vec![0, 3, 1], vec![0, 2, 3], vec![1, 3, 2]],
-    )
-}
-
-/// An octahedron (8 triangles, closed, every vertex of valence 4).
-fn octahedron() -> Mesh {
-    let v = [
-        p(1.0, 0.0, 0.0),
-        p(-1.0, 0.0, 0.0),
-        p(0.0, 1.0, 0.0),
-        p(0.0, -1.0, 0.0),
-        p(0.0, 0.0, 1.0),
-        p(0.0, 0.0, -1.0),
-    ];
-    let f = [
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    polygons(&v, &f.map(|t| t.to_vec()))
-}
 
 /// A planar mixed mesh: a regular pentagon with a quad on one side and a
 /// triangle on another.

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use quadmesh_core::testing::MeshSpec;
-use quadmesh_core::{EdgeId, Mesh};
+use quadmesh_core::{DVec3, EdgeId, Mesh};
 use quadmesh_ops::{OpError, OpRecord};
 
 /// Every face has four distinct corners and every edge two distinct faces
@@ -119,4 +119,54 @@ pub fn triangulate(spec: &MeshSpec, diag: &[bool]) -> Mesh {
         Ok(m) => m,
         Err(e) => panic!("a triangulated quad mesh is valid: {e}"),
     }
+}
+
+/// Build a polygon mesh fixture (it must be valid).
+pub fn polygons(positions: &[DVec3], faces: &[Vec<u32>]) -> Mesh {
+    match Mesh::from_polygons(positions, faces) {
+        Ok(m) => m,
+        Err(e) => panic!("fixture must be valid: {e}"),
+    }
+}
+
+/// Shorthand for a point.
+pub fn p(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, y, z)
+}
+
+/// A regular tetrahedron (4 triangles, closed).
+pub fn tetrahedron() -> Mesh {
+    let v = [
+        p(1.0, 1.0, 1.0),
+        p(1.0, -1.0, -1.0),
+        p(-1.0, 1.0, -1.0),
+        p(-1.0, -1.0, 1.0),
+    ];
+    polygons(
+        &v,
+        &[vec![0, 1, 2], vec![0, 3, 1], vec![0, 2, 3], vec![1, 3, 2]],
+    )
+}
+
+/// An octahedron (8 triangles, closed, every vertex of valence 4).
+pub fn octahedron() -> Mesh {
+    let v = [
+        p(1.0, 0.0, 0.0),
+        p(-1.0, 0.0, 0.0),
+        p(0.0, 1.0, 0.0),
+        p(0.0, -1.0, 0.0),
+        p(0.0, 0.0, 1.0),
+        p(0.0, 0.0, -1.0),
+    ];
+    let f = [
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    polygons(&v, &f.map(|t| t.to_vec()))
 }
