@@ -48,7 +48,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use glam::{DMat3, DVec3};
-use quadmesh_core::{FaceId, Mesh, MeshError, Violation};
+use quadmesh_core::{FaceId, Mesh, MeshError, VertexId, Violation};
 
 /// Weight of a boundary edge's constraint plane, relative to its squared
 /// length.
@@ -111,6 +111,49 @@ pub enum DecimateError {
     },
 }
 
+/// A cache of [`Decimator`] that disagrees with its recomputation (a bug;
+/// see [`Decimator::check_caches`]). Vertices and faces are indices of the
+/// decimator's own arrays (the input's live elements in index order).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CacheMismatch {
+    /// A live face has a dead corner.
+    #[error("face {face} has the dead corner {vertex}")]
+    DeadCorner {
+        /// The face.
+        face: usize,
+        /// The corner.
+        vertex: usize,
+    },
+    /// The live face count is off.
+    #[error("{stored} live faces stored, {actual} counted")]
+    FaceCount {
+        /// Stored.
+        stored: usize,
+        /// Counted.
+        actual: usize,
+    },
+    /// The faces stored at a vertex are not the live faces around it.
+    #[error("vertex {vertex}: stored faces differ from the faces holding it")]
+    VertexFaces {
+        /// The vertex.
+        vertex: usize,
+    },
+    /// A boundary flag is off.
+    #[error("vertex {vertex}: boundary flag differs from its edges")]
+    Boundary {
+        /// The vertex.
+        vertex: usize,
+    },
+    /// A current heap entry differs from its recomputation.
+    #[error("heap entry {gone} -> {keep} differs from its recomputation")]
+    HeapEntry {
+        /// The surviving endpoint.
+        keep: usize,
+        /// The removed endpoint.
+        gone: usize,
+    },
+}
+
 /// What decimation did (cumulative over a [`Decimator`]'s targets).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DecimateReport {
@@ -124,7 +167,8 @@ pub struct DecimateReport {
     pub reached: bool,
     /// Edge collapses done.
     pub collapses: usize,
-    /// Popped current entries refused by the link condition.
+    /// Popped current entries refused by the link condition (every
+    /// [`CollapseRefusal`] but `Flip` and `Degenerate`).
     pub refused_link: usize,
     /// Popped current entries refused because a face would flip.
     pub refused_flip: usize,
@@ -136,11 +180,34 @@ pub struct DecimateReport {
     pub max_cost: f64,
 }
 
-/// Why one collapse is refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Refusal {
-    Link,
+/// Why one edge collapse is refused (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CollapseRefusal {
+    /// The two vertices are not joined by a live edge (or the edge has more
+    /// than two faces).
+    #[error("the vertices are not joined by an edge")]
+    NotAnEdge,
+    /// An interior edge joins two boundary vertices: collapsing it would
+    /// pinch the surface at one vertex.
+    #[error("an interior edge between two boundary vertices")]
+    BoundaryChord,
+    /// The endpoints' rings share a vertex that is not opposite the edge.
+    #[error("the endpoints share a neighbour outside the edge's faces")]
+    SharedNeighbour,
+    /// The edge's two opposite vertices make a face with each endpoint (a
+    /// tetrahedron): the collapse would glue two faces together.
+    #[error("the edge is part of a tetrahedron")]
+    Tetrahedron,
+    /// A boundary edge whose triangle has all three edges on the boundary.
+    #[error("the edge's triangle is alone")]
+    LoneTriangle,
+    /// A face around the endpoints would turn by more than the limit
+    /// ([`MIN_NORMAL_COS`]) or lose its area.
+    #[error("a face would flip")]
     Flip,
+    /// A face around the endpoints would become near-degenerate
+    /// ([`MIN_QUALITY`]).
+    #[error("a face would become near-degenerate")]
     Degenerate,
 }
 
@@ -303,6 +370,8 @@ pub struct Decimator {
     report: DecimateReport,
     ring_a: Vec<u32>,
     ring_b: Vec<u32>,
+    /// The input's vertex slots to the decimator's indices.
+    dense: Vec<u32>,
 }
 
 impl Decimator {
@@ -395,6 +464,7 @@ impl Decimator {
             },
             ring_a: Vec::new(),
             ring_b: Vec::new(),
+            dense: Vec::new(),
         };
         let mut entries = Vec::with_capacity(mesh.num_edges());
         for e in mesh.edges() {
@@ -402,6 +472,7 @@ impl Decimator {
             entries.push(d.candidate(dense[a.index()], dense[b.index()]));
         }
         d.heap = BinaryHeap::from(entries);
+        d.dense = dense;
         Ok(d)
     }
 
@@ -441,9 +512,9 @@ impl Decimator {
                 }
                 Err(r) => {
                     match r {
-                        Refusal::Link => self.report.refused_link += 1,
-                        Refusal::Flip => self.report.refused_flip += 1,
-                        Refusal::Degenerate => self.report.refused_degenerate += 1,
+                        CollapseRefusal::Flip => self.report.refused_flip += 1,
+                        CollapseRefusal::Degenerate => self.report.refused_degenerate += 1,
+                        _ => self.report.refused_link += 1,
                     }
                     self.aside.push(c);
                 }
@@ -452,6 +523,28 @@ impl Decimator {
         self.report.faces = self.live_faces;
         self.report.reached = self.live_faces <= target_faces;
         &self.report
+    }
+
+    /// Whether the edge between input vertices `a` and `b` could be collapsed
+    /// now (into the endpoint and position the heap would use), checked
+    /// without editing. Vertices are named as in the mesh given to
+    /// [`Decimator::new`]; one that was collapsed away is not joined to
+    /// anything ([`CollapseRefusal::NotAnEdge`]).
+    pub fn check_edge(&mut self, a: VertexId, b: VertexId) -> Result<(), CollapseRefusal> {
+        let look = |v: VertexId| {
+            self.dense
+                .get(v.index())
+                .copied()
+                .filter(|&d| d != u32::MAX)
+        };
+        let (Some(a), Some(b)) = (look(a), look(b)) else {
+            return Err(CollapseRefusal::NotAnEdge);
+        };
+        if a == b || !self.alive[a as usize] || !self.alive[b as usize] {
+            return Err(CollapseRefusal::NotAnEdge);
+        }
+        let c = self.candidate(a, b);
+        self.check(&c)
     }
 
     /// How many edges of the current mesh could be collapsed now (a fresh
@@ -476,6 +569,78 @@ impl Decimator {
                 self.check(&c).is_ok()
             })
             .count()
+    }
+
+    /// Recompute every cache from the triangles and compare: the faces at
+    /// each vertex, the live face count, the boundary flags, and each
+    /// current heap entry's cost, position and endpoint order (the quadrics
+    /// themselves accumulate and cannot be recomputed). For tests.
+    pub fn check_caches(&self) -> Result<(), CacheMismatch> {
+        let nv = self.pos.len();
+        let mut faces_at = vec![Vec::new(); nv];
+        let mut live = 0;
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (f, t) in self.tris.iter().enumerate() {
+            if !self.tri_alive[f] {
+                continue;
+            }
+            live += 1;
+            for k in 0..3 {
+                let v = t[k] as usize;
+                if !self.alive[v] {
+                    return Err(CacheMismatch::DeadCorner { face: f, vertex: v });
+                }
+                faces_at[v].push(f as u32);
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges.push((a.min(b), a.max(b)));
+            }
+        }
+        if live != self.live_faces {
+            return Err(CacheMismatch::FaceCount {
+                stored: self.live_faces,
+                actual: live,
+            });
+        }
+        for (v, want) in faces_at.iter_mut().enumerate() {
+            let mut have = self.vfaces[v].clone();
+            have.sort_unstable();
+            want.sort_unstable();
+            if have != *want {
+                return Err(CacheMismatch::VertexFaces { vertex: v });
+            }
+        }
+        edges.sort_unstable();
+        let mut on_boundary = vec![false; nv];
+        let mut i = 0;
+        while i < edges.len() {
+            let mut j = i;
+            while j < edges.len() && edges[j] == edges[i] {
+                j += 1;
+            }
+            if j - i == 1 {
+                on_boundary[edges[i].0 as usize] = true;
+                on_boundary[edges[i].1 as usize] = true;
+            }
+            i = j;
+        }
+        for v in 0..nv {
+            if self.alive[v] && !self.vfaces[v].is_empty() && on_boundary[v] != self.boundary[v] {
+                return Err(CacheMismatch::Boundary { vertex: v });
+            }
+        }
+        for c in self.heap.iter().chain(&self.aside) {
+            if !self.fresh(c) {
+                continue;
+            }
+            let r = self.candidate(c.keep, c.gone);
+            if r.keep != c.keep || r.cost.to_bits() != c.cost.to_bits() || r.pos != c.pos {
+                return Err(CacheMismatch::HeapEntry {
+                    keep: c.keep as usize,
+                    gone: c.gone as usize,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The current triangle mesh, built and checked: valid connectivity,
@@ -604,23 +769,23 @@ impl Decimator {
     }
 
     /// The link condition and the geometric checks, without editing.
-    fn check(&mut self, c: &Candidate) -> Result<(), Refusal> {
+    fn check(&mut self, c: &Candidate) -> Result<(), CollapseRefusal> {
         let (a, b) = (c.keep, c.gone);
         let mut opposite = [u32::MAX; 2];
         let mut n_opp = 0;
         for f in self.edge_faces(a, b) {
             if n_opp == 2 {
-                return Err(Refusal::Link);
+                return Err(CollapseRefusal::NotAnEdge);
             }
             opposite[n_opp] = self.third(f, a, b);
             n_opp += 1;
         }
         if n_opp == 0 {
-            return Err(Refusal::Link);
+            return Err(CollapseRefusal::NotAnEdge);
         }
         let boundary_edge = n_opp == 1;
         if self.boundary[a as usize] && self.boundary[b as usize] && !boundary_edge {
-            return Err(Refusal::Link);
+            return Err(CollapseRefusal::BoundaryChord);
         }
         let mut ra = std::mem::take(&mut self.ring_a);
         let mut rb = std::mem::take(&mut self.ring_b);
@@ -637,17 +802,17 @@ impl Decimator {
         self.ring_a = ra;
         self.ring_b = rb;
         if !ok || shared != n_opp {
-            return Err(Refusal::Link);
+            return Err(CollapseRefusal::SharedNeighbour);
         }
         if n_opp == 2 {
             let [x, y] = opposite;
             if self.has_face(a, x, y) && self.has_face(b, x, y) {
-                return Err(Refusal::Link);
+                return Err(CollapseRefusal::Tetrahedron);
             }
         } else {
             let x = opposite[0];
             if self.is_boundary_edge(a, x) && self.is_boundary_edge(b, x) {
-                return Err(Refusal::Link);
+                return Err(CollapseRefusal::LoneTriangle);
             }
         }
         // Geometry of every face that survives around a and b.
@@ -662,11 +827,11 @@ impl Decimator {
                 let n0 = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
                 let n1 = (new[1] - new[0]).cross(new[2] - new[0]).normalize_or_zero();
                 if n1 == DVec3::ZERO || (n0 != DVec3::ZERO && n0.dot(n1) < MIN_NORMAL_COS) {
-                    return Err(Refusal::Flip);
+                    return Err(CollapseRefusal::Flip);
                 }
                 let q1 = tri_quality(new);
                 if q1 < MIN_QUALITY && q1 < tri_quality(old) {
-                    return Err(Refusal::Degenerate);
+                    return Err(CollapseRefusal::Degenerate);
                 }
             }
         }

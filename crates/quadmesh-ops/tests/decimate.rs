@@ -7,12 +7,15 @@ use proptest::prelude::*;
 use quadmesh_core::testing::{
     MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, cube_sphere, grid, scramble, torus,
 };
-use quadmesh_core::{DVec3, Mesh};
-use quadmesh_ops::decimate::{DecimateError, Decimator, decimate_triangles};
+use quadmesh_core::{DVec3, Mesh, VertexId};
+use quadmesh_ops::decimate::{CollapseRefusal, DecimateError, Decimator, decimate_triangles};
 
 /// Everything decimation promises about `out` made from `input` with
 /// `decimator` (already run to `target`).
 fn check_decimated(input: &Mesh, out: &Mesh, decimator: &mut Decimator, target: usize) {
+    decimator
+        .check_caches()
+        .expect("caches agree with their recomputation");
     out.check_connectivity().expect("valid connectivity");
     assert!(out.is_compact());
     for f in out.faces() {
@@ -168,6 +171,7 @@ fn staged_equals_straight() {
     let m = triangulate(&torus(12, 8), &[true, false]);
     let mut staged = Decimator::new(&m).expect("triangles");
     staged.decimate_to(120);
+    staged.check_caches().expect("caches agree");
     let mid = staged.mesh().expect("builds");
     assert_eq!(mid.num_faces(), 120);
     staged.decimate_to(60);
@@ -183,6 +187,143 @@ fn same_input_same_output() {
     let (b, rb) = decimate_triangles(&m, 100).expect("decimates");
     assert_eq!(a, b);
     assert_eq!(ra, rb);
+}
+
+// ----- one fixture per refusal ------------------------------------------------
+
+fn vid(m: &Mesh, i: usize) -> VertexId {
+    m.vertex(i).expect("fixture vertex")
+}
+
+/// `check_edge(a, b)` on a fresh decimator of `m`, which must not change.
+fn check_edge(m: &Mesh, a: usize, b: usize) -> Result<(), CollapseRefusal> {
+    let mut d = Decimator::new(m).expect("triangles");
+    let before = d.mesh().expect("builds");
+    let r = d.check_edge(vid(m, a), vid(m, b));
+    assert_eq!(d.mesh().expect("builds"), before, "a check edited the mesh");
+    assert_eq!(d.report().collapses, 0);
+    r
+}
+
+/// Two triangles of a square:
+///
+/// ```text
+///  3 ----- 2
+///  |     / |
+///  |   /   |
+///  | /     |
+///  0 ----- 1
+/// ```
+///
+/// 0-2 is an interior edge between two boundary vertices; 1-3 is no edge;
+/// the boundary edge 0-1 may collapse.
+#[test]
+fn refuses_boundary_chords_and_non_edges() {
+    let v = [
+        p(0.0, 0.0, 0.0),
+        p(1.0, 0.0, 0.0),
+        p(1.0, 1.0, 0.0),
+        p(0.0, 1.0, 0.0),
+    ];
+    let m = polygons(&v, &[vec![0, 1, 2], vec![0, 2, 3]]);
+    assert_eq!(check_edge(&m, 0, 2), Err(CollapseRefusal::BoundaryChord));
+    assert_eq!(check_edge(&m, 1, 3), Err(CollapseRefusal::NotAnEdge));
+    assert_eq!(check_edge(&m, 0, 0), Err(CollapseRefusal::NotAnEdge));
+    assert_eq!(check_edge(&m, 0, 1), Ok(()));
+}
+
+/// One triangle: each edge's triangle has all three edges on the boundary.
+#[test]
+fn refuses_a_lone_triangle() {
+    let m = polygons(
+        &[p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)],
+        &[vec![0, 1, 2]],
+    );
+    for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+        assert_eq!(check_edge(&m, a, b), Err(CollapseRefusal::LoneTriangle));
+    }
+}
+
+/// Every edge of a tetrahedron.
+#[test]
+fn refuses_a_tetrahedron() {
+    let m = tetrahedron();
+    for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+        assert_eq!(check_edge(&m, a, b), Err(CollapseRefusal::Tetrahedron));
+    }
+}
+
+/// A triangular bipyramid: equator 0, 1, 2, poles 3 (up) and 4 (down).
+/// The equator edge 0-1 has opposite vertices 3 and 4, but 0 and 1 also
+/// share the neighbour 2: collapsing it would make the edge 0-2 twice. A
+/// pole edge 3-0 has opposite vertices 1 and 2 and no other shared
+/// neighbour, and may collapse.
+#[test]
+fn refuses_a_shared_neighbour() {
+    let v = [
+        p(1.0, 0.0, 0.0),
+        p(-0.5, 0.87, 0.0),
+        p(-0.5, -0.87, 0.0),
+        p(0.0, 0.0, 1.5),
+        p(0.0, 0.0, -1.5),
+    ];
+    let m = polygons(
+        &v,
+        &[
+            vec![3, 0, 1],
+            vec![3, 1, 2],
+            vec![3, 2, 0],
+            vec![4, 1, 0],
+            vec![4, 2, 1],
+            vec![4, 0, 2],
+        ],
+    );
+    assert_eq!(check_edge(&m, 0, 1), Err(CollapseRefusal::SharedNeighbour));
+    assert_eq!(check_edge(&m, 3, 0), Ok(()));
+}
+
+/// A flat fan of six triangles around the interior vertex 0 at the origin,
+/// with the ring 1 (2, 0), 2 (2, 0.3), 3 (1.1, y3), 4 (-1, 1), 5 (-1, -1),
+/// 6 (1, -1):
+///
+/// ```text
+///   4 .
+///   |    ' .  3
+///   |        ' . . 2
+///   |    0 -------- 1
+///   |
+///   5 ------- 6
+/// ```
+///
+/// Collapsing 0 into the boundary vertex 1 moves 0 to 1; the face 0-3-4
+/// becomes 1-3-4, which flips when 3 lies below the line 1-4 (y3 < 0.3)
+/// and is a sliver when 3 lies just above it.
+fn dented_fan(y3: f64) -> Mesh {
+    let v = [
+        p(0.0, 0.0, 0.0),
+        p(2.0, 0.0, 0.0),
+        p(2.0, 0.3, 0.0),
+        p(1.1, y3, 0.0),
+        p(-1.0, 1.0, 0.0),
+        p(-1.0, -1.0, 0.0),
+        p(1.0, -1.0, 0.0),
+    ];
+    let faces: Vec<Vec<u32>> = (1..=6u32).map(|i| vec![0, i, i % 6 + 1]).collect();
+    polygons(&v, &faces)
+}
+
+#[test]
+fn refuses_a_flip_and_a_sliver() {
+    assert_eq!(
+        check_edge(&dented_fan(0.2999), 0, 1),
+        Err(CollapseRefusal::Flip)
+    );
+    assert_eq!(
+        check_edge(&dented_fan(0.3001), 0, 1),
+        Err(CollapseRefusal::Degenerate)
+    );
+    // With 3 well above the line the same collapse is allowed.
+    assert_eq!(check_edge(&dented_fan(0.6), 0, 1), Ok(()));
 }
 
 // ----- properties --------------------------------------------------------------
