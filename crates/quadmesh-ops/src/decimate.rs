@@ -623,8 +623,8 @@ impl Decimator {
             }
             i = j;
         }
-        for v in 0..nv {
-            if self.alive[v] && !self.vfaces[v].is_empty() && on_boundary[v] != self.boundary[v] {
+        for (v, &want) in on_boundary.iter().enumerate() {
+            if self.alive[v] && !self.vfaces[v].is_empty() && want != self.boundary[v] {
                 return Err(CacheMismatch::Boundary { vertex: v });
             }
         }
