@@ -11,10 +11,11 @@
 # qem-cc is kept out of every training and tuning decision. Every mesh is checked (valid pure-quad,
 # closed, the input's genus and components); a shape that fails is one line on stderr, the others
 # are still written, and the script exits non-zero at the end. Extra arguments go to the example
-# (--only-test: the 76 test shapes only). Deterministic; about 1 minute for all 380 shapes.
-#   scripts/heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test]
+# (--only-test: the 76 test shapes only; --per-shape: one line per shape and mesher). Deterministic;
+# 1.5-2 minutes for all 380 shapes on 2 busy cores. Counts and times: docs/HELDOUT.md.
+#   scripts/heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test] [--per-shape]
 set -euo pipefail
-out=${1:?usage: heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test]}
+out=${1:?usage: heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test] [--per-shape]}
 shift
 src=../shared/datasets/psb-tri
 if [ $# -gt 0 ] && [[ $1 != --* ]]; then
