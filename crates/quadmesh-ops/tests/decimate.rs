@@ -74,6 +74,26 @@ fn arb_fine_closed() -> impl Strategy<Value = MeshSpec> {
     .prop_flat_map(scramble)
 }
 
+/// The unit square as the triangles 0-1-2 and 0-2-3 (drawn at
+/// [`small_discs`]).
+fn square() -> Mesh {
+    let v = [
+        p(0.0, 0.0, 0.0),
+        p(1.0, 0.0, 0.0),
+        p(1.0, 1.0, 0.0),
+        p(0.0, 1.0, 0.0),
+    ];
+    polygons(&v, &[vec![0, 1, 2], vec![0, 2, 3]])
+}
+
+/// One triangle.
+fn lone_triangle() -> Mesh {
+    polygons(
+        &[p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)],
+        &[vec![0, 1, 2]],
+    )
+}
+
 // ----- fixtures --------------------------------------------------------------
 
 /// A regular tetrahedron: every collapse would glue two faces together, so
@@ -105,19 +125,13 @@ fn tetrahedron_is_kept() {
 /// then the triangle is left.
 #[test]
 fn small_discs() {
-    let v = [
-        p(0.0, 0.0, 0.0),
-        p(1.0, 0.0, 0.0),
-        p(1.0, 1.0, 0.0),
-        p(0.0, 1.0, 0.0),
-    ];
-    let one = polygons(&v[..3], &[vec![0, 1, 2]]);
+    let one = lone_triangle();
     let (out, mut d) = run(&one, 0);
     assert_eq!(out.num_faces(), 1);
     assert_eq!(d.admissible_collapses(), 0);
     check_decimated(&one, &out, &mut d, 0);
 
-    let two = polygons(&v, &[vec![0, 1, 2], vec![0, 2, 3]]);
+    let two = square();
     let (out, mut d) = run(&two, 0);
     assert_eq!(out.num_faces(), 1);
     assert_eq!(d.report().collapses, 1);
@@ -219,13 +233,7 @@ fn check_edge(m: &Mesh, a: usize, b: usize) -> Result<(), CollapseRefusal> {
 /// the boundary edge 0-1 may collapse.
 #[test]
 fn refuses_boundary_chords_and_non_edges() {
-    let v = [
-        p(0.0, 0.0, 0.0),
-        p(1.0, 0.0, 0.0),
-        p(1.0, 1.0, 0.0),
-        p(0.0, 1.0, 0.0),
-    ];
-    let m = polygons(&v, &[vec![0, 1, 2], vec![0, 2, 3]]);
+    let m = square();
     assert_eq!(check_edge(&m, 0, 2), Err(CollapseRefusal::BoundaryChord));
     assert_eq!(check_edge(&m, 1, 3), Err(CollapseRefusal::NotAnEdge));
     assert_eq!(check_edge(&m, 0, 0), Err(CollapseRefusal::NotAnEdge));
@@ -235,10 +243,7 @@ fn refuses_boundary_chords_and_non_edges() {
 /// One triangle: each edge's triangle has all three edges on the boundary.
 #[test]
 fn refuses_a_lone_triangle() {
-    let m = polygons(
-        &[p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)],
-        &[vec![0, 1, 2]],
-    );
+    let m = lone_triangle();
     for (a, b) in [(0, 1), (1, 2), (2, 0)] {
         assert_eq!(check_edge(&m, a, b), Err(CollapseRefusal::LoneTriangle));
     }
