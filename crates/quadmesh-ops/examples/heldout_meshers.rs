@@ -4,7 +4,8 @@
 //! `simplify`; none of these does). See docs/HELDOUT.md.
 //!
 //! ```text
-//! cargo run --release -p quadmesh-ops --example heldout_meshers -- PSB_TRI_DIR OUT_DIR [--only-test]
+//! cargo run --release -p quadmesh-ops --example heldout_meshers -- \
+//!     PSB_TRI_DIR OUT_DIR [--only-test] [--per-shape]
 //! ```
 //!
 //! reads `PSB_TRI_DIR/<Class>/<id>.off.gz` (inside each class the 5th, 10th,
@@ -23,10 +24,12 @@
 //! QEM is [`quadmesh_ops::decimate`]; one decimator per shape goes through
 //! the targets in decreasing order, which gives exactly what separate runs
 //! give. Every output is checked (valid pure-quad, closed, the input's genus
-//! and components), in memory and again as read back from its file; a shape that fails is one line on stderr and is left out.
-//! Prints per mesher the count, the min/median/max edges, the enclosed volume
-//! over the input's (min/median/max), the median share of non-convex quads
-//! and the median smallest corner angle; then the time in a summary line; exits non-zero when any mesh failed.
+//! and components), in memory and again as read back from its file; a shape
+//! that fails is one line on stderr and is left out. Prints per mesher the
+//! count, the min/median/max edges, the enclosed volume over the input's
+//! (min/median/max), the median share of non-convex quads and the median
+//! smallest corner angle; then the time in a summary line. Exits non-zero
+//! when any mesh failed.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
