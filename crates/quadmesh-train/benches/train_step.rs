@@ -171,7 +171,15 @@ fn bench_inference(c: &mut Criterion) {
         format!("canonicalise_{}_to_{target}", mesh.num_edges()),
         |b| {
             b.iter(|| {
-                quadmesh_train::augment::canonicalise(mesh, target, &path).expect("canonical")
+                quadmesh_train::augment::canonicalise(
+                    mesh,
+                    quadmesh_train::augment::Canonical {
+                        edges: target,
+                        smooth: false,
+                    },
+                    &path,
+                )
+                .expect("canonical")
             })
         },
     );

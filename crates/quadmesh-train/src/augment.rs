@@ -112,33 +112,50 @@ pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
 /// 1,024 edges).
 pub const MAX_CANONICAL_SPLITS: usize = 3;
 
-/// The canonical tessellation of `mesh`'s surface with about `target_edges` edges, the same
-/// for every input of the same shape up to what the simplifier keeps of it: every quad split
-/// into four through its edge midpoints and centre (once, then again while the mesh has fewer
-/// than twice `target_edges` edges, at most [`MAX_CANONICAL_SPLITS`] times), then simplified
-/// with quadmesh-ops' geometric priority down to `target_edges`. The split erases the
-/// input's own edge pattern, so every quad the network reads is placed by the one
-/// simplifier, at one resolution, whoever meshed the input. Deterministic; genus, components
-/// and boundary loops are kept.
+/// How every mesh a canonical model reads is re-tessellated ([`canonicalise`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Canonical {
+    /// The edge count every mesh is simplified to.
+    pub edges: usize,
+    /// The first split is a Catmull-Clark step (vertices moved by its rules) instead of the
+    /// midpoint split: a coarse, faceted input is rounded before it is simplified.
+    pub smooth: bool,
+}
+
+/// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
+/// same for every input of the same shape up to what the simplifier keeps of it: every quad
+/// split into four (once through its edge midpoints and centre, or by one Catmull-Clark step
+/// with `canonical.smooth`; then again by midpoints while the mesh has fewer than twice the
+/// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all), then simplified with
+/// quadmesh-ops' geometric priority down to the target. The split erases the input's own
+/// edge pattern, so every quad the network reads is placed by the one simplifier, at one
+/// resolution, whoever meshed the input. Deterministic; genus, components and boundary loops
+/// are kept.
 ///
 /// # Errors
 /// [`TrainError::Canonicalise`] (naming `path`) when a split or the simplification refuses
 /// the mesh.
 pub fn canonicalise(
     mesh: &Mesh,
-    target_edges: usize,
+    canonical: Canonical,
     path: &std::path::Path,
 ) -> Result<Mesh, TrainError> {
     use quadmesh_ops::quadrangulate::{
         ConvertError, ConvertOptions, Method, convert, split_to_quads,
     };
-    let err = |source: ConvertError| TrainError::Canonicalise {
+    let target_edges = canonical.edges;
+    let err = |source: Box<dyn std::error::Error + Send + Sync>| TrainError::Canonicalise {
         path: path.to_owned(),
         edges: target_edges,
-        source: Box::new(source),
+        source,
     };
-    let split = |m: &Mesh| split_to_quads(m).map_err(|e| err(ConvertError::Quadrangulate(e)));
-    let mut m = split(mesh)?;
+    let split =
+        |m: &Mesh| split_to_quads(m).map_err(|e| err(Box::new(ConvertError::Quadrangulate(e))));
+    let mut m = if canonical.smooth {
+        quadmesh_ops::subdivide::catmull_clark(mesh).map_err(|e| err(Box::new(e)))?
+    } else {
+        split(mesh)?
+    };
     for _ in 1..MAX_CANONICAL_SPLITS {
         if m.num_edges() >= 2 * target_edges {
             break;
@@ -149,7 +166,7 @@ pub fn canonicalise(
         method: Method::Pair,
         target_edges: Some(target_edges),
     };
-    Ok(convert(&m, &simplify).map_err(err)?.0)
+    Ok(convert(&m, &simplify).map_err(|e| err(Box::new(e)))?.0)
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

@@ -175,6 +175,10 @@ pub struct ModelConfig {
     /// simplified by quadmesh-ops' simplifier), so that the network sees one mesher's quads at
     /// one resolution whoever meshed the input; 0 (the default): meshes are read as they are.
     pub canonical_edges: usize,
+    /// With `canonical_edges`: the canonical re-tessellation's first split is a
+    /// Catmull-Clark step, which rounds a coarse, faceted input before it is simplified
+    /// ([`crate::augment::Canonical::smooth`]).
+    pub canonical_smooth: bool,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -319,11 +323,14 @@ impl ModelConfig {
         }
     }
 
-    /// The canonical edge count every mesh is re-tessellated to, if on
+    /// The canonical re-tessellation every mesh goes through, if on
     /// ([`ModelConfig::canonical_edges`] above 0).
     #[must_use]
-    pub fn canonical(&self) -> Option<usize> {
-        (self.canonical_edges > 0).then_some(self.canonical_edges)
+    pub fn canonical(&self) -> Option<crate::augment::Canonical> {
+        (self.canonical_edges > 0).then_some(crate::augment::Canonical {
+            edges: self.canonical_edges,
+            smooth: self.canonical_smooth,
+        })
     }
 
     /// quadmesh-nn's classifier config of this shape and input, for `num_classes` classes.

@@ -49,8 +49,8 @@ pub enum TrainError {
         path: PathBuf,
         /// The model's `model.canonical_edges`.
         edges: usize,
-        /// The conversion's error.
-        source: Box<quadmesh_ops::quadrangulate::ConvertError>,
+        /// The split's or the simplification's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A label, cover or sidecar file of a converted labelled mesh cannot be read or does
     /// not match its mesh ([`crate::transfer`]).

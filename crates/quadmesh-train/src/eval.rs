@@ -207,7 +207,7 @@ pub fn eval_with(
         num_aug: 1,
         seed: 0,
         task: model.meta.task,
-        canonical_edges: model.meta.model.canonical(),
+        canonical: model.meta.model.canonical(),
         cache_dir: None,
         progress: true,
     };
@@ -294,12 +294,12 @@ pub(crate) fn tta_augment() -> AugmentConfig {
 }
 
 /// Appends `options.tta` re-tessellations of variant 0 to every prepared mesh, each
-/// canonicalised again when the model has `canonical_edges` (in parallel; each mesh's from
+/// canonicalised again when the model is canonical (in parallel; each mesh's from
 /// its own seed, so the result does not depend on the thread count).
 pub(crate) fn add_retessellations(
     data: &mut [Prepared],
     options: &EvalOptions,
-    canonical_edges: Option<usize>,
+    canonical: Option<crate::augment::Canonical>,
 ) -> Result<(), TrainError> {
     use rayon::prelude::*;
     let cfg = tta_augment();
@@ -308,7 +308,7 @@ pub(crate) fn add_retessellations(
             augment: Some(&cfg),
             count: options.tta,
             seed: mix(options.seed, i as u64 + 1),
-            canonical_edges,
+            canonical,
             path: &p.entry.path,
         };
         let extra = make_variants(&p.variants[0].mesh, None, &plan)?;

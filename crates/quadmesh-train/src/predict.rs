@@ -96,7 +96,7 @@ fn predict_one(
             augment: Some(&tta),
             count: options.tta,
             seed: mix(options.seed, 1),
-            canonical_edges: canonical,
+            canonical,
             path,
         };
         variants.extend(make_variants(&variants[0].mesh, None, &plan)?);

@@ -88,8 +88,8 @@ pub struct PrepSettings {
     pub seed: u64,
     /// Whether to read segmentation labels.
     pub task: Task,
-    /// The model's canonical edge count (train and test meshes alike), if any.
-    pub canonical_edges: Option<usize>,
+    /// The model's canonical re-tessellation (train and test meshes alike), if any.
+    pub canonical: Option<crate::augment::Canonical>,
     /// Cache folder; `None` disables the cache.
     pub cache_dir: Option<PathBuf>,
     /// Show a progress bar.
@@ -173,23 +173,23 @@ pub struct VariantPlan<'a> {
     pub count: usize,
     /// Seed of the augmentation; variant `k` draws from its own stream.
     pub seed: u64,
-    /// The model's canonical edge count ([`crate::config::ModelConfig::canonical_edges`]):
-    /// every variant is re-tessellated to it after its augmentation
+    /// The model's canonical re-tessellation ([`crate::config::ModelConfig::canonical`]):
+    /// every variant goes through it after its augmentation
     /// ([`crate::augment::canonicalise`]); `None`: variants are read as they are.
-    pub canonical_edges: Option<usize>,
+    pub canonical: Option<crate::augment::Canonical>,
     /// The mesh's file, named in errors.
     pub path: &'a Path,
 }
 
 impl<'a> VariantPlan<'a> {
-    /// One plain variant of the mesh at `path`, canonicalised to `canonical_edges` if set.
+    /// One plain variant of the mesh at `path`, canonicalised if `canonical` is set.
     #[must_use]
-    pub fn plain(path: &'a Path, canonical_edges: Option<usize>) -> Self {
+    pub fn plain(path: &'a Path, canonical: Option<crate::augment::Canonical>) -> Self {
         VariantPlan {
             augment: None,
             count: 1,
             seed: 0,
-            canonical_edges,
+            canonical,
             path,
         }
     }
@@ -225,7 +225,7 @@ pub fn make_variants(
         }
         other => other,
     };
-    let canonical_edges = plan.canonical_edges.filter(|_| labels.is_none());
+    let retessellate = plan.canonical.filter(|_| labels.is_none());
     let seed = plan.seed;
     (0..count)
         .map(|k| {
@@ -240,8 +240,8 @@ pub fn make_variants(
                 );
                 augment(&mut m, cfg, &mut rng);
             }
-            if let Some(target) = canonical_edges {
-                m = crate::augment::canonicalise(&m, target, plan.path)?;
+            if let Some(c) = retessellate {
+                m = crate::augment::canonicalise(&m, c, plan.path)?;
             }
             let (m, mut edge) = canonical(&m, edge_labels.as_deref().filter(|l| !l.is_empty()))?;
             if let Some(SegLabels::Faces(f)) = labels {
@@ -272,9 +272,13 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
         u8::from(settings.task == Task::Segmentation),
     ]);
     // Absent when off, so that the keys of runs without it are unchanged.
-    if let Some(edges) = settings.canonical_edges {
+    if let Some(c) = settings.canonical {
         h.write(b"canonical");
-        h.write(&(edges as u64).to_le_bytes());
+        h.write(&(c.edges as u64).to_le_bytes());
+        // Absent when off, so that the keys of the first canonical runs are unchanged.
+        if c.smooth {
+            h.write(b"smooth");
+        }
     }
     if train {
         let aug = serde_json::to_vec(&settings.augment).unwrap_or_default();
@@ -361,7 +365,7 @@ fn prepare_one(entry: &MeshEntry, settings: &PrepSettings) -> Result<Prepared, T
         augment: train.then_some(&settings.augment),
         count: settings.num_aug,
         seed,
-        canonical_edges: settings.canonical_edges,
+        canonical: settings.canonical,
         path: &entry.path,
     };
     let variants = make_variants(&mesh, labels.as_ref(), &plan)?;

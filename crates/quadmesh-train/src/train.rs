@@ -463,7 +463,7 @@ fn prepare(config: &TrainConfig) -> Result<RunData, TrainError> {
         num_aug: config.augment.num_aug,
         seed: config.seed,
         task: config.task,
-        canonical_edges: config.model.canonical(),
+        canonical: config.model.canonical(),
         cache_dir: Some(config.data.cache_dir.clone()),
         progress: config.run.progress,
     };

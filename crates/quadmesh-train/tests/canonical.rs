@@ -8,11 +8,18 @@ use std::path::Path;
 
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{cube_sphere, grid, torus};
-use quadmesh_train::augment::canonicalise;
+use quadmesh_train::augment::{Canonical, canonicalise};
 use quadmesh_train::config::AugmentConfig;
 use quadmesh_train::dataset::Dataset;
 use quadmesh_train::prep::{PrepSettings, prepare_all};
 use quadmesh_train::{ModelMeta, Task, TrainError, default_device, predict, train};
+
+fn plain(edges: usize) -> Canonical {
+    Canonical {
+        edges,
+        smooth: false,
+    }
+}
 
 fn near(edges: usize, target: usize) -> bool {
     edges <= target && edges * 10 >= target * 8
@@ -35,28 +42,39 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
         ("open grid", grid(9, 7).mesh()),
     ];
     for (name, mesh) in &inputs {
-        let c = canonicalise(mesh, target, Path::new(name)).expect(name);
-        assert!(c.check_invariants().is_ok(), "{name}");
-        assert!(c.is_pure_quad(), "{name}");
-        assert!(
-            near(c.num_edges(), target),
-            "{name}: {} edges for {target}",
-            c.num_edges()
-        );
-        assert_eq!(c.genus(), mesh.genus(), "{name}: genus");
-        assert_eq!(
-            c.num_boundary_loops(),
-            mesh.num_boundary_loops(),
-            "{name}: boundary loops"
-        );
-        // Deterministic.
-        let again = canonicalise(mesh, target, Path::new(name)).expect(name);
-        assert_eq!(again.positions(), c.positions(), "{name}");
-        assert_eq!(again.face_corner_lists(), c.face_corner_lists(), "{name}");
+        for smooth in [false, true] {
+            let how = Canonical {
+                edges: target,
+                smooth,
+            };
+            let c = canonicalise(mesh, how, Path::new(name)).expect(name);
+            assert!(c.check_invariants().is_ok(), "{name}");
+            assert!(c.is_pure_quad(), "{name}");
+            assert!(
+                near(c.num_edges(), target),
+                "{name}: {} edges for {target}",
+                c.num_edges()
+            );
+            assert_eq!(c.genus(), mesh.genus(), "{name}: genus");
+            assert_eq!(
+                c.num_boundary_loops(),
+                mesh.num_boundary_loops(),
+                "{name}: boundary loops"
+            );
+            // Deterministic.
+            let again = canonicalise(mesh, how, Path::new(name)).expect(name);
+            assert_eq!(again.positions(), c.positions(), "{name}");
+            assert_eq!(again.face_corner_lists(), c.face_corner_lists(), "{name}");
+            if smooth {
+                // The Catmull-Clark step moved the vertices: another mesh than the plain one.
+                let flat = canonicalise(mesh, plain(target), Path::new(name)).expect(name);
+                assert_ne!(flat.positions(), c.positions(), "{name}");
+            }
+        }
     }
     // Two tessellations of one surface at 4x different resolutions land at one size.
-    let coarse = canonicalise(&inputs[1].1, target, Path::new("a")).expect("coarse");
-    let fine = canonicalise(&inputs[2].1, target, Path::new("b")).expect("fine");
+    let coarse = canonicalise(&inputs[1].1, plain(target), Path::new("a")).expect("coarse");
+    let fine = canonicalise(&inputs[2].1, plain(target), Path::new("b")).expect("fine");
     assert!(coarse.num_edges().abs_diff(fine.num_edges()) * 10 <= target);
 }
 
@@ -66,7 +84,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
     let root = dir.join("data");
     common::tiny_dataset(&root);
     let ds = Dataset::scan(&root, 0).expect("scan");
-    let settings = |canonical_edges| PrepSettings {
+    let settings = |canonical_edges: Option<usize>| PrepSettings {
         augment: AugmentConfig {
             scale: false,
             slide: false,
@@ -78,7 +96,10 @@ fn every_variant_of_a_canonical_run_is_canonical() {
         num_aug: 3,
         seed: 1,
         task: Task::Classification,
-        canonical_edges,
+        canonical: canonical_edges.map(|edges| Canonical {
+            edges,
+            smooth: false,
+        }),
         cache_dir: Some(dir.join("cache")),
         progress: false,
     };
@@ -117,7 +138,7 @@ fn a_canonical_model_reads_every_input_canonicalised() {
     train(&config, false, &default_device()).expect("train");
     let json = dir.join("run/last/model.json");
     let meta = ModelMeta::load(&json).expect("model.json");
-    assert_eq!(meta.model.canonical(), Some(90));
+    assert_eq!(meta.model.canonical(), Some(plain(90)));
 
     // A mesh of another resolution than the training meshes.
     let mesh_path = dir.join("sphere.obj");

@@ -95,7 +95,7 @@ fn a_mesh_that_is_not_pure_quad_is_rejected_with_its_file_and_line() {
         num_aug: 1,
         seed: 0,
         task: Task::Classification,
-        canonical_edges: None,
+        canonical: None,
         cache_dir: None,
         progress: false,
     };
@@ -449,7 +449,7 @@ fn preprocessing_is_cached_and_survives_a_corrupt_entry() {
         num_aug: 3,
         seed: 5,
         task: Task::Segmentation,
-        canonical_edges: None,
+        canonical: None,
         cache_dir: Some(cache.clone()),
         progress: false,
     };
@@ -504,7 +504,7 @@ fn plan(augment: &AugmentConfig, count: usize, seed: u64) -> VariantPlan<'_> {
         augment: Some(augment),
         count,
         seed,
-        canonical_edges: None,
+        canonical: None,
         path: Path::new("generated"),
     }
 }

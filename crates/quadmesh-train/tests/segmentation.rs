@@ -125,7 +125,7 @@ fn variants_carry_face_labels_through_the_cache() {
         num_aug: 2,
         seed: 3,
         task: Task::Segmentation,
-        canonical_edges: None,
+        canonical: None,
         cache_dir: Some(dir.join("cache")),
         progress: false,
     };
