@@ -16,8 +16,10 @@
 //! | mesher | triangles after QEM | then | edges |
 //! |---|---|---|---|
 //! | `qem-tri3-4k` | 667 | 1->3 split of every triangle | ~4,000 |
+//! | `qem-tri3-3k` | 500 | 1->3 split | ~3,000 |
 //! | `qem-pair4` | 450 | triangle pairing, one 1->4 split | ~1,800 |
 //! | `qem-tri3` | 300 | 1->3 split | ~1,800 |
+//! | `qem-pair4-1k` | 250 | triangle pairing, one 1->4 split | ~1,000 |
 //! | `qem-tri3-1k` | 167 | 1->3 split | ~1,000 |
 //! | `qem-cc` | 150 | 1->3 split, one Catmull-Clark step | ~3,600 |
 //!
@@ -60,10 +62,15 @@ struct Mesher {
 }
 
 /// In decreasing order of triangles (one decimator walks through them).
-const MESHERS: [Mesher; 5] = [
+const MESHERS: [Mesher; 7] = [
     Mesher {
         name: "qem-tri3-4k",
         triangles: 667,
+        finish: Finish::Tri3,
+    },
+    Mesher {
+        name: "qem-tri3-3k",
+        triangles: 500,
         finish: Finish::Tri3,
     },
     Mesher {
@@ -75,6 +82,11 @@ const MESHERS: [Mesher; 5] = [
         name: "qem-tri3",
         triangles: 300,
         finish: Finish::Tri3,
+    },
+    Mesher {
+        name: "qem-pair4-1k",
+        triangles: 250,
+        finish: Finish::Pair4,
     },
     Mesher {
         name: "qem-tri3-1k",

@@ -140,7 +140,8 @@ fn bench_step(c: &mut Criterion) {
 /// What a canonical model adds to one prediction, next to what every prediction costs:
 /// `inference/canonicalise_*` re-tessellates the largest zoo training mesh to 1,800 edges
 /// (`model.canonical_edges` of the psb-quad config: a 1->4 split, then quadmesh-ops'
-/// simplifier), `inference/features_forward_*` computes that mesh's features and runs
+/// simplifier; `canonicalise_smooth_*` with a Catmull-Clark step as the split,
+/// `model.canonical_smooth`), `inference/features_forward_*` computes that mesh's features and runs
 /// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
 /// the plain device, as `quadmesh predict` does for one mesh.
 fn bench_inference(c: &mut Criterion) {
@@ -167,22 +168,20 @@ fn bench_inference(c: &mut Criterion) {
     let target = 1800;
     let mut group = c.benchmark_group("inference");
     group.sample_size(20);
-    group.bench_function(
-        format!("canonicalise_{}_to_{target}", mesh.num_edges()),
-        |b| {
-            b.iter(|| {
-                quadmesh_train::augment::canonicalise(
-                    mesh,
-                    quadmesh_train::augment::Canonical {
-                        edges: target,
-                        smooth: false,
-                    },
-                    &path,
-                )
-                .expect("canonical")
-            })
-        },
-    );
+    for smooth in [false, true] {
+        let how = quadmesh_train::augment::Canonical {
+            edges: target,
+            smooth,
+        };
+        let name = if smooth {
+            "canonicalise_smooth"
+        } else {
+            "canonicalise"
+        };
+        group.bench_function(format!("{name}_{}_to_{target}", mesh.num_edges()), |b| {
+            b.iter(|| quadmesh_train::augment::canonicalise(mesh, how, &path).expect("canonical"))
+        });
+    }
     group.bench_function(
         format!("features_forward_psb-quad_{}", mesh.num_edges()),
         |b| {
