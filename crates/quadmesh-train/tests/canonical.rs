@@ -144,7 +144,12 @@ fn a_canonical_model_reads_every_input_canonicalised() {
     let mesh_path = dir.join("sphere.obj");
     common::put(&mesh_path, &cube_sphere(7, true).mesh());
     let device = default_device();
-    let (_, with) = predict(&dir.join("run/last"), &[mesh_path.clone()], &device).expect("predict");
+    let (_, with) = predict(
+        &dir.join("run/last"),
+        std::slice::from_ref(&mesh_path),
+        &device,
+    )
+    .expect("predict");
     // The same weights reading the mesh as it is predict something else.
     let text = std::fs::read_to_string(&json).expect("read");
     let off = text.replace("\"canonical_edges\": 90", "\"canonical_edges\": 0");
