@@ -282,7 +282,8 @@ pub(crate) fn check_tta(meta: &ModelMeta, options: &EvalOptions) -> Result<(), T
 }
 
 /// The augmentation of test-time re-tessellation: `augment.retess` on every variant.
-pub(crate) fn tta_augment() -> AugmentConfig {
+#[must_use]
+pub fn tta_augment() -> AugmentConfig {
     AugmentConfig {
         scale: false,
         slide: false,

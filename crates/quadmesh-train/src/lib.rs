@@ -59,7 +59,7 @@ pub mod transfer;
 pub use args::TrainArgs;
 pub use config::{InputFeatures, Readout, Task, TrainConfig};
 pub use error::{Split, TrainError};
-pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with};
+pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with, tta_augment};
 pub use metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary, MeshFaces};
 pub use model::{Model, ModelMeta, Net};
 pub use predict::{Prediction, predict, predict_with};

@@ -9,10 +9,9 @@ use std::path::Path;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{cube_sphere, grid, torus};
 use quadmesh_train::augment::{Canonical, canonicalise};
-use quadmesh_train::config::AugmentConfig;
 use quadmesh_train::dataset::Dataset;
 use quadmesh_train::prep::{PrepSettings, prepare_all};
-use quadmesh_train::{ModelMeta, Task, TrainError, default_device, predict, train};
+use quadmesh_train::{ModelMeta, Task, TrainError, default_device, predict, train, tta_augment};
 
 fn plain(edges: usize) -> Canonical {
     Canonical {
@@ -85,14 +84,8 @@ fn every_variant_of_a_canonical_run_is_canonical() {
     common::tiny_dataset(&root);
     let ds = Dataset::scan(&root, 0).expect("scan");
     let settings = |canonical_edges: Option<usize>| PrepSettings {
-        augment: AugmentConfig {
-            scale: false,
-            slide: false,
-            rotate: false,
-            retess: true,
-            retess_prob: 1.0,
-            ..AugmentConfig::default()
-        },
+        // Every variant re-tessellated, then canonicalised.
+        augment: tta_augment(),
         num_aug: 3,
         seed: 1,
         task: Task::Classification,
