@@ -88,8 +88,15 @@ fn predict_one(
     } else {
         meta.train_edges
     };
-    let (mesh, converted) = read_for_model(path, sized)?;
+    let (mesh, mut converted) = read_for_model(path, sized)?;
     let mut variants = make_variants(&mesh, None, &VariantPlan::plain(path, canonical))?;
+    if let (Some(c), Some(conversion)) = (canonical, converted.as_mut()) {
+        conversion.steps.push_str(&format!(
+            ", the model's canonical re-tessellation to {} edges",
+            c.edges
+        ));
+        conversion.edges = variants[0].num_edges();
+    }
     if options.tta > 0 {
         let tta = tta_augment();
         let plan = VariantPlan {

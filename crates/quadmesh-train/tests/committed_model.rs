@@ -18,8 +18,8 @@ fn the_committed_shrec11_model_predicts_a_triangle_mesh() {
     let dir = std::env::temp_dir().join(format!("quadmesh-committed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("mkdir");
     let tri = dir.join("sphere.obj");
-    // 6 x 3 x 3 quads as 108 triangles: pairing gives 108 edges, a 1->4 split 432, about
-    // the model's 500.
+    // 6 x 3 x 3 quads as 108 triangles: pairing gives 108 edges, which the model's
+    // canonical re-tessellation brings to about its 500.
     common::write_triangulated(&cube_sphere(3, true).mesh(), &tri);
     let quad = dir.join("quad.obj");
     quadmesh_core::write_mesh(&cube_sphere(5, true).mesh(), &quad).expect("write");
@@ -37,6 +37,11 @@ fn the_committed_shrec11_model_predicts_a_triangle_mesh() {
     // The triangle mesh was converted (to about the model's 500 edges), the quad one not.
     let c = predictions[0].converted.as_ref().expect("converted");
     assert!(c.edges >= 250 && c.edges <= 750, "{c}");
+    assert_eq!(meta.model.canonical_edges, 500);
+    assert!(
+        c.steps.contains("canonical re-tessellation to 500 edges"),
+        "{c}"
+    );
     assert!(predictions[1].converted.is_none());
     let _ = std::fs::remove_dir_all(&dir);
 }
