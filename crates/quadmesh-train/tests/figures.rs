@@ -165,3 +165,26 @@ fn shrec11_figures_are_the_committed_summaries() {
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
+
+/// SHREC'11 with canonical re-tessellation (`configs/shrec11-pair.toml` now), seed 0: README's
+/// row against its committed summary.
+#[test]
+fn shrec11_canonical_figure_is_the_committed_summary() {
+    let s = summary("shrec11-pair-canon-s0.json");
+    assert_eq!((s.seed, s.classes.len()), (0, 30));
+    assert!(
+        s.command
+            .as_deref()
+            .is_some_and(|c| c.contains("canonical_edges=500"))
+    );
+    let phrase = format!(
+        "with canonical re-tessellation (the config now), seed 0: {}% on split 16",
+        pct(s.test_acc)
+    );
+    assert_says(&prose("README.md"), "README.md", &phrase);
+    assert_says(
+        &prose("docs/RESULTS.md"),
+        "docs/RESULTS.md",
+        &format!("seed 0: {}% on split 16", pct(s.test_acc)),
+    );
+}
