@@ -164,7 +164,18 @@ impl Dataset {
     /// [`TrainError::NoClasses`], [`TrainError::MissingSplit`], [`TrainError::EmptyClass`],
     /// [`TrainError::Read`].
     pub fn scan(root: &Path, max_per_class: usize) -> Result<Self, TrainError> {
-        Self::scan_checked(root, max_per_class, None)
+        Self::scan_checked(root, max_per_class, None, true)
+    }
+
+    /// The dataset an evaluation reads: [`Dataset::scan`], except that a class needs only
+    /// its `test` folder (a `train` folder that is missing or empty leaves `train` empty), so
+    /// a data set of test meshes alone (another mesher's tessellation of the test shapes,
+    /// say) can be scored.
+    ///
+    /// # Errors
+    /// As [`Dataset::scan`], for the `test` folders.
+    pub fn scan_test(root: &Path) -> Result<Self, TrainError> {
+        Self::scan_checked(root, 0, None, false)
     }
 
     /// The dataset of a training run: [`Dataset::scan`] of `data.root`, and with
@@ -185,6 +196,7 @@ impl Dataset {
             &data.root,
             data.max_per_class,
             data.skip_bad.then_some(task),
+            true,
         )?;
         if !ds.skipped.is_empty() {
             for s in &ds.skipped {
@@ -202,11 +214,13 @@ impl Dataset {
     }
 
     /// [`Dataset::scan`]; with `check = Some(task)` every mesh is loaded first and the ones
-    /// that fail are left out and listed in [`Dataset::skipped`].
+    /// that fail are left out and listed in [`Dataset::skipped`]; without `need_train` a
+    /// class's `train` folder may be missing or empty.
     fn scan_checked(
         root: &Path,
         max_per_class: usize,
         check: Option<Task>,
+        need_train: bool,
     ) -> Result<Self, TrainError> {
         let mut skipped = Vec::new();
         let mut classes = Vec::new();
@@ -236,6 +250,10 @@ impl Dataset {
             let index = classes.len();
             for split in [Split::Train, Split::Test] {
                 let sdir = dir.join(split.dir());
+                let optional = split == Split::Train && !need_train;
+                if optional && !sdir.is_dir() {
+                    continue;
+                }
                 if !sdir.is_dir() {
                     return Err(TrainError::MissingSplit {
                         path: dir.clone(),
@@ -247,6 +265,9 @@ impl Dataset {
                     .into_iter()
                     .filter(|p| is_mesh_file(p))
                     .collect();
+                if files.is_empty() && optional {
+                    continue;
+                }
                 if files.is_empty() {
                     return Err(TrainError::EmptyClass {
                         path: sdir,

@@ -193,7 +193,7 @@ pub fn eval_with(
 ) -> Result<EvalReport, TrainError> {
     let model = Model::load(model_dir, device)?;
     check_tta(&model.meta, options)?;
-    let mut ds = Dataset::scan(data, 0)?;
+    let mut ds = Dataset::scan_test(data)?;
     if model.meta.task == Task::Classification {
         if ds.classless {
             return Err(TrainError::ClasslessClassification {

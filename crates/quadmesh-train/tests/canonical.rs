@@ -11,7 +11,9 @@ use quadmesh_core::testing::{cube_sphere, grid, torus};
 use quadmesh_train::augment::{Canonical, canonicalise};
 use quadmesh_train::dataset::Dataset;
 use quadmesh_train::prep::{PrepSettings, prepare_all};
-use quadmesh_train::{ModelMeta, Task, TrainError, default_device, predict, train, tta_augment};
+use quadmesh_train::{
+    ModelMeta, Task, TrainError, default_device, eval, predict, train, tta_augment,
+};
 
 fn plain(edges: usize) -> Canonical {
     Canonical {
@@ -133,10 +135,23 @@ fn a_canonical_model_reads_every_input_canonicalised() {
     let meta = ModelMeta::load(&json).expect("model.json");
     assert_eq!(meta.model.canonical(), Some(plain(90)));
 
+    // eval reads a data set of test meshes alone (no train folders) as it reads the whole.
+    let test_only = dir.join("test-only");
+    for class in ["ball", "ring"] {
+        common::copy_tree(
+            &root.join(class).join("test"),
+            &test_only.join(class).join("test"),
+        );
+    }
+    let device = default_device();
+    let whole = eval(&dir.join("run/last"), &root, &device).expect("eval");
+    let alone =
+        eval(&dir.join("run/last"), &test_only, &device).expect("eval of test meshes alone");
+    assert_eq!(whole.confusion, alone.confusion);
+
     // A mesh of another resolution than the training meshes.
     let mesh_path = dir.join("sphere.obj");
     common::put(&mesh_path, &cube_sphere(7, true).mesh());
-    let device = default_device();
     let (_, with) = predict(
         &dir.join("run/last"),
         std::slice::from_ref(&mesh_path),
