@@ -8,11 +8,15 @@
 #   qem-tri3-1k   QEM to ~167 triangles, 1->3 split                                  (~1,000 edges)
 #   qem-tri3-4k   QEM to ~667 triangles, 1->3 split                                  (~4,000 edges)
 #   qem-cc        QEM to ~150 triangles, 1->3 split, one Catmull-Clark step          (~3,600 edges)
-# qem-cc is kept out of every training and tuning decision. Every mesh is checked (valid pure-quad,
+#   qem-tri3-3k   QEM to ~500 triangles, 1->3 split                                  (~3,000 edges)
+#   qem-pair4-1k  QEM to ~250 triangles, triangle pairing, one 1->4 split            (~1,000 edges)
+# qem-tri3-3k and qem-pair4-1k were made after the method of docs/RESULTS.md ("One forward pass on
+# meshers quadmesh has never seen") was chosen and are kept out of every training and tuning
+# decision (docs/HELDOUT.md says which mesher was used for what). Every mesh is checked (valid pure-quad,
 # closed, the input's genus and components); a shape that fails is one line on stderr, the others
 # are still written, and the script exits non-zero at the end. Extra arguments go to the example
 # (--only-test: the 76 test shapes only; --per-shape: one line per shape and mesher). Deterministic;
-# 1.5-2 minutes for all 380 shapes on 2 busy cores. Counts and times: docs/HELDOUT.md.
+# 1.5-2 minutes for all 380 shapes on 2 busy cores (the 76 test shapes: about a minute). Counts and times: docs/HELDOUT.md.
 #   scripts/heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test] [--per-shape]
 set -euo pipefail
 out=${1:?usage: heldout-meshers.sh OUT [PSB_TRI_DIR] [--only-test] [--per-shape]}

@@ -90,13 +90,17 @@ fn readme_quick_preset_figures_are_the_committed_summary() {
     );
 }
 
-/// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds of
-/// the final test accuracy, one pass and with 32 test-time re-tessellations, and RESULTS'
-/// per-seed figures.
+/// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds
+/// (canonical re-tessellation, `psb-quad-smooth-s*`) of the final test accuracy, one pass and
+/// with 32 test-time re-tessellations, and RESULTS' per-seed figures.
 #[test]
 fn psb_quad_headline_figures_are_the_committed_summaries() {
     let runs: Vec<SummaryFile> = (0..3)
-        .map(|seed| summary(&format!("psb-quad-radial-ls01-s{seed}.json")))
+        .map(|seed| {
+            let s = summary(&format!("psb-quad-smooth-s{seed}.json"));
+            assert_eq!((s.seed, s.classes.len()), (seed, 19));
+            s
+        })
         .collect();
     let one: Vec<f64> = runs.iter().map(|s| s.test_acc).collect();
     let tta: Vec<f64> = runs
@@ -115,24 +119,30 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
     assert_says(
         &readme,
         "README.md",
-        &format!("{tta_mean}% mean of 3 seeds with 32 test-time re-tessellations per test mesh"),
+        &format!("{one_mean}% mean of 3 seeds with one forward pass per test mesh"),
     );
-    assert_says(&readme, "README.md", &format!("{one_mean}% with one pass"));
+    assert_says(
+        &readme,
+        "README.md",
+        &format!("{tta_mean}% with 32 test-time re-tessellations per test mesh"),
+    );
 
     let results = prose("docs/RESULTS.md");
     let doc = "docs/RESULTS.md";
     assert_says(
         &results,
         doc,
-        &format!("**{tta_mean}% final-epoch test accuracy when the final model averages"),
+        &format!(
+            "**{one_mean}% final-epoch test accuracy with one forward pass per test mesh** ({}, mean of 3 seeds",
+            seeds(&one)
+        ),
     );
-    assert_says(&results, doc, &format!("{}, mean of 3 seeds", seeds(&tta)));
     assert_says(
         &results,
         doc,
         &format!(
-            "**{one_mean}% with one forward pass per test mesh** ({};",
-            seeds(&one)
+            "**{tta_mean}% with 32 test-time re-tessellations per test mesh** ({};",
+            seeds(&tta)
         ),
     );
     assert_says(
@@ -143,6 +153,82 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
             seeds(&one),
             seeds(&tta)
         ),
+    );
+}
+
+/// The one-pass accuracy of the committed psb-quad config's final models on every test set of
+/// the tessellation-robustness section, `docs/results/psb-quad-smooth-heldout.json`
+/// (`quadmesh eval RUN/last DATA`): RESULTS' per-seed rows and mean row, and README's figures.
+#[test]
+fn heldout_mesher_figures_are_the_committed_evaluations() {
+    let path = repo().join("docs/results/psb-quad-smooth-heldout.json");
+    let text = std::fs::read_to_string(&path).expect("the evaluations read");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("the evaluations parse");
+    assert!(v["command"].is_string() && v["commit"].is_string());
+    let sets: Vec<&str> = v["sets"]
+        .as_array()
+        .expect("sets")
+        .iter()
+        .map(|s| s.as_str().expect("a set name"))
+        .collect();
+    assert_eq!(sets.len(), 10);
+    let acc: Vec<Vec<f64>> = (0..3)
+        .map(|seed| {
+            let row: Vec<f64> = v["accuracy"][seed.to_string()]
+                .as_array()
+                .expect("a row per seed")
+                .iter()
+                .map(|a| a.as_f64().expect("an accuracy"))
+                .collect();
+            assert_eq!(row.len(), sets.len());
+            row
+        })
+        .collect();
+    // The psb-quad column is the run's own final one-pass figure.
+    let psb = sets.iter().position(|s| *s == "psb-quad").expect("psb-quad");
+    for (seed, row) in acc.iter().enumerate() {
+        let s = summary(&format!("psb-quad-smooth-s{seed}.json"));
+        assert!((row[psb] - s.test_acc).abs() < 1e-9, "seed {seed}: psb-quad");
+    }
+    let cells = |row: &[f64]| {
+        row.iter()
+            .map(|&a| format!("{:.2}%", 100.0 * a))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    let results = prose("docs/RESULTS.md");
+    for (seed, row) in acc.iter().enumerate() {
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!("| chosen config, seed {seed} | {} |", cells(row)),
+        );
+    }
+    let means: Vec<f64> = (0..sets.len())
+        .map(|k| acc.iter().map(|r| r[k]).sum::<f64>() / 3.0)
+        .collect();
+    let mean_cells = means
+        .iter()
+        .map(|&a| format!("**{}%**", pct(a)))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    assert_says(
+        &results,
+        "docs/RESULTS.md",
+        &format!("| **mean of 3 seeds** | {mean_cells} |"),
+    );
+    let readme = prose("README.md");
+    let held: Vec<String> = ["qem-tri3-3k", "qem-pair4-1k"]
+        .iter()
+        .map(|name| {
+            let k = sets.iter().position(|s| s == name).expect("held-out mesher");
+            format!("{}% ({name})", pct(means[k]))
+        })
+        .collect();
+    assert_says(
+        &readme,
+        "README.md",
+        &format!("meshers kept out of every decision: {}", held.join(" and ")),
     );
 }
 
