@@ -252,25 +252,26 @@ fn shrec11_figures_are_the_committed_summaries() {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// SHREC'11 with canonical re-tessellation (`configs/shrec11-pair.toml` now), seed 0: README's
-/// row against its committed summary.
+/// SHREC'11 with canonical re-tessellation (`configs/shrec11-pair.toml` now): README's row
+/// and RESULTS' section give the mean and per-seed final-epoch one-pass figures of
+/// `docs/results/shrec11-pair-canon-s{0,1,2}.json`.
 #[test]
-fn shrec11_canonical_figure_is_the_committed_summary() {
-    let s = summary("shrec11-pair-canon-s0.json");
-    assert_eq!((s.seed, s.classes.len()), (0, 30));
-    assert!(
-        s.command
-            .as_deref()
-            .is_some_and(|c| c.contains("canonical_edges=500"))
-    );
-    let phrase = format!(
-        "with canonical re-tessellation (the config now), seed 0: {}% on split 16",
-        pct(s.test_acc)
-    );
+fn shrec11_canonical_figures_are_the_committed_summaries() {
+    let one: Vec<f64> = (0..3)
+        .map(|seed| {
+            let s = summary(&format!("shrec11-pair-canon-s{seed}.json"));
+            assert_eq!((s.seed, s.classes.len()), (seed, 30));
+            assert!(
+                s.command
+                    .as_deref()
+                    .is_some_and(|c| c.contains("configs/shrec11-pair.toml"))
+            );
+            s.test_acc
+        })
+        .collect();
+    let mean = pct(one.iter().sum::<f64>() / 3.0);
+    let seeds = one.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
+    let phrase = format!("{mean}% on split 16 ({seeds}, mean of 3 seeds, final epoch, one pass");
     assert_says(&prose("README.md"), "README.md", &phrase);
-    assert_says(
-        &prose("docs/RESULTS.md"),
-        "docs/RESULTS.md",
-        &format!("seed 0: {}% on split 16", pct(s.test_acc)),
-    );
+    assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
