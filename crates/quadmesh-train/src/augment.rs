@@ -76,14 +76,13 @@ pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -
         report.rotated = rotate_edges(mesh, config.rotate_fraction, rng);
     }
     if config.slide && config.slide_fraction > 0.0 {
-        report.slid = slide_vertices(
-            mesh,
-            config.slide_fraction,
-            config.slide_min,
-            config.slide_max,
-            config.slide_min_dihedral,
-            rng,
-        );
+        let slide = Slide {
+            fraction: config.slide_fraction,
+            min: config.slide_min,
+            max: config.slide_max,
+            min_dihedral: config.slide_min_dihedral,
+        };
+        report.slid = slide_vertices(mesh, &slide, rng);
     }
     if config.scale {
         let s = [0; 3].map(|_| 1.0 + config.scale_sigma * normal(rng));
@@ -203,15 +202,27 @@ pub fn dihedral(mesh: &Mesh, e: EdgeId) -> f64 {
     }
 }
 
-/// Slides about `fraction` of the vertices (see the module docs); returns how many slid.
-pub fn slide_vertices(
-    mesh: &mut Mesh,
-    fraction: f64,
-    min: f64,
-    max: f64,
-    min_dihedral: f64,
-    rng: &mut dyn RngCore,
-) -> usize {
+/// How [`slide_vertices`] slides (the `augment.slide_*` keys).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slide {
+    /// Fraction of the vertices that slide.
+    pub fraction: f64,
+    /// Smallest slide, as a fraction of the edge.
+    pub min: f64,
+    /// Largest slide, as a fraction of the edge.
+    pub max: f64,
+    /// A vertex slides only when every edge around it has a dihedral angle above this.
+    pub min_dihedral: f64,
+}
+
+/// Slides about `slide.fraction` of the vertices (see the module docs); returns how many slid.
+pub fn slide_vertices(mesh: &mut Mesh, slide: &Slide, rng: &mut dyn RngCore) -> usize {
+    let Slide {
+        fraction,
+        min,
+        max,
+        min_dihedral,
+    } = *slide;
     let dihedrals: Vec<f64> = (0..mesh.edge_capacity())
         .map(|i| match mesh.edge(i) {
             Some(e) if !mesh.is_edge_deleted(e) => dihedral(mesh, e),

@@ -7,7 +7,7 @@ use std::path::Path;
 use proptest::prelude::*;
 use quadmesh_core::Mesh;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
-use quadmesh_train::augment::{augment, retessellate, scale_axes, slide_vertices};
+use quadmesh_train::augment::{Slide, augment, retessellate, scale_axes, slide_vertices};
 use quadmesh_train::config::{AugmentConfig, InputFeatures, Readout, TrainConfig as Config};
 use quadmesh_train::dataset::{Dataset, SegLabels, parse_labels, read_labels};
 use quadmesh_train::prep::{PrepSettings, VariantPlan, feature_stats, make_variants, prepare_all};
@@ -202,7 +202,13 @@ fn each_augmentation_does_what_it_says() {
     // Slide on a flat grid: about 10% of the interior vertices move, each along an edge.
     let g = grid(10, 10).mesh();
     let mut m = g.clone();
-    let n = slide_vertices(&mut m, 0.1, 0.2, 0.5, 2.65, &mut rng);
+    let slide = Slide {
+        fraction: 0.1,
+        min: 0.2,
+        max: 0.5,
+        min_dihedral: 2.65,
+    };
+    let n = slide_vertices(&mut m, &slide, &mut rng);
     assert!(n > 0 && n <= 13, "{n}");
     let moved = g
         .positions()

@@ -258,7 +258,10 @@ fn a_segmentation_run_reports_face_metrics_and_draws_its_test_meshes() {
     let csv = std::fs::read_to_string(out.join("metrics.csv")).expect("csv");
     let header = csv.lines().next().expect("header");
     assert!(
-        header.ends_with(",test_face_acc,test_face_area_acc,test_mean_iou,test_iou_0,test_iou_1"),
+        header.ends_with(
+            ",test_face_acc,test_face_area_acc,test_mean_iou,test_iou_0,test_iou_1,\
+             test_tri_acc,test_tri_area_acc,test_soft_edge_acc"
+        ),
         "{header}"
     );
     for row in csv.lines().skip(1) {
