@@ -185,10 +185,16 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         })
         .collect();
     // The psb-quad column is the run's own final one-pass figure.
-    let psb = sets.iter().position(|s| *s == "psb-quad").expect("psb-quad");
+    let psb = sets
+        .iter()
+        .position(|s| *s == "psb-quad")
+        .expect("psb-quad");
     for (seed, row) in acc.iter().enumerate() {
         let s = summary(&format!("psb-quad-smooth-s{seed}.json"));
-        assert!((row[psb] - s.test_acc).abs() < 1e-9, "seed {seed}: psb-quad");
+        assert!(
+            (row[psb] - s.test_acc).abs() < 1e-9,
+            "seed {seed}: psb-quad"
+        );
     }
     let cells = |row: &[f64]| {
         row.iter()
@@ -221,7 +227,10 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
     let held: Vec<String> = ["qem-tri3-3k", "qem-pair4-1k"]
         .iter()
         .map(|name| {
-            let k = sets.iter().position(|s| s == name).expect("held-out mesher");
+            let k = sets
+                .iter()
+                .position(|s| s == name)
+                .expect("held-out mesher");
             format!("{}% ({name})", pct(means[k]))
         })
         .collect();
