@@ -32,6 +32,16 @@ fn pct(x: f64) -> String {
     format!("{:.1}", 100.0 * x)
 }
 
+/// The mean of `v`.
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// "a / b / c" of per-seed figures, as the documents write them.
+fn per_seed(v: &[f64]) -> String {
+    v.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ")
+}
+
 fn assert_says(text: &str, doc: &str, phrase: &str) {
     assert!(
         text.contains(phrase),
@@ -111,8 +121,6 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
             a
         })
         .collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let seeds = |v: &[f64]| v.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
     let (one_mean, tta_mean) = (pct(mean(&one)), pct(mean(&tta)));
 
     let readme = prose("README.md");
@@ -134,7 +142,7 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
         doc,
         &format!(
             "**{one_mean}% final-epoch test accuracy with one forward pass per test mesh** ({}, mean of 3 seeds",
-            seeds(&one)
+            per_seed(&one)
         ),
     );
     assert_says(
@@ -142,7 +150,7 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
         doc,
         &format!(
             "**{tta_mean}% with 32 test-time re-tessellations per test mesh** ({};",
-            seeds(&tta)
+            per_seed(&tta)
         ),
     );
     assert_says(
@@ -150,8 +158,8 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
         doc,
         &format!(
             "**{one_mean}%** ({}) | **{tta_mean}%** ({})",
-            seeds(&one),
-            seeds(&tta)
+            per_seed(&one),
+            per_seed(&tta)
         ),
     );
 }
@@ -211,7 +219,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         );
     }
     let means: Vec<f64> = (0..sets.len())
-        .map(|k| acc.iter().map(|r| r[k]).sum::<f64>() / 3.0)
+        .map(|k| mean(&acc.iter().map(|r| r[k]).collect::<Vec<_>>()))
         .collect();
     let mean_cells = means
         .iter()
@@ -254,8 +262,7 @@ fn shrec11_figures_are_the_committed_summaries() {
             s.test_acc
         })
         .collect();
-    let mean = pct(one.iter().sum::<f64>() / 3.0);
-    let seeds = one.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
+    let (mean, seeds) = (pct(mean(&one)), per_seed(&one));
     let phrase = format!("{mean}% ({seeds}, mean of 3 seeds, final epoch, one pass)");
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
@@ -278,8 +285,7 @@ fn shrec11_canonical_figures_are_the_committed_summaries() {
             s.test_acc
         })
         .collect();
-    let mean = pct(one.iter().sum::<f64>() / 3.0);
-    let seeds = one.iter().map(|&a| pct(a)).collect::<Vec<_>>().join(" / ");
+    let (mean, seeds) = (pct(mean(&one)), per_seed(&one));
     let phrase = format!("{mean}% on split 16 ({seeds}, mean of 3 seeds, final epoch, one pass");
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
