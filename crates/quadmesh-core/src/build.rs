@@ -244,42 +244,36 @@ impl Mesh {
             }
         }
         // Duplicate faces (same corner set, any rotation or orientation).
-        {
-            let mut seen: HashMap<Box<[u32]>, usize> = HashMap::with_capacity(nf);
-            let mut key = Vec::new();
-            for i in 0..nf {
-                key.clear();
-                key.extend_from_slice(soup.face(i));
-                key.sort_unstable();
-                if let Some(&first) = seen.get(key.as_slice()) {
-                    return Err(topo(
-                        soup.face_source(i),
-                        TopologyError::DuplicateFace { face: i, first },
-                    ));
-                }
-                seen.insert(key.clone().into_boxed_slice(), i);
-            }
+        if let Some((face, first)) = duplicate_face(soup) {
+            return Err(topo(
+                soup.face_source(face),
+                TopologyError::DuplicateFace { face, first },
+            ));
         }
-        let (mut edge_of, mut edge_faces) = edge_table(soup)?;
+        let mut edges = edge_table(soup)?;
         // Orientation: repair on request, else refuse.
         let mut report = LoadReport::default();
         let repaired;
         let soup = if opts.orient {
-            let (s, flipped) = orient_soup(soup, &edge_of, &edge_faces)?;
+            let (s, flipped) = orient_soup(soup, &edges)?;
             report.faces_flipped = flipped;
             repaired = s;
             if flipped > 0 {
                 // Number edges as the repaired file would: the result is the
                 // mesh built from the repaired soup, id for id.
-                (edge_of, edge_faces) = edge_table(&repaired)?;
+                edges = edge_table(&repaired)?;
             }
             &repaired
         } else {
             soup
         };
-        // Drop unused vertices.
+        let EdgeTable {
+            corner_edge,
+            edge_faces,
+        } = edges;
+        // Drop unused vertices (corners past the last face belong to none).
         let mut remap = vec![INVALID; nv_in];
-        for &c in &soup.corners {
+        for &c in &soup.corners[..soup.offsets[nf] as usize] {
             remap[c as usize] = 0;
         }
         let mut positions = Vec::with_capacity(nv_in);
@@ -303,9 +297,10 @@ impl Mesh {
         for i in 0..nf {
             let f = soup.face(i);
             let first_he = corner_he.len();
+            let base = soup.offsets[i] as usize;
             for k in 0..f.len() {
                 let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                let e = edge_of[&(a.min(b), a.max(b))];
+                let e = corner_edge[base + k];
                 let (ra, rb) = (remap[a as usize], remap[b as usize]);
                 // Half-edge 2e runs in the direction first seen.
                 let h = if he_vertex[2 * e as usize] == INVALID {
@@ -411,24 +406,83 @@ impl Mesh {
 }
 
 /// Edge ids of an undirected edge table.
-type EdgeTable = (HashMap<(u32, u32), u32>, Vec<[u32; 2]>);
+/// The undirected edges of a soup.
+struct EdgeTable {
+    /// Per face corner (by position in `soup.corners`): the edge from it to
+    /// the next corner of its face, numbered in order of first use.
+    corner_edge: Vec<u32>,
+    /// The (at most two) faces of each edge, in order of use.
+    edge_faces: Vec<[u32; 2]>,
+}
 
-/// The undirected edge table: key `(min, max)` to edge index (numbered in
-/// order of first use), and the (at most two) faces of each edge. Refuses an
-/// edge on a third face.
+/// Items `0..n` grouped by a vertex key below `nv` (a counting sort, stable):
+/// the items in key order, and each key's range in it (`nv + 1` offsets).
+fn group_by_vertex(n: usize, nv: usize, key: impl Fn(usize) -> u32) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    for i in 0..n {
+        start[key(i) as usize + 1] += 1;
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut cursor = start.clone();
+    let mut items = vec![0u32; n];
+    for i in 0..n {
+        let k = key(i) as usize;
+        items[cursor[k] as usize] = i as u32;
+        cursor[k] += 1;
+    }
+    (items, start)
+}
+
+/// The [`EdgeTable`] of a soup whose offsets and corners are checked and
+/// which has a face. Refuses an edge on a third face. The corners are grouped
+/// by the edge's smaller vertex (a counting sort), then sorted by the larger
+/// one within each group: no hashing, `O(n log d)` for `n` corners of largest
+/// valence `d`, whatever the file holds.
 fn edge_table(soup: &PolygonSoup) -> Result<EdgeTable, MeshError> {
     let nf = soup.num_faces();
-    let mut edge_of: HashMap<(u32, u32), u32> = HashMap::with_capacity(soup.corners.len());
-    let mut edge_faces: Vec<[u32; 2]> = Vec::with_capacity(soup.corners.len() / 2 + 1);
+    let n = soup.offsets[nf] as usize;
+    // Per corner, the other end of the edge leaving it.
+    let mut next = vec![0u32; n];
     for i in 0..nf {
-        let f = soup.face(i);
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            let key = (a.min(b), a.max(b));
-            let e = *edge_of.entry(key).or_insert_with(|| {
+        let (a, b) = (soup.offsets[i] as usize, soup.offsets[i + 1] as usize);
+        for (c, slot) in next[a..b].iter_mut().enumerate() {
+            *slot = soup.corners[if a + c + 1 == b { a } else { a + c + 1 }];
+        }
+    }
+    let lo = |c: usize| soup.corners[c].min(next[c]);
+    let hi = |c: usize| soup.corners[c].max(next[c]);
+    let (mut by_lo, start) = group_by_vertex(n, soup.positions.len(), lo);
+    // Per corner, the first corner (lowest position) with the same edge.
+    let mut first_use = vec![0u32; n];
+    for w in start.windows(2) {
+        let group = &mut by_lo[w[0] as usize..w[1] as usize];
+        // Stable: corners of one edge stay in position order.
+        group.sort_by_key(|&c| hi(c as usize));
+        let mut first = 0;
+        for (j, &c) in group.iter().enumerate() {
+            if j == 0 || hi(group[j - 1] as usize) != hi(c as usize) {
+                first = c;
+            }
+            first_use[c as usize] = first;
+        }
+    }
+    drop(by_lo);
+    let mut corner_edge = vec![INVALID; n];
+    let mut edge_faces: Vec<[u32; 2]> = Vec::with_capacity(n / 2 + 1);
+    for i in 0..nf {
+        let (a, b) = (soup.offsets[i] as usize, soup.offsets[i + 1] as usize);
+        for c in a..b {
+            let first = first_use[c] as usize;
+            // `first <= c`: its edge is numbered already when it is another corner.
+            let e = if first == c {
                 edge_faces.push([INVALID, INVALID]);
                 (edge_faces.len() - 1) as u32
-            });
+            } else {
+                corner_edge[first]
+            };
+            corner_edge[c] = e;
             let slot = &mut edge_faces[e as usize];
             if slot[0] == INVALID {
                 slot[0] = i as u32;
@@ -438,15 +492,57 @@ fn edge_table(soup: &PolygonSoup) -> Result<EdgeTable, MeshError> {
                 return Err(topo(
                     soup.face_source(i),
                     TopologyError::NonManifoldEdge {
-                        a: a as usize,
-                        b: b as usize,
+                        a: soup.corners[c] as usize,
+                        b: next[c] as usize,
                         face: i,
                     },
                 ));
             }
         }
     }
-    Ok((edge_of, edge_faces))
+    Ok(EdgeTable {
+        corner_edge,
+        edge_faces,
+    })
+}
+
+/// The first face (in order) whose corner set equals an earlier face's, with
+/// that earlier face: `(face, first)`. The faces are grouped by their
+/// smallest corner (a counting sort), then compared within each group: no
+/// hashing, no allocation per face.
+fn duplicate_face(soup: &PolygonSoup) -> Option<(usize, usize)> {
+    let nf = soup.num_faces();
+    let mut sorted = soup.corners[..soup.offsets[nf] as usize].to_vec();
+    for i in 0..nf {
+        sorted[soup.offsets[i] as usize..soup.offsets[i + 1] as usize].sort_unstable();
+    }
+    let key = |i: u32| {
+        let i = i as usize;
+        &sorted[soup.offsets[i] as usize..soup.offsets[i + 1] as usize]
+    };
+    // Faces have at least three corners here.
+    let (mut by_min, start) = group_by_vertex(nf, soup.positions.len(), |i| key(i as u32)[0]);
+    // In each run of equal sets the first is the lowest face and the second
+    // the first duplicate found in face order; report the earliest of those.
+    let mut found: Option<(usize, usize)> = None;
+    for w in start.windows(2) {
+        let group = &mut by_min[w[0] as usize..w[1] as usize];
+        if group.len() < 2 {
+            continue;
+        }
+        // Stable: equal sets stay in face order.
+        group.sort_by(|&x, &y| key(x).cmp(key(y)));
+        for j in 1..group.len() {
+            if key(group[j]) == key(group[j - 1]) && (j == 1 || key(group[j - 2]) != key(group[j]))
+            {
+                let (face, first) = (group[j] as usize, group[j - 1] as usize);
+                if found.is_none_or(|(f, _)| face < f) {
+                    found = Some((face, first));
+                }
+            }
+        }
+    }
+    found
 }
 
 /// The first corner (in face order) that occurs earlier in the face too.
@@ -511,11 +607,8 @@ fn count_fans(he_vertex: &[u32], he_face: &[u32], he_prev: &[u32], v: usize) -> 
 
 /// Flip faces so every component agrees in orientation (breadth-first over
 /// shared edges). Fails on a non-orientable component.
-fn orient_soup(
-    soup: &PolygonSoup,
-    edge_of: &HashMap<(u32, u32), u32>,
-    edge_faces: &[[u32; 2]],
-) -> Result<(PolygonSoup, usize), MeshError> {
+fn orient_soup(soup: &PolygonSoup, edges: &EdgeTable) -> Result<(PolygonSoup, usize), MeshError> {
+    let (corner_edge, edge_faces) = (&edges.corner_edge, &edges.edge_faces);
     let nf = soup.num_faces();
     // state: 0 unvisited, 1 keep, 2 flip
     let mut state = vec![0u8; nf];
@@ -531,9 +624,10 @@ fn orient_soup(
     let mut up = vec![[false; 2]; edge_faces.len()];
     for f in 0..nf {
         let c = soup.face(f);
+        let base = soup.offsets[f] as usize;
         for k in 0..c.len() {
             let (a, b) = (c[k], c[(k + 1) % c.len()]);
-            let e = edge_of[&(a.min(b), a.max(b))] as usize;
+            let e = corner_edge[base + k] as usize;
             up[e][slot(e, f)] = a < b;
         }
     }
@@ -547,9 +641,10 @@ fn orient_soup(
         queue.push_back(seed);
         while let Some(f) = queue.pop_front() {
             let c = soup.face(f);
+            let base = soup.offsets[f] as usize;
             for k in 0..c.len() {
                 let (a, b) = (c[k], c[(k + 1) % c.len()]);
-                let e = edge_of[&(a.min(b), a.max(b))] as usize;
+                let e = corner_edge[base + k] as usize;
                 let g = if edge_faces[e][0] as usize == f {
                     edge_faces[e][1]
                 } else {

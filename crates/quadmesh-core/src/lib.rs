@@ -78,7 +78,9 @@ pub use io::{
 };
 pub use layout::{Split, mesh_stem};
 pub use mesh::{EditStamp, Loop, Mesh, Outgoing};
-pub use quality::{QualityReport, face_area, face_centroid, quality_report};
+pub use quality::{
+    CornerAngles, QualityReport, corner_angles, face_area, face_centroid, quality_report,
+};
 
 pub use glam::{DVec3, Vec3};
 

@@ -31,21 +31,30 @@ pub struct QualityReport {
     pub diagonal: f64,
 }
 
-/// Compute the [`QualityReport`] of a mesh.
-pub fn quality_report(mesh: &Mesh) -> QualityReport {
-    let diag = mesh
-        .bounding_box()
-        .map(|(lo, hi)| (hi - lo).length())
-        .unwrap_or(0.0);
-    // Relative thresholds; when every vertex coincides (diagonal 0) only
-    // exact zeros count.
-    let eps_len = 1e-12 * diag;
-    let eps_area = 1e-12 * diag * diag;
-    let mut rep = QualityReport {
-        diagonal: diag,
-        min_corner_angle: f64::INFINITY,
-        max_corner_angle: 0.0,
-        ..Default::default()
+/// The corner-angle figures of a mesh (as in [`QualityReport`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CornerAngles {
+    /// Smallest corner angle over all faces, in radians (0 without faces).
+    pub min: f64,
+    /// Largest corner angle over all faces, in radians.
+    pub max: f64,
+    /// Share of faces that are not convex.
+    pub non_convex_share: f64,
+}
+
+/// The corner-angle figures of [`quality_report`] alone, without its
+/// searches for degenerate edges and coincident vertices.
+pub fn corner_angles(mesh: &Mesh) -> CornerAngles {
+    face_pass(mesh, None)
+}
+
+/// One pass over the faces: the corner angles, and the faces of area at most
+/// `zero_area.0` pushed on `zero_area.1` when given.
+fn face_pass(mesh: &Mesh, mut zero_area: Option<(f64, &mut Vec<FaceId>)>) -> CornerAngles {
+    let mut angles = CornerAngles {
+        min: f64::INFINITY,
+        max: 0.0,
+        non_convex_share: 0.0,
     };
     let mut non_convex = 0usize;
     let mut corners = Vec::with_capacity(8);
@@ -54,8 +63,10 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
         corners.extend(mesh.face_vertices(f).map(|v| mesh.position(v)));
         let n = corners.len();
         let normal = newell_normal(&corners);
-        if normal.length() * 0.5 <= eps_area {
-            rep.zero_area_faces.push(f);
+        if let Some((eps_area, out)) = zero_area.as_mut()
+            && normal.length() * 0.5 <= *eps_area
+        {
+            out.push(f);
         }
         let mut convex = true;
         for i in 0..n {
@@ -70,8 +81,8 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
                 if reflex {
                     ang = std::f64::consts::TAU - ang;
                 }
-                rep.min_corner_angle = rep.min_corner_angle.min(ang);
-                rep.max_corner_angle = rep.max_corner_angle.max(ang);
+                angles.min = angles.min.min(ang);
+                angles.max = angles.max.max(ang);
             }
             if reflex {
                 convex = false;
@@ -81,22 +92,45 @@ pub fn quality_report(mesh: &Mesh) -> QualityReport {
             non_convex += 1;
         }
     }
-    for e in mesh.edges() {
-        let [a, b] = mesh.edge_vertices(e);
-        if (mesh.position(a) - mesh.position(b)).length() <= eps_len {
-            rep.zero_length_edges.push(e);
-        }
+    if !angles.min.is_finite() {
+        angles.min = 0.0;
     }
-    rep.coincident_vertices = coincident_vertices(mesh, eps_len);
-    if !rep.min_corner_angle.is_finite() {
-        rep.min_corner_angle = 0.0;
-    }
-    rep.non_convex_share = if mesh.num_faces() == 0 {
+    angles.non_convex_share = if mesh.num_faces() == 0 {
         0.0
     } else {
         non_convex as f64 / mesh.num_faces() as f64
     };
-    rep
+    angles
+}
+
+/// Compute the [`QualityReport`] of a mesh.
+pub fn quality_report(mesh: &Mesh) -> QualityReport {
+    let diag = mesh
+        .bounding_box()
+        .map(|(lo, hi)| (hi - lo).length())
+        .unwrap_or(0.0);
+    // Relative thresholds; when every vertex coincides (diagonal 0) only
+    // exact zeros count.
+    let eps_len = 1e-12 * diag;
+    let eps_area = 1e-12 * diag * diag;
+    let mut zero_area_faces = Vec::new();
+    let angles = face_pass(mesh, Some((eps_area, &mut zero_area_faces)));
+    let zero_length_edges = mesh
+        .edges()
+        .filter(|&e| {
+            let [a, b] = mesh.edge_vertices(e);
+            (mesh.position(a) - mesh.position(b)).length() <= eps_len
+        })
+        .collect();
+    QualityReport {
+        zero_area_faces,
+        zero_length_edges,
+        coincident_vertices: coincident_vertices(mesh, eps_len),
+        min_corner_angle: angles.min,
+        max_corner_angle: angles.max,
+        non_convex_share: angles.non_convex_share,
+        diagonal: diag,
+    }
 }
 
 /// Pairs `[first, v]` of vertices closer than `eps` (`first` the lowest such

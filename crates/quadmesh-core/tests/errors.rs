@@ -552,6 +552,37 @@ fn soup_errors_without_a_file() {
     let err = Mesh::from_soup(&named, &BuildOptions::default()).expect_err("repeated");
     assert_eq!(err.line(), Some(42));
     assert!(err.to_string().starts_with("made/up.obj:42: "), "{err}");
+    // Corners past the last offset belong to no face: ignored, even out of range.
+    let mut trailing = PolygonSoup::from_faces(pos_of(4), &[[0u32, 1, 2, 3]]);
+    trailing.corners.push(77);
+    let (mesh, report) = Mesh::from_soup(&trailing, &opts).expect("trailing corners ignored");
+    assert_eq!(
+        (mesh.num_vertices(), report.unused_vertices_dropped),
+        (4, 0)
+    );
+    // The duplicate reported is the first face, in file order, that repeats an
+    // earlier one, with the earliest face it repeats.
+    let faces: [[u32; 3]; 5] = [[0, 1, 2], [2, 3, 4], [5, 6, 7], [4, 3, 2], [2, 1, 0]];
+    let dup = PolygonSoup::from_faces(pos_of(8), &faces);
+    let err = Mesh::from_soup(&dup, &opts).expect_err("duplicates");
+    assert_eq!(
+        err.topology(),
+        Some(&TopologyError::DuplicateFace { face: 3, first: 1 })
+    );
+    let faces: [[u32; 3]; 3] = [[0, 1, 2], [0, 2, 1], [1, 2, 0]];
+    let err = Mesh::from_soup(&PolygonSoup::from_faces(pos_of(3), &faces), &opts)
+        .expect_err("triplicate");
+    assert_eq!(
+        err.topology(),
+        Some(&TopologyError::DuplicateFace { face: 1, first: 0 })
+    );
+}
+
+/// `n` distinct points on a parabola (no three on a line).
+fn pos_of(n: usize) -> Vec<DVec3> {
+    (0..n)
+        .map(|i| DVec3::new(i as f64, (i * i) as f64, 0.0))
+        .collect()
 }
 
 #[test]
