@@ -40,7 +40,7 @@ use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, VertexId, 
 
 pub use convert::{
     ConvertError, ConvertOptions, ConvertReport, LabelledConversion, convert, convert_labelled,
-    read_polygon_mesh,
+    read_polygon_mesh, simplify_quads,
 };
 
 use matching::{WeightedEdge, match_graph};
@@ -460,9 +460,11 @@ fn pair_impl(mesh: &Mesh, labels: Option<&[u32]>) -> Result<Paired, Quadrangulat
     // meshes such as a tetrahedron, whose pairs would make a two-quad
     // "pillow") is refused: its two triangles stay unpaired.
     let mut quad_keys: HashSet<[u32; 4]> = HashSet::new();
-    for &f in &d.faces {
-        if let Some(q) = mesh.quad_vertices(f) {
-            quad_keys.insert(sorted_key(q.map(|v| d.vertex[v.index()])));
+    if !cands.is_empty() {
+        for &f in &d.faces {
+            if let Some(q) = mesh.quad_vertices(f) {
+                quad_keys.insert(sorted_key(q.map(|v| d.vertex[v.index()])));
+            }
         }
     }
     let mut out = PolygonSoupFaces::with_capacity(d.faces.len(), 4 * d.faces.len());

@@ -10,7 +10,7 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::quadrangulate::{
     ConvertOptions, Method, convert, pair_triangles, quad_quality, quadrangulate,
-    read_polygon_mesh, split_to_quads,
+    read_polygon_mesh, simplify_quads, split_to_quads,
 };
 
 // ----- fixtures ------------------------------------------------------------
@@ -313,6 +313,33 @@ fn convert_simplifies_to_the_target() {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// On the pure-quad meshes that the split and Catmull-Clark return (laid
+    /// out as `Mesh::from_soup` builds them), `simplify_quads` gives
+    /// `convert`'s mesh id for id (training's canonical re-tessellation
+    /// relies on it), and a valid mesh at the target.
+    #[test]
+    fn simplify_quads_is_convert_on_built_quads(
+        spec in arb_quad_mesh(),
+        smooth in any::<bool>(),
+        share in 0.2f64..0.9,
+    ) {
+        let base = spec.mesh();
+        let quads = if smooth {
+            quadmesh_ops::subdivide::catmull_clark(&base).expect("subdivides")
+        } else {
+            split_to_quads(&base).expect("splits")
+        };
+        let target = ((quads.num_edges() as f64 * share) as usize).max(16);
+        let opts = ConvertOptions {
+            method: Method::Pair,
+            target_edges: Some(target),
+        };
+        let (want, _) = convert(&quads, &opts).expect("converts");
+        let got = simplify_quads(quads, target).expect("simplifies");
+        got.check_invariants().expect("valid");
+        prop_assert_eq!(got, want);
+    }
 
     /// Random triangulated quad meshes (open, closed, several components,
     /// genus 0 and 1): both methods give valid pure-quad meshes with the

@@ -139,9 +139,7 @@ pub fn canonicalise(
     canonical: Canonical,
     path: &std::path::Path,
 ) -> Result<Mesh, TrainError> {
-    use quadmesh_ops::quadrangulate::{
-        ConvertError, ConvertOptions, Method, convert, split_to_quads,
-    };
+    use quadmesh_ops::quadrangulate::{ConvertError, simplify_quads, split_to_quads};
     let target_edges = canonical.edges;
     let err = |source: Box<dyn std::error::Error + Send + Sync>| TrainError::Canonicalise {
         path: path.to_owned(),
@@ -161,11 +159,9 @@ pub fn canonicalise(
         }
         m = split(&m)?;
     }
-    let simplify = ConvertOptions {
-        method: Method::Pair,
-        target_edges: Some(target_edges),
-    };
-    Ok(convert(&m, &simplify).map_err(|e| err(Box::new(e)))?.0)
+    // `convert(Method::Pair)`'s mesh, without rebuilding the pure-quad mesh
+    // that the split made (`simplify_quads`).
+    simplify_quads(m, target_edges).map_err(|e| err(Box::new(e)))
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use quadmesh_core::{
-    BuildOptions, FaceMap, LoadReport, Mesh, MeshError, face_centroid, quality_report,
+    BuildOptions, FaceMap, LoadReport, Mesh, MeshError, corner_angles, face_centroid,
 };
 
 use crate::simplify::{
@@ -117,6 +117,38 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
     };
     quad.compact();
     finish(mesh, quad, qrep, quad_counts, simplified)
+}
+
+/// [`convert`]'s simplification alone, for a mesh that is pure-quad already
+/// (the pure-quad re-tessellation of training's canonical inputs): simplify
+/// with the default priority to at most `target_edges` edges, compact, and
+/// check the result as [`convert`] does (valid pure-quad, the input's genus).
+///
+/// [`convert`] with [`Method::Pair`] rebuilds a pure-quad input face by face
+/// before simplifying; for a mesh laid out as [`Mesh::from_soup`] builds it
+/// (as [`split_to_quads`](super::split_to_quads) and
+/// [`catmull_clark`](crate::subdivide::catmull_clark) return it) that rebuild
+/// is the mesh itself, so this gives [`convert`]'s mesh, id for id, without
+/// the rebuild and without the report. For another layout the same
+/// simplification runs on that layout.
+///
+/// # Errors
+/// [`ConvertError::Simplify`] (a non-quad or invalid input among them), and
+/// those of [`convert`]'s final checks.
+pub fn simplify_quads(mut mesh: Mesh, target_edges: usize) -> Result<Mesh, ConvertError> {
+    let input_genus = mesh.genus();
+    simplify_to(&mut mesh, target_edges)?;
+    mesh.compact();
+    mesh.check_invariants()
+        .map_err(ConvertError::InvalidOutput)?;
+    let genus = mesh.genus();
+    if genus != input_genus {
+        return Err(ConvertError::GenusChanged {
+            input: input_genus,
+            output: genus,
+        });
+    }
+    Ok(mesh)
 }
 
 /// A conversion with per-face labels ([`convert_labelled`]).
@@ -277,14 +309,14 @@ fn finish(
             output: genus,
         });
     }
-    let q = quality_report(&quad);
+    let q = corner_angles(&quad);
     let report = ConvertReport {
         input_counts: counts(mesh),
         input_genus,
         quad_counts,
         counts: counts(&quad),
         genus,
-        min_corner_angle_deg: q.min_corner_angle.to_degrees(),
+        min_corner_angle_deg: q.min.to_degrees(),
         non_convex_share: q.non_convex_share,
         quadrangulation: qrep,
         simplify: simplified,
