@@ -59,6 +59,21 @@ pub trait Priority {
         let _ = (mesh, f, a, b);
         None
     }
+    /// Costs of both diagonal collapses of quad `f` with corners `c` (in face
+    /// order): `[diagonal_cost(c[0], c[2]), diagonal_cost(c[1], c[3])]`, which
+    /// is the default; an implementation may share work between the two, but
+    /// must return exactly those values.
+    fn quad_diagonal_costs(
+        &mut self,
+        mesh: &Mesh,
+        f: FaceId,
+        c: [VertexId; 4],
+    ) -> [Option<f64>; 2] {
+        [
+            self.diagonal_cost(mesh, f, c[0], c[2]),
+            self.diagonal_cost(mesh, f, c[1], c[3]),
+        ]
+    }
 }
 
 /// Tarini-style geometric priority: short edges and thin quads first.
@@ -97,6 +112,24 @@ impl Priority for GeometricPriority {
             return Some(f64::INFINITY);
         }
         Some(d * (d / other) * self.diagonal_factor)
+    }
+    fn quad_diagonal_costs(
+        &mut self,
+        mesh: &Mesh,
+        _f: FaceId,
+        c: [VertexId; 4],
+    ) -> [Option<f64>; 2] {
+        // `diagonal_cost`'s arithmetic, with each diagonal's length taken once.
+        let p = c.map(|v| mesh.position(v));
+        let (d0, d1) = (p[0].distance(p[2]), p[1].distance(p[3]));
+        let cost = |d: f64, other: f64| {
+            Some(if other <= 0.0 {
+                f64::INFINITY
+            } else {
+                d * (d / other) * self.diagonal_factor
+            })
+        };
+        [cost(d0, d1), cost(d1, d0)]
     }
 }
 
@@ -299,8 +332,7 @@ impl<P: Priority> State<'_, P> {
             return None;
         }
         let c = mesh.quad_vertices(f)?;
-        let c0 = self.prio.diagonal_cost(mesh, f, c[0], c[2]);
-        let c1 = self.prio.diagonal_cost(mesh, f, c[1], c[3]);
+        let [c0, c1] = self.prio.quad_diagonal_costs(mesh, f, c);
         match (c0, c1) {
             (Some(a), Some(b)) => Some(if b.total_cmp(&a) == Ordering::Less {
                 (b, 2)
