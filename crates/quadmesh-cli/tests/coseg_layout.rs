@@ -281,6 +281,20 @@ fn meshcnn_layout_converts_with_labels_and_trains() {
             .expect("header")
             .ends_with(",test_tri_acc,test_tri_area_acc,test_soft_edge_acc")
     );
+    // summary.json carries the final epoch's triangle figures.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
+    )
+    .expect("json");
+    let last = epochs.last().expect("an epoch");
+    for (key, metric) in [
+        ("tri_acc", "test_tri_acc"),
+        ("tri_area_acc", "test_tri_area_acc"),
+        ("soft_edge_acc", "test_soft_edge_acc"),
+    ] {
+        assert_eq!(summary["faces"][key], last[metric], "{key}");
+        assert!(summary["faces"][key].is_f64(), "{key}");
+    }
     let best: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(run.join("best/model.json")).expect("best/model.json"),
     )

@@ -360,6 +360,9 @@ impl FaceMetrics {
             face_area_acc: self.area_accuracy(),
             mean_iou: self.confusion.mean_iou(),
             iou: self.confusion.iou(),
+            tri_acc: None,
+            tri_area_acc: None,
+            soft_edge_acc: None,
         }
     }
 
@@ -400,6 +403,16 @@ pub struct FaceSummary {
     pub mean_iou: Option<f64>,
     /// Per label its face IoU (`None`: the label is in neither truth nor prediction).
     pub iou: Vec<Option<f64>>,
+    /// Meshes converted from labelled triangle meshes: the final epoch's face accuracy on
+    /// the original triangles ([`EpochMetrics::test_tri_acc`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tri_acc: Option<f64>,
+    /// The same weighted by triangle area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tri_area_acc: Option<f64>,
+    /// MeshCNN's edge accuracy against the soft labels of the original triangle meshes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soft_edge_acc: Option<f64>,
 }
 
 /// The area of face `f`: half the length of its vector area (the sum of `p_i x p_(i+1)`

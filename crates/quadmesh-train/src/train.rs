@@ -23,7 +23,7 @@ use crate::config::{Task, TrainConfig};
 use crate::dataset::Dataset;
 use crate::error::TrainError;
 use crate::eval::{EvalReport, add_retessellations, evaluate, evaluate_mean};
-use crate::metrics::{Confusion, EpochMetrics, FaceMetrics};
+use crate::metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary};
 use crate::mix;
 use crate::model::{Model, ModelMeta, Net};
 use crate::prep::{PrepSettings, Prepared, feature_stats, prepare_all, progress_bar};
@@ -120,7 +120,12 @@ impl RunSummary {
             tta: self.tta,
             best: self.best,
             parameters: self.parameters,
-            faces: self.faces.as_ref().map(FaceMetrics::summary),
+            faces: self.faces.as_ref().map(|f| FaceSummary {
+                tri_acc: last.test_tri_acc,
+                tri_area_acc: last.test_tri_area_acc,
+                soft_edge_acc: last.test_soft_edge_acc,
+                ..f.summary()
+            }),
         })
     }
 }
