@@ -139,15 +139,7 @@ pub fn simplify_quads(mut mesh: Mesh, target_edges: usize) -> Result<Mesh, Conve
     let input_genus = mesh.genus();
     simplify_to(&mut mesh, target_edges)?;
     mesh.compact();
-    mesh.check_invariants()
-        .map_err(ConvertError::InvalidOutput)?;
-    let genus = mesh.genus();
-    if genus != input_genus {
-        return Err(ConvertError::GenusChanged {
-            input: input_genus,
-            output: genus,
-        });
-    }
+    check_output(&mesh, input_genus)?;
     Ok(mesh)
 }
 
@@ -300,15 +292,7 @@ fn finish(
     simplified: Option<SimplifyOutcome>,
 ) -> Result<(Mesh, ConvertReport), ConvertError> {
     let input_genus = mesh.genus();
-    quad.check_invariants()
-        .map_err(ConvertError::InvalidOutput)?;
-    let genus = quad.genus();
-    if genus != input_genus {
-        return Err(ConvertError::GenusChanged {
-            input: input_genus,
-            output: genus,
-        });
-    }
+    let genus = check_output(&quad, input_genus)?;
     let q = corner_angles(&quad);
     let report = ConvertReport {
         input_counts: counts(mesh),
@@ -322,6 +306,21 @@ fn finish(
         simplify: simplified,
     };
     Ok((quad, report))
+}
+
+/// A conversion's output is a valid pure-quad mesh of the input's genus (a failure is a
+/// bug); its genus.
+fn check_output(out: &Mesh, input_genus: i64) -> Result<i64, ConvertError> {
+    out.check_invariants()
+        .map_err(ConvertError::InvalidOutput)?;
+    let genus = out.genus();
+    if genus != input_genus {
+        return Err(ConvertError::GenusChanged {
+            input: input_genus,
+            output: genus,
+        });
+    }
+    Ok(genus)
 }
 
 /// Simplify with the default [`GeometricPriority`] down to `target` edges.
