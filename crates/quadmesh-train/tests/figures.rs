@@ -290,3 +290,44 @@ fn shrec11_canonical_figures_are_the_committed_summaries() {
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
+
+/// COSEG (segmentation, `configs/coseg-<set>.toml`, seed 0): README's row of each set and
+/// RESULTS' table give the final epoch's figures of `docs/results/coseg-<set>-s0.json`: face
+/// accuracy on the original triangles (plain and area-weighted), MeshCNN's edge accuracy
+/// against the soft labels, and the mean IoU on the quads.
+#[test]
+fn coseg_figures_are_the_committed_summaries() {
+    let readme = prose("README.md");
+    let results = prose("docs/RESULTS.md");
+    for (set, labels) in [("aliens", 4), ("chairs", 3), ("vases", 4)] {
+        let s = summary(&format!("coseg-{set}-s0.json"));
+        assert_eq!((s.seed, s.classes.len()), (0, labels), "{set}");
+        assert!(
+            s.command
+                .as_deref()
+                .is_some_and(|c| c.contains(&format!("configs/coseg-{set}.toml"))),
+            "{set}: the committed config's run"
+        );
+        let f = s.faces.expect("a segmentation summary");
+        let [tri, area, soft] = [f.tri_acc, f.tri_area_acc, f.soft_edge_acc]
+            .map(|a| pct(a.expect("the triangle figures")));
+        let iou = pct(f.mean_iou.expect("a mean IoU"));
+        assert_says(
+            &readme,
+            "README.md",
+            &format!(
+                "COSEG {set}: {tri}% face accuracy on the original triangles (area-weighted \
+                 {area}%), {soft}% MeshCNN edge accuracy against the soft labels, mean IoU {iou}%"
+            ),
+        );
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!(
+                "| {set} | {} | **{tri}%** | {area}% | **{soft}%** | {}% | {iou}% |",
+                labels,
+                pct(f.face_acc)
+            ),
+        );
+    }
+}
