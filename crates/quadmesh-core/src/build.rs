@@ -160,96 +160,9 @@ impl Mesh {
         soup: &PolygonSoup,
         opts: &BuildOptions,
     ) -> Result<(Mesh, LoadReport), MeshError> {
+        check_soup(soup, opts)?;
         let nf = soup.num_faces();
         let nv_in = soup.positions.len();
-        // The soup's fields are public: check the offsets before slicing.
-        if let Some(&first) = soup.offsets.first()
-            && first != 0
-        {
-            return Err(topo(
-                soup.face_source(0),
-                TopologyError::BadFaceOffsets { face: 0 },
-            ));
-        }
-        for i in 0..nf {
-            let (a, b) = (soup.offsets[i], soup.offsets[i + 1]);
-            if a > b || b as usize > soup.corners.len() {
-                return Err(topo(
-                    soup.face_source(i),
-                    TopologyError::BadFaceOffsets { face: i },
-                ));
-            }
-        }
-        if nv_in >= INVALID as usize {
-            return Err(topo(
-                soup.face_source(0).at_line(None),
-                TopologyError::TooManyVertices { count: nv_in },
-            ));
-        }
-        if nf == 0 {
-            return Err(topo(
-                soup.face_source(0).at_line(None),
-                TopologyError::NoFaces,
-            ));
-        }
-        for (i, p) in soup.positions.iter().enumerate() {
-            if !p.is_finite() {
-                return Err(topo(
-                    soup.vertex_source(i),
-                    TopologyError::NonFiniteCoordinate { vertex: i },
-                ));
-            }
-        }
-        // Per-face checks.
-        for i in 0..nf {
-            let f = soup.face(i);
-            if opts.require_quads && f.len() != 4 {
-                return Err(topo(
-                    soup.face_source(i),
-                    TopologyError::NonQuadFace {
-                        face: i,
-                        arity: f.len(),
-                    },
-                ));
-            }
-            if f.len() < 3 {
-                return Err(topo(
-                    soup.face_source(i),
-                    TopologyError::FaceTooSmall {
-                        face: i,
-                        arity: f.len(),
-                    },
-                ));
-            }
-            for &c in f {
-                if c as usize >= nv_in {
-                    return Err(topo(
-                        soup.face_source(i),
-                        TopologyError::IndexOutOfRange {
-                            face: i,
-                            index: c as u64,
-                            vertex_count: nv_in,
-                        },
-                    ));
-                }
-            }
-            if let Some(c) = repeated_corner(f) {
-                return Err(topo(
-                    soup.face_source(i),
-                    TopologyError::RepeatedVertex {
-                        face: i,
-                        vertex: c as usize,
-                    },
-                ));
-            }
-        }
-        // Duplicate faces (same corner set, any rotation or orientation).
-        if let Some((face, first)) = duplicate_face(soup) {
-            return Err(topo(
-                soup.face_source(face),
-                TopologyError::DuplicateFace { face, first },
-            ));
-        }
         let mut edges = edge_table(soup)?;
         // Orientation: repair on request, else refuse.
         let mut report = LoadReport::default();
@@ -405,7 +318,103 @@ impl Mesh {
     }
 }
 
-/// Edge ids of an undirected edge table.
+/// What [`Mesh::from_soup`] checks before building: the offsets, the vertex count, finite
+/// coordinates, each face (arity, indices in range, no repeated corner; quads when
+/// required) and no duplicate face.
+fn check_soup(soup: &PolygonSoup, opts: &BuildOptions) -> Result<(), MeshError> {
+    let nf = soup.num_faces();
+    let nv_in = soup.positions.len();
+    // The soup's fields are public: check the offsets before slicing.
+    if let Some(&first) = soup.offsets.first()
+        && first != 0
+    {
+        return Err(topo(
+            soup.face_source(0),
+            TopologyError::BadFaceOffsets { face: 0 },
+        ));
+    }
+    for i in 0..nf {
+        let (a, b) = (soup.offsets[i], soup.offsets[i + 1]);
+        if a > b || b as usize > soup.corners.len() {
+            return Err(topo(
+                soup.face_source(i),
+                TopologyError::BadFaceOffsets { face: i },
+            ));
+        }
+    }
+    if nv_in >= INVALID as usize {
+        return Err(topo(
+            soup.face_source(0).at_line(None),
+            TopologyError::TooManyVertices { count: nv_in },
+        ));
+    }
+    if nf == 0 {
+        return Err(topo(
+            soup.face_source(0).at_line(None),
+            TopologyError::NoFaces,
+        ));
+    }
+    for (i, p) in soup.positions.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(topo(
+                soup.vertex_source(i),
+                TopologyError::NonFiniteCoordinate { vertex: i },
+            ));
+        }
+    }
+    // Per-face checks.
+    for i in 0..nf {
+        let f = soup.face(i);
+        if opts.require_quads && f.len() != 4 {
+            return Err(topo(
+                soup.face_source(i),
+                TopologyError::NonQuadFace {
+                    face: i,
+                    arity: f.len(),
+                },
+            ));
+        }
+        if f.len() < 3 {
+            return Err(topo(
+                soup.face_source(i),
+                TopologyError::FaceTooSmall {
+                    face: i,
+                    arity: f.len(),
+                },
+            ));
+        }
+        for &c in f {
+            if c as usize >= nv_in {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::IndexOutOfRange {
+                        face: i,
+                        index: c as u64,
+                        vertex_count: nv_in,
+                    },
+                ));
+            }
+        }
+        if let Some(c) = repeated_corner(f) {
+            return Err(topo(
+                soup.face_source(i),
+                TopologyError::RepeatedVertex {
+                    face: i,
+                    vertex: c as usize,
+                },
+            ));
+        }
+    }
+    // Duplicate faces (same corner set, any rotation or orientation).
+    if let Some((face, first)) = duplicate_face(soup) {
+        return Err(topo(
+            soup.face_source(face),
+            TopologyError::DuplicateFace { face, first },
+        ));
+    }
+    Ok(())
+}
+
 /// The undirected edges of a soup.
 struct EdgeTable {
     /// Per face corner (by position in `soup.corners`): the edge from it to
@@ -532,10 +541,9 @@ fn duplicate_face(soup: &PolygonSoup) -> Option<(usize, usize)> {
         }
         // Stable: equal sets stay in face order.
         group.sort_by(|&x, &y| key(x).cmp(key(y)));
-        for j in 1..group.len() {
-            if key(group[j]) == key(group[j - 1]) && (j == 1 || key(group[j - 2]) != key(group[j]))
-            {
-                let (face, first) = (group[j] as usize, group[j - 1] as usize);
+        for run in group.chunk_by(|&x, &y| key(x) == key(y)) {
+            if let [first, face, ..] = *run {
+                let (face, first) = (face as usize, first as usize);
                 if found.is_none_or(|(f, _)| face < f) {
                     found = Some((face, first));
                 }

@@ -108,10 +108,7 @@ impl Priority for GeometricPriority {
         let (p, q) = (c[(i + 1) % 4], c[(i + 3) % 4]);
         let d = mesh.position(a).distance(mesh.position(b));
         let other = mesh.position(p).distance(mesh.position(q));
-        if other <= 0.0 {
-            return Some(f64::INFINITY);
-        }
-        Some(d * (d / other) * self.diagonal_factor)
+        Some(self.diagonal_price(d, other))
     }
     fn quad_diagonal_costs(
         &mut self,
@@ -119,17 +116,24 @@ impl Priority for GeometricPriority {
         _f: FaceId,
         c: [VertexId; 4],
     ) -> [Option<f64>; 2] {
-        // `diagonal_cost`'s arithmetic, with each diagonal's length taken once.
+        // Each diagonal's length taken once.
         let p = c.map(|v| mesh.position(v));
         let (d0, d1) = (p[0].distance(p[2]), p[1].distance(p[3]));
-        let cost = |d: f64, other: f64| {
-            Some(if other <= 0.0 {
-                f64::INFINITY
-            } else {
-                d * (d / other) * self.diagonal_factor
-            })
-        };
-        [cost(d0, d1), cost(d1, d0)]
+        [
+            Some(self.diagonal_price(d0, d1)),
+            Some(self.diagonal_price(d1, d0)),
+        ]
+    }
+}
+
+impl GeometricPriority {
+    /// The cost of collapsing a diagonal of length `d` whose quad's other diagonal has
+    /// length `other` (infinite for a degenerate other diagonal).
+    fn diagonal_price(&self, d: f64, other: f64) -> f64 {
+        if other <= 0.0 {
+            return f64::INFINITY;
+        }
+        d * (d / other) * self.diagonal_factor
     }
 }
 
