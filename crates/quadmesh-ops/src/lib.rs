@@ -24,6 +24,7 @@
 
 pub mod clean;
 pub mod decimate;
+mod keyed_heap;
 pub mod ops;
 pub mod pool;
 pub mod pool_parallel;

@@ -3,22 +3,20 @@
 //!
 //! Candidates are edge collapses (one per interior edge) and diagonal
 //! collapses (one per quad: its cheaper diagonal), costed by a [`Priority`].
-//! They live in a binary min-heap of 16-byte packed keys; each element has a
-//! stamp, bumped whenever a new entry is pushed for it, and heap entries
-//! whose stamp is old are skipped when popped (vcglib's scheme). After each
-//! operation the doublets it created are cleaned, and the costs of every
-//! face around the merged vertex (and of those faces' edges) are recomputed;
-//! a cost that changed (or whose element has no queued entry) is pushed
-//! again, an unchanged one keeps its queued entry, which pops exactly where
-//! a new one would (the far edges of those faces, half of all
-//! recomputations, keep their lengths). This keeps the heap, the largest and
-//! most randomly accessed structure of a large run, small.
+//! They live in an indexed min-heap of 16-byte packed keys with one entry
+//! per element ([`crate::keyed_heap`]). After each operation the doublets it
+//! created are cleaned, and the costs of every face around the merged vertex
+//! (and of those faces' edges) are recomputed; a changed cost moves the
+//! element's entry, a vanished one removes it, an unchanged one stays where
+//! it is (the far edges of those faces, half of all recomputations, keep
+//! their lengths). The heap never holds more than one entry per element, so
+//! nothing stale is ever popped or pruned: the heap, the largest and most
+//! randomly accessed structure of a large run, stays small.
 //!
 //! A candidate that fails its checks is dropped until its neighbourhood is
 //! touched again; when the heap runs dry before the target, all candidates
 //! are pushed once more (a *round*), and the run ends when a round makes no
-//! progress. Memory is linear in the mesh size: the heap is pruned of stale
-//! entries whenever it grows past four entries per element.
+//! progress. Memory is linear in the mesh size.
 //!
 //! Boundary edges are never collapsed. Collapses that move a boundary vertex
 //! are placed at the boundary vertex (the boundary shape is kept); others at
@@ -42,11 +40,11 @@
 //! reports.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 use quadmesh_core::{DVec3, EdgeId, FaceId, FaceMap, Mesh, Remap, VertexId, Violation};
 
 use crate::clean::{run_worklist, run_worklist_with};
+use crate::keyed_heap::KeyedHeap;
 use crate::ops::{Pivot, Placement, do_edge_collapse, pivot_order, plan_edge_collapse};
 use crate::record::OpRecord;
 
@@ -235,12 +233,6 @@ pub enum SimplifyError {
     },
 }
 
-/// Bits of an entry's stamp kept in its heap key (stamps compare modulo
-/// `2^STAMP_BITS`: an element would need 2^30 recomputations while one of
-/// its old entries is still queued to be mistaken for current).
-const STAMP_BITS: u32 = 30;
-const STAMP_MASK: u32 = (1 << STAMP_BITS) - 1;
-
 /// Order-preserving map of an `f64` to `u64` (the order of `f64::total_cmp`).
 #[inline]
 fn ordered_f64(x: f64) -> u64 {
@@ -248,60 +240,33 @@ fn ordered_f64(x: f64) -> u64 {
     if b >> 63 == 1 { !b } else { b | 1 << 63 }
 }
 
-/// A heap entry packed into one `u128`, compared as `(cost, tag, id, stamp)`
-/// (cheapest first; ties by kind, then element index, as before packing):
-/// `[cost: 64][tag: 2][id: 32][stamp: 30]`. 16 bytes instead of a 24-byte
-/// struct: the heap is the largest and most randomly accessed structure of a
-/// run, so its footprint is what cache misses scale with. Entries that tie
-/// on `(cost, tag, id)` differ only in the stamp and at most one of them is
-/// current, so the stamp's place in the order never changes a result.
+/// A heap key packed into one `u128`, compared as `(cost, tag, id)` (cheapest
+/// first; ties by kind, then element index): `[cost: 64][tag: 2][id: 32]`,
+/// the low 30 bits zero. 16 bytes: the heap is the largest and most randomly
+/// accessed structure of a run, so its footprint is what cache misses scale
+/// with. Keys are distinct across elements, so they alone fix the order in
+/// which candidates are taken.
 #[inline]
-fn pack(cost: f64, tag: u8, id: u32, stamp: u32) -> u128 {
-    (u128::from(ordered_f64(cost)) << 64)
-        | (u128::from(tag) << 62)
-        | (u128::from(id) << STAMP_BITS)
-        | u128::from(stamp & STAMP_MASK)
+fn pack(cost: f64, tag: u8, id: u32) -> u128 {
+    (u128::from(ordered_f64(cost)) << 64) | (u128::from(tag) << 62) | (u128::from(id) << 30)
 }
 
-/// `(tag, id, stamp)` of a packed entry.
+/// `(tag, id)` of a packed key.
 #[inline]
-fn unpack(key: u128) -> (u8, u32, u32) {
+fn unpack(key: u128) -> (u8, u32) {
     let low = key as u64;
-    (
-        ((low >> 62) & 3) as u8,
-        (low >> STAMP_BITS) as u32,
-        (low as u32) & STAMP_MASK,
-    )
-}
-
-/// What [`State::pop`] took off the heap.
-enum Popped {
-    /// Nothing: the heap is empty.
-    Empty,
-    /// An entry older than its element's stamp.
-    Stale,
-    /// The element's current entry (the element may have been deleted since).
-    Current {
-        /// 0: edge; 1, 2: face diagonal through corner 0 / corner 1.
-        tag: u8,
-        /// Edge or face slot.
-        id: usize,
-    },
+    (((low >> 62) & 3) as u8, (low >> 30) as u32)
 }
 
 struct State<'p, P: Priority> {
     prio: &'p mut P,
     opts: SimplifyOptions,
-    /// Min-heap of packed entries, stored inverted in std's max-heap.
-    heap: BinaryHeap<u128>,
-    edge_stamp: Vec<u32>,
-    face_stamp: Vec<u32>,
-    /// Whether the element's current entry (the one with its stamp) is in
-    /// the heap: a recomputation that finds the same key then pushes
-    /// nothing (the queued entry already sits where a new one would go).
-    edge_queued: Vec<bool>,
-    face_queued: Vec<bool>,
-    /// key of the current entry (NaN: none)
+    /// One entry per candidate: edge `i` in slot `i`, face `i` in slot
+    /// `face_base + i`.
+    heap: KeyedHeap,
+    face_base: usize,
+    /// Cost of the last recomputation (NaN: none), kept for
+    /// [`SimplifyOptions::verify`]; an element popped and refused keeps it.
     edge_key: Vec<f64>,
     face_key: Vec<(f64, u8)>,
     edge_seen: Vec<u32>,
@@ -310,24 +275,21 @@ struct State<'p, P: Priority> {
 }
 
 impl<P: Priority> State<'_, P> {
-    fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
-        let i = e.index();
-        let cost = if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
+    fn edge_cost(&mut self, mesh: &Mesh, e: EdgeId) -> Option<f64> {
+        if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
             self.prio.edge_cost(mesh, e)
         } else {
             None
-        };
-        if let Some(c) = cost
-            && self.edge_queued[i]
-            && c.to_bits() == self.edge_key[i].to_bits()
-        {
-            return;
         }
-        self.edge_stamp[i] = self.edge_stamp[i].wrapping_add(1);
+    }
+
+    fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
+        let i = e.index();
+        let cost = self.edge_cost(mesh, e);
         self.edge_key[i] = cost.unwrap_or(f64::NAN);
-        self.edge_queued[i] = cost.is_some();
-        if let Some(cost) = cost {
-            self.heap.push(!pack(cost, 0, i as u32, self.edge_stamp[i]));
+        match cost {
+            Some(c) => self.heap.set(i, pack(c, 0, i as u32)),
+            None => self.heap.remove(i),
         }
     }
 
@@ -352,34 +314,34 @@ impl<P: Priority> State<'_, P> {
     fn push_face(&mut self, mesh: &Mesh, f: FaceId) {
         let i = f.index();
         let cost = self.face_cost(mesh, f);
-        if let Some((c, tag)) = cost
-            && self.face_queued[i]
-            && c.to_bits() == self.face_key[i].0.to_bits()
-            && tag == self.face_key[i].1
-        {
-            return;
-        }
-        self.face_stamp[i] = self.face_stamp[i].wrapping_add(1);
         self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
-        self.face_queued[i] = cost.is_some();
-        if let Some((cost, tag)) = cost {
-            self.heap
-                .push(!pack(cost, tag, i as u32, self.face_stamp[i]));
+        match cost {
+            Some((c, tag)) => self.heap.set(self.face_base + i, pack(c, tag, i as u32)),
+            None => self.heap.remove(self.face_base + i),
         }
     }
 
+    /// Recomputes every candidate and refills the heap in one pass.
     fn push_all(&mut self, mesh: &Mesh) {
         self.heap.clear();
-        self.edge_queued.fill(false);
-        self.face_queued.fill(false);
-        let edges: Vec<EdgeId> = mesh.edges().collect();
-        for e in edges {
-            self.push_edge(mesh, e);
+        let mut entries = Vec::with_capacity(mesh.num_edges() + mesh.num_faces());
+        for e in mesh.edges() {
+            let i = e.index();
+            let cost = self.edge_cost(mesh, e);
+            self.edge_key[i] = cost.unwrap_or(f64::NAN);
+            if let Some(c) = cost {
+                entries.push((i, pack(c, 0, i as u32)));
+            }
         }
-        let faces: Vec<FaceId> = mesh.faces().collect();
-        for f in faces {
-            self.push_face(mesh, f);
+        for f in mesh.faces() {
+            let i = f.index();
+            let cost = self.face_cost(mesh, f);
+            self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
+            if let Some((c, tag)) = cost {
+                entries.push((self.face_base + i, pack(c, tag, i as u32)));
+            }
         }
+        self.heap.fill(entries);
     }
 
     /// Recompute the faces around `v` and their edges (once per epoch each).
@@ -421,64 +383,25 @@ impl<P: Priority> State<'_, P> {
         }
     }
 
-    /// Drop stale entries and those of deleted elements.
-    fn prune(&mut self, mesh: &Mesh) {
-        let (es, fs) = (&self.edge_stamp, &self.face_stamp);
-        let (eq, fq) = (&mut self.edge_queued, &mut self.face_queued);
-        self.heap.retain(|&x| {
-            let (tag, id, stamp) = unpack(!x);
-            let i = id as usize;
-            let (live, current, queued) = if tag == 0 {
-                (
-                    mesh.edge(i).is_some(),
-                    es[i] & STAMP_MASK == stamp,
-                    &mut eq[i],
-                )
-            } else {
-                (
-                    mesh.face(i).is_some(),
-                    fs[i] & STAMP_MASK == stamp,
-                    &mut fq[i],
-                )
-            };
-            if current && !live {
-                *queued = false;
-            }
-            current && live
-        });
-    }
-
-    /// Takes the cheapest entry off the heap.
-    fn pop(&mut self) -> Popped {
-        let Some(key) = self.heap.pop() else {
-            return Popped::Empty;
-        };
-        let key = !key;
-        let (tag, id, stamp) = unpack(key);
-        let i = id as usize;
-        let (stamps, queued) = if tag == 0 {
-            (&self.edge_stamp, &mut self.edge_queued)
-        } else {
-            (&self.face_stamp, &mut self.face_queued)
-        };
-        if stamps[i] & STAMP_MASK != stamp {
-            return Popped::Stale;
-        }
-        queued[i] = false;
-        Popped::Current { tag, id: i }
+    /// Takes the cheapest candidate off the heap: `(tag, id)`, tag 0 for an
+    /// edge, 1 and 2 for a face's diagonal through corner 0 / corner 1 (the
+    /// element may have been deleted since its cost was computed).
+    fn pop(&mut self) -> Option<(u8, usize)> {
+        let (_, key) = self.heap.pop()?;
+        let (tag, id) = unpack(key);
+        Some((tag, id as usize))
     }
 
     fn verify_keys(&mut self, mesh: &Mesh, step: usize) -> Result<(), SimplifyError> {
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         let edges: Vec<EdgeId> = mesh.edges().collect();
         for e in edges {
-            let fresh = if self.opts.edge_collapses && !mesh.is_boundary_edge(e) {
-                self.prio.edge_cost(mesh, e)
-            } else {
-                None
-            }
-            .unwrap_or(f64::NAN);
-            if !same(fresh, self.edge_key[e.index()]) {
+            let fresh = self.edge_cost(mesh, e).unwrap_or(f64::NAN);
+            // a queued entry must be the key of the last recomputation
+            let queued = self.heap.key(e.index());
+            if !same(fresh, self.edge_key[e.index()])
+                || queued.is_some_and(|k| k != pack(fresh, 0, e.index() as u32))
+            {
                 return Err(SimplifyError::StaleKey {
                     step,
                     edge: Some(e),
@@ -490,7 +413,11 @@ impl<P: Priority> State<'_, P> {
         for f in faces {
             let fresh = self.face_cost(mesh, f).unwrap_or((f64::NAN, 0));
             let key = self.face_key[f.index()];
-            if !same(fresh.0, key.0) || fresh.1 != key.1 {
+            let queued = self.heap.key(self.face_base + f.index());
+            if !same(fresh.0, key.0)
+                || fresh.1 != key.1
+                || queued.is_some_and(|k| k != pack(fresh.0, fresh.1, f.index() as u32))
+            {
                 return Err(SimplifyError::StaleKey {
                     step,
                     edge: None,
@@ -718,11 +645,8 @@ fn simplify_impl(
     let mut st = State {
         prio: priority,
         opts: *opts,
-        heap: BinaryHeap::new(),
-        edge_stamp: vec![0; mesh.edge_capacity()],
-        face_stamp: vec![0; mesh.face_capacity()],
-        edge_queued: vec![false; mesh.edge_capacity()],
-        face_queued: vec![false; mesh.face_capacity()],
+        heap: KeyedHeap::new(mesh.edge_capacity() + mesh.face_capacity()),
+        face_base: mesh.edge_capacity(),
         edge_key: vec![f64::NAN; mesh.edge_capacity()],
         face_key: vec![(f64::NAN, 0); mesh.face_capacity()],
         edge_seen: vec![0; mesh.edge_capacity()],
@@ -747,18 +671,14 @@ fn simplify_impl(
         st.verify_keys(mesh, step)?;
     }
     while allow(mesh) {
-        let (tag, id) = match st.pop() {
-            Popped::Empty => {
-                if progress_since_round == 0 || rounds >= 64 {
-                    break;
-                }
-                rounds += 1;
-                progress_since_round = 0;
-                st.push_all(mesh);
-                continue;
+        let Some((tag, id)) = st.pop() else {
+            if progress_since_round == 0 || rounds >= 64 {
+                break;
             }
-            Popped::Stale => continue,
-            Popped::Current { tag, id } => (tag, id),
+            rounds += 1;
+            progress_since_round = 0;
+            st.push_all(mesh);
+            continue;
         };
         let ok = if tag == 0 {
             let Some(e) = mesh.edge(id) else {
@@ -801,9 +721,6 @@ fn simplify_impl(
         st.epoch = st.epoch.wrapping_add(1);
         for &v in &touched {
             st.touch_vertex(mesh, v);
-        }
-        if st.heap.len() > 4 * (mesh.num_edges() + mesh.num_faces()) + 64 {
-            st.prune(mesh);
         }
         if opts.verify {
             mesh.check_invariants()
