@@ -291,27 +291,74 @@ fn shrec11_canonical_figures_are_the_committed_summaries() {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// COSEG (segmentation, `configs/coseg-<set>.toml`, seed 0): README's row of each set and
-/// RESULTS' table give the final epoch's figures of `docs/results/coseg-<set>-s0.json`: face
-/// accuracy on the original triangles (plain and area-weighted), MeshCNN's edge accuracy
-/// against the soft labels, and the mean IoU on the quads.
+/// SHREC'11 split 10 with canonical re-tessellation (`configs/shrec11-pair.toml` on each of
+/// the three drawn splits, seed 0): README's row and RESULTS' section give the mean and the
+/// per-draw final-epoch one-pass figures of `docs/results/shrec11-pair-canon-10-d{0,1,2}-s0.json`.
+#[test]
+fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
+    let one: Vec<f64> = (0..3)
+        .map(|draw| {
+            let s = summary(&format!("shrec11-pair-canon-10-d{draw}-s0.json"));
+            assert_eq!((s.seed, s.classes.len()), (0, 30));
+            let command = s.command.as_deref().unwrap_or_default();
+            assert!(
+                command.contains("configs/shrec11-pair.toml")
+                    && command.contains(&format!("pair-split10-d{draw} ")),
+                "draw {draw}: the committed config on its own split"
+            );
+            s.test_acc
+        })
+        .collect();
+    let (mean, draws) = (pct(mean(&one)), per_seed(&one));
+    let phrase = format!(
+        "{mean}% on split 10 ({draws} over draws 0, 1, 2, seed 0 each, final epoch, one pass"
+    );
+    assert_says(&prose("README.md"), "README.md", &phrase);
+    assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
+}
+
+/// COSEG (segmentation, `configs/coseg-<set>.toml`): README's row of each set and RESULTS'
+/// table give the mean, over the seeds committed as `docs/results/coseg-<set>-s<seed>.json`
+/// (seeds 0, 1, ... in order), of the final epoch's face accuracy on the original triangles
+/// (plain and area-weighted), MeshCNN's edge accuracy against the soft labels, the face
+/// accuracy and the mean IoU on the quads; with more than one seed, README also gives the
+/// per-seed triangle figures.
 #[test]
 fn coseg_figures_are_the_committed_summaries() {
     let readme = prose("README.md");
     let results = prose("docs/RESULTS.md");
     for (set, labels) in [("aliens", 4), ("chairs", 3), ("vases", 4)] {
-        let s = summary(&format!("coseg-{set}-s0.json"));
-        assert_eq!((s.seed, s.classes.len()), (0, labels), "{set}");
-        assert!(
-            s.command
-                .as_deref()
-                .is_some_and(|c| c.contains(&format!("configs/coseg-{set}.toml"))),
-            "{set}: the committed config's run"
-        );
-        let f = s.faces.expect("a segmentation summary");
-        let [tri, area, soft] = [f.tri_acc, f.tri_area_acc, f.soft_edge_acc]
-            .map(|a| pct(a.expect("the triangle figures")));
-        let iou = pct(f.mean_iou.expect("a mean IoU"));
+        let runs: Vec<SummaryFile> = (0..3)
+            .map(|seed| format!("coseg-{set}-s{seed}.json"))
+            .take_while(|name| repo().join("docs/results").join(name).exists())
+            .map(|name| summary(&name))
+            .collect();
+        assert!(!runs.is_empty(), "{set}: no committed summary");
+        for (seed, s) in runs.iter().enumerate() {
+            assert_eq!((s.seed, s.classes.len()), (seed as u64, labels), "{set}");
+            assert!(
+                s.command
+                    .as_deref()
+                    .is_some_and(|c| c.contains(&format!("configs/coseg-{set}.toml"))),
+                "{set}: the committed config's run"
+            );
+        }
+        let faces: Vec<&quadmesh_train::FaceSummary> = runs
+            .iter()
+            .map(|s| s.faces.as_ref().expect("a segmentation summary"))
+            .collect();
+        let each = |get: fn(&quadmesh_train::FaceSummary) -> Option<f64>| -> Vec<f64> {
+            faces.iter().map(|f| get(f).expect("the figure")).collect()
+        };
+        let tri_each = each(|f| f.tri_acc);
+        let [tri, area, soft, face, iou] = [
+            tri_each.clone(),
+            each(|f| f.tri_area_acc),
+            each(|f| f.soft_edge_acc),
+            each(|f| Some(f.face_acc)),
+            each(|f| f.mean_iou),
+        ]
+        .map(|v| pct(mean(&v)));
         assert_says(
             &readme,
             "README.md",
@@ -320,13 +367,22 @@ fn coseg_figures_are_the_committed_summaries() {
                  {area}%), {soft}% MeshCNN edge accuracy against the soft labels, mean IoU {iou}%"
             ),
         );
+        if runs.len() > 1 {
+            assert_says(
+                &readme,
+                "README.md",
+                &format!(
+                    "mean of {} seeds, final epoch (triangles {})",
+                    runs.len(),
+                    per_seed(&tri_each)
+                ),
+            );
+        }
         assert_says(
             &results,
             "docs/RESULTS.md",
             &format!(
-                "| {set} | {} | **{tri}%** | {area}% | **{soft}%** | {}% | {iou}% |",
-                labels,
-                pct(f.face_acc)
+                "| {set} | {labels} | **{tri}%** | {area}% | **{soft}%** | {face}% | {iou}% |"
             ),
         );
     }
