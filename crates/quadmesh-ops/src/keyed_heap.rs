@@ -91,10 +91,10 @@ impl KeyedHeap {
             self.keys.push(key);
             self.slot_at.push(s as u32);
         }
-        for p in (0..self.keys.len() / ARITY + 1).rev() {
-            if p < self.keys.len() {
-                self.sift_down(p);
-            }
+        // every node with a child, deepest first
+        let parents = self.keys.len().saturating_sub(1).div_ceil(ARITY);
+        for p in (0..parents).rev() {
+            self.sift_down(p);
         }
     }
 

@@ -283,13 +283,19 @@ impl<P: Priority> State<'_, P> {
         }
     }
 
-    fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
+    /// Recomputes edge `e`'s cost, records it, and returns its heap slot and
+    /// key (`None`: not a candidate).
+    fn recompute_edge(&mut self, mesh: &Mesh, e: EdgeId) -> (usize, Option<u128>) {
         let i = e.index();
         let cost = self.edge_cost(mesh, e);
         self.edge_key[i] = cost.unwrap_or(f64::NAN);
-        match cost {
-            Some(c) => self.heap.set(i, pack(c, 0, i as u32)),
-            None => self.heap.remove(i),
+        (i, cost.map(|c| pack(c, 0, i as u32)))
+    }
+
+    fn push_edge(&mut self, mesh: &Mesh, e: EdgeId) {
+        match self.recompute_edge(mesh, e) {
+            (slot, Some(key)) => self.heap.set(slot, key),
+            (slot, None) => self.heap.remove(slot),
         }
     }
 
@@ -311,13 +317,21 @@ impl<P: Priority> State<'_, P> {
         }
     }
 
-    fn push_face(&mut self, mesh: &Mesh, f: FaceId) {
+    /// [`Self::recompute_edge`] for face `f`'s cheaper diagonal.
+    fn recompute_face(&mut self, mesh: &Mesh, f: FaceId) -> (usize, Option<u128>) {
         let i = f.index();
         let cost = self.face_cost(mesh, f);
         self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
-        match cost {
-            Some((c, tag)) => self.heap.set(self.face_base + i, pack(c, tag, i as u32)),
-            None => self.heap.remove(self.face_base + i),
+        (
+            self.face_base + i,
+            cost.map(|(c, tag)| pack(c, tag, i as u32)),
+        )
+    }
+
+    fn push_face(&mut self, mesh: &Mesh, f: FaceId) {
+        match self.recompute_face(mesh, f) {
+            (slot, Some(key)) => self.heap.set(slot, key),
+            (slot, None) => self.heap.remove(slot),
         }
     }
 
@@ -326,19 +340,13 @@ impl<P: Priority> State<'_, P> {
         self.heap.clear();
         let mut entries = Vec::with_capacity(mesh.num_edges() + mesh.num_faces());
         for e in mesh.edges() {
-            let i = e.index();
-            let cost = self.edge_cost(mesh, e);
-            self.edge_key[i] = cost.unwrap_or(f64::NAN);
-            if let Some(c) = cost {
-                entries.push((i, pack(c, 0, i as u32)));
+            if let (slot, Some(key)) = self.recompute_edge(mesh, e) {
+                entries.push((slot, key));
             }
         }
         for f in mesh.faces() {
-            let i = f.index();
-            let cost = self.face_cost(mesh, f);
-            self.face_key[i] = cost.unwrap_or((f64::NAN, 0));
-            if let Some((c, tag)) = cost {
-                entries.push((self.face_base + i, pack(c, tag, i as u32)));
+            if let (slot, Some(key)) = self.recompute_face(mesh, f) {
+                entries.push((slot, key));
             }
         }
         self.heap.fill(entries);
