@@ -58,7 +58,7 @@
 //! parallelism across the meshes of a batch (one rayon task per mesh) is the
 //! better first step.
 
-use quadmesh_core::{Mesh, VertexId};
+use quadmesh_core::{EdgeId, Mesh, VertexId};
 
 use crate::clean::run_worklist;
 use crate::ops::{Pivot, Placement, do_edge_collapse, plan_edge_collapse};
@@ -203,12 +203,9 @@ pub fn pool_mesh(
 
         let mut h = priority_heap(priority, heap);
         while allow(mesh) {
-            let Some(key) = h.pop() else { break };
-            let idx = (!key & 0xFFFF_FFFF) as usize;
-            let Some(e) = mesh.edge(idx) else { continue };
-            if mesh.is_boundary_edge(e) {
-                continue;
-            }
+            let Some((_, e)) = pop_interior(&mut h, mesh) else {
+                break;
+            };
             let Ok(plan) = plan_edge_collapse(mesh, e, Pivot::LowerValence, &mut rec.ring_a) else {
                 continue;
             };
@@ -223,24 +220,47 @@ pub fn pool_mesh(
         *heap = h.into_vec();
     }
 
+    Ok(finish(mesh, parent, target_edges))
+}
+
+/// Records an operation's merges in the union-find `parent` (each removed
+/// edge points at its survivor).
+#[inline]
+pub(crate) fn merge(parent: &mut [u32], rec: &OpRecord) {
+    for &(removed, survivor) in rec.merges() {
+        parent[removed.index()] = survivor.index() as u32;
+    }
+}
+
+/// Pops heap entries until one names a live interior edge (deleted and
+/// boundary edges are dropped); `None` when the heap runs out.
+pub(crate) fn pop_interior(
+    h: &mut std::collections::BinaryHeap<u64>,
+    mesh: &Mesh,
+) -> Option<(u64, EdgeId)> {
+    while let Some(key) = h.pop() {
+        let idx = (!key & 0xFFFF_FFFF) as usize;
+        let Some(e) = mesh.edge(idx) else { continue };
+        if !mesh.is_boundary_edge(e) {
+            return Some((key, e));
+        }
+    }
+    None
+}
+
+/// The end of a pooling pass: compacts the mesh and maps each of the
+/// `parent.len()` input edges to the compacted index of its group's
+/// survivor.
+pub(crate) fn finish(mesh: &mut Mesh, parent: &mut [u32], target_edges: usize) -> PoolOutcome {
     let edges_out = mesh.num_edges();
     let remap = mesh.compact();
     let new_index = remap.edge_indices();
-    let mut group_of = Vec::with_capacity(n);
-    for i in 0..n as u32 {
-        let root = find(parent, i);
-        group_of.push(new_index[root as usize]);
-    }
-    Ok(PoolOutcome {
+    let group_of = (0..parent.len() as u32)
+        .map(|i| new_index[find(parent, i) as usize])
+        .collect();
+    PoolOutcome {
         group_of,
         edges_out,
         target_reached: edges_out <= target_edges + 1,
-    })
-}
-
-#[inline]
-fn merge(parent: &mut [u32], rec: &OpRecord) {
-    for &(removed, survivor) in rec.merges() {
-        parent[removed.index()] = survivor.index() as u32;
     }
 }

@@ -63,7 +63,9 @@ use rayon::prelude::*;
 
 use crate::clean::run_worklist;
 use crate::ops::{EdgeCollapsePlan, Pivot, Placement, do_edge_collapse, plan_edge_collapse};
-use crate::pool::{PoolError, PoolOutcome, check_pool_input, find, priority_heap};
+use crate::pool::{
+    PoolError, PoolOutcome, check_pool_input, finish, merge, pop_interior, priority_heap,
+};
 use crate::record::OpRecord;
 
 /// Parameters of [`pool_mesh_batched`].
@@ -137,13 +139,6 @@ struct Chunk {
     regions: Vec<u32>,
 }
 
-#[inline]
-fn merge(parent: &mut [u32], rec: &OpRecord) {
-    for &(removed, survivor) in rec.merges() {
-        parent[removed.index()] = survivor.index() as u32;
-    }
-}
-
 /// Region and check of one entry, appended to `out`.
 fn examine(mesh: &Mesh, e: EdgeId, out: &mut Chunk, ring: &mut Vec<HalfedgeId>) {
     let [s, t] = mesh.edge_vertices(e);
@@ -189,152 +184,155 @@ pub fn pool_mesh_batched(
     scratch: &mut ParallelPoolScratch,
 ) -> Result<(PoolOutcome, BatchStats), PoolError> {
     let n = check_pool_input(mesh, priority)?;
-    let ParallelPoolScratch {
-        heap,
-        parent,
-        work,
-        rec,
-        stamp,
-        window,
-        deferred,
-        selected,
-    } = scratch;
-    parent.clear();
-    parent.extend(0..n as u32);
-    stamp.clear();
-    stamp.resize(mesh.vertex_capacity(), 0);
+    let s = scratch;
+    s.parent.clear();
+    s.parent.extend(0..n as u32);
+    s.stamp.clear();
+    s.stamp.resize(mesh.vertex_capacity(), 0);
     let allow = move |m: &Mesh| m.num_edges() >= target_edges + 2;
-    let window_len = opts.window.max(1);
-    let chunk_len = opts.chunk.max(1);
     let mut stats = BatchStats::default();
 
     if n > target_edges {
-        work.clear();
-        work.extend(mesh.vertices());
-        run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+        s.work.clear();
+        s.work.extend(mesh.vertices());
+        let parent = &mut s.parent;
+        run_worklist(mesh, &mut s.work, &mut s.rec, allow, |_, r| {
+            merge(parent, r)
+        });
 
-        let mut h = priority_heap(priority, heap);
+        let mut h = priority_heap(priority, &mut s.heap);
         let mut round: u32 = 0;
         while allow(mesh) {
-            let budget = (mesh.num_edges() - target_edges) / 2;
             let window_len = match opts.window_divisor {
-                0 => window_len,
-                d => window_len.min(mesh.num_edges() / d).max(1),
+                0 => opts.window.max(1),
+                d => opts.window.max(1).min(mesh.num_edges() / d).max(1),
             };
             // 1. the window
-            window.clear();
-            while window.len() < window_len {
-                let Some(key) = h.pop() else { break };
-                let idx = (!key & 0xFFFF_FFFF) as usize;
-                let Some(e) = mesh.edge(idx) else { continue };
-                if mesh.is_boundary_edge(e) {
-                    continue;
-                }
-                window.push((key, e));
+            s.window.clear();
+            while s.window.len() < window_len {
+                let Some(entry) = pop_interior(&mut h, mesh) else {
+                    break;
+                };
+                s.window.push(entry);
             }
-            if window.is_empty() {
+            if s.window.is_empty() {
                 break;
             }
             round = round.wrapping_add(1);
             if round == 0 {
-                stamp.fill(0);
+                s.stamp.fill(0);
                 round = 1;
             }
             stats.rounds += 1;
             // 2. regions and checks on the round's starting mesh
-            let m: &Mesh = mesh;
-            let chunks: Vec<Chunk> = if opts.parallel && window.len() > chunk_len {
-                window
-                    .par_chunks(chunk_len)
-                    .map(|c| examine_chunk(m, c))
-                    .collect()
-            } else {
-                window
-                    .chunks(chunk_len)
-                    .map(|c| examine_chunk(m, c))
-                    .collect()
-            };
+            let chunks = examine_window(mesh, &s.window, opts);
             // 3. greedy independent selection in priority order
-            selected.clear();
-            deferred.clear();
-            let mut k = 0;
-            for c in chunks {
-                for (plan, (r0, r1)) in c.entries {
-                    let key = window[k].0;
-                    let e = window[k].1;
-                    k += 1;
-                    if selected.len() >= budget {
-                        deferred.push(key);
-                        continue;
-                    }
-                    let region = &c.regions[r0 as usize..r1 as usize];
-                    if region.iter().any(|&w| stamp[w as usize] == round) {
-                        deferred.push(key);
-                        continue;
-                    }
-                    let Some(plan) = plan else { continue };
-                    debug_assert_eq!(plan.edge(), e);
-                    for &w in region {
-                        stamp[w as usize] = round;
-                    }
-                    selected.push(plan);
-                }
-            }
-            stats.deferred += deferred.len();
-            for &key in deferred.iter() {
+            let budget = (mesh.num_edges() - target_edges) / 2;
+            select_independent(s, chunks, budget, round);
+            stats.deferred += s.deferred.len();
+            for &key in &s.deferred {
                 h.push(key);
             }
             // 4. apply in priority order, then clean around all of them
-            work.clear();
-            for plan in selected.drain(..) {
-                if !allow(mesh) {
-                    break;
-                }
-                // checked on the round's starting mesh; the collapses applied
-                // since lie outside its region (module docs)
-                let plan = plan.rebased(mesh);
-                #[cfg(debug_assertions)]
-                {
-                    let again = plan_edge_collapse(
-                        mesh,
-                        plan.edge(),
-                        Pivot::Vertex(plan.pivot()),
-                        &mut rec.ring_a,
-                    );
-                    assert_eq!(
-                        again.as_ref(),
-                        Ok(&plan),
-                        "independent collapse refused or changed after its batch mates"
-                    );
-                }
-                if do_edge_collapse(mesh, plan, Placement::Midpoint, rec).is_err() {
-                    continue; // the midpoint overflowed: skip the edge
-                }
-                merge(parent, rec);
-                stats.collapses += 1;
-                work.extend_from_slice(&rec.touched);
-            }
-            run_worklist(mesh, work, rec, allow, |_, r| merge(parent, r));
+            stats.collapses += apply_selected(mesh, s, allow);
+            let parent = &mut s.parent;
+            run_worklist(mesh, &mut s.work, &mut s.rec, allow, |_, r| {
+                merge(parent, r)
+            });
         }
-        *heap = h.into_vec();
+        s.heap = h.into_vec();
     }
+    Ok((finish(mesh, &mut s.parent, target_edges), stats))
+}
 
-    let edges_out = mesh.num_edges();
-    let remap = mesh.compact();
-    let new_index = remap.edge_indices();
-    let mut group_of = Vec::with_capacity(n);
-    for i in 0..n as u32 {
-        let root = find(parent, i);
-        group_of.push(new_index[root as usize]);
+/// Step 2 of a round: every window entry's region and check on the round's
+/// starting mesh, `opts.chunk` entries per task (on the rayon pool with
+/// `opts.parallel`), in window order.
+fn examine_window(mesh: &Mesh, window: &[(u64, EdgeId)], opts: &BatchOptions) -> Vec<Chunk> {
+    let chunk_len = opts.chunk.max(1);
+    if opts.parallel && window.len() > chunk_len {
+        window
+            .par_chunks(chunk_len)
+            .map(|c| examine_chunk(mesh, c))
+            .collect()
+    } else {
+        window
+            .chunks(chunk_len)
+            .map(|c| examine_chunk(mesh, c))
+            .collect()
     }
-    Ok((
-        PoolOutcome {
-            group_of,
-            edges_out,
-            target_reached: edges_out <= target_edges + 1,
-        },
-        stats,
-    ))
+}
+
+/// Step 3 of a round: walks the examined window in priority order and
+/// selects (into `s.selected`, marking its region with `round` in `s.stamp`)
+/// each accepted entry whose region meets no selected region, at most
+/// `budget` of them; the conflicting and the over-budget entries go to
+/// `s.deferred`, the refused ones are dropped.
+fn select_independent(s: &mut ParallelPoolScratch, chunks: Vec<Chunk>, budget: usize, round: u32) {
+    s.selected.clear();
+    s.deferred.clear();
+    let mut window = s.window.iter();
+    for c in chunks {
+        for (plan, (r0, r1)) in c.entries {
+            let &(key, e) = window.next().expect("one window entry per examined entry");
+            if s.selected.len() >= budget {
+                s.deferred.push(key);
+                continue;
+            }
+            let region = &c.regions[r0 as usize..r1 as usize];
+            if region.iter().any(|&w| s.stamp[w as usize] == round) {
+                s.deferred.push(key);
+                continue;
+            }
+            let Some(plan) = plan else { continue };
+            debug_assert_eq!(plan.edge(), e);
+            for &w in region {
+                s.stamp[w as usize] = round;
+            }
+            s.selected.push(plan);
+        }
+    }
+}
+
+/// Step 4 of a round: applies the selected collapses in priority order
+/// while `allow` holds, recording their merges and collecting the vertices
+/// they touched in `s.work` for the cleaning; returns how many were applied.
+fn apply_selected(
+    mesh: &mut Mesh,
+    s: &mut ParallelPoolScratch,
+    allow: impl Fn(&Mesh) -> bool,
+) -> usize {
+    let mut applied = 0;
+    s.work.clear();
+    for plan in s.selected.drain(..) {
+        if !allow(mesh) {
+            break;
+        }
+        // checked on the round's starting mesh; the collapses applied
+        // since lie outside its region (module docs)
+        let plan = plan.rebased(mesh);
+        #[cfg(debug_assertions)]
+        {
+            let again = plan_edge_collapse(
+                mesh,
+                plan.edge(),
+                Pivot::Vertex(plan.pivot()),
+                &mut s.rec.ring_a,
+            );
+            assert_eq!(
+                again.as_ref(),
+                Ok(&plan),
+                "independent collapse refused or changed after its batch mates"
+            );
+        }
+        if do_edge_collapse(mesh, plan, Placement::Midpoint, &mut s.rec).is_err() {
+            continue; // the midpoint overflowed: skip the edge
+        }
+        merge(&mut s.parent, &s.rec);
+        applied += 1;
+        s.work.extend_from_slice(&s.rec.touched);
+    }
+    applied
 }
 
 #[cfg(test)]
