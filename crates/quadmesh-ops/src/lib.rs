@@ -16,12 +16,15 @@
 //! - [`clean`](clean()): doublet removal to a fixed point.
 //! - [`pool`]: [`pool_mesh`], the MeshPool entry point (paper Algorithm 1
 //!   with static priorities and a union-find of edge groups).
-//! - [`simplify`](mod@simplify): priority-driven simplification with a stamped binary
-//!   heap, for data preparation.
+//! - [`simplify`](mod@simplify): priority-driven simplification with an
+//!   indexed heap (one entry per edge and face), for data preparation.
+//! - [`checked`]: [`CheckedQuads`], a mesh that has passed the invariant
+//!   checker, so that a chain of operators checks it once.
 //! - [`decimate`]: quadric-error-metric triangle decimation (Garland and
 //!   Heckbert), and [`subdivide`]: one Catmull-Clark step of a quad mesh;
 //!   the held-out meshers of `examples/heldout_meshers.rs` are made of them.
 
+pub mod checked;
 pub mod clean;
 pub mod decimate;
 mod keyed_heap;
@@ -33,6 +36,7 @@ pub mod record;
 pub mod simplify;
 pub mod subdivide;
 
+pub use checked::CheckedQuads;
 pub use clean::{CleanCounts, CleanScratch, clean, clean_around};
 pub use ops::{
     DiagonalCollapsePlan, DoubletPlan, EdgeCollapsePlan, EdgeRotatePlan, OpError, Pivot, Placement,

@@ -40,8 +40,10 @@ use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, VertexId, 
 
 pub use convert::{
     ConvertError, ConvertOptions, ConvertReport, LabelledConversion, convert, convert_labelled,
-    read_polygon_mesh, simplify_quads,
+    read_polygon_mesh, simplify_checked_quads, simplify_quads,
 };
+
+use crate::checked::CheckedQuads;
 
 use matching::{WeightedEdge, match_graph};
 
@@ -257,6 +259,10 @@ impl Dense {
 fn check_input(mesh: &Mesh) -> Result<(), QuadrangulateError> {
     mesh.check_connectivity()
         .map_err(QuadrangulateError::InvalidInput)?;
+    check_nonempty(mesh)
+}
+
+fn check_nonempty(mesh: &Mesh) -> Result<(), QuadrangulateError> {
     if mesh.num_faces() == 0 {
         return Err(QuadrangulateError::Empty);
     }
@@ -316,11 +322,32 @@ pub fn split_to_quads(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
     split_impl(mesh).map(|(m, _)| m)
 }
 
+/// [`split_to_quads`], its output (checked, as always) as a
+/// [`CheckedQuads`] token for the next operator.
+///
+/// # Errors
+/// As [`split_to_quads`].
+pub fn split_to_quads_checked(mesh: &Mesh) -> Result<CheckedQuads, QuadrangulateError> {
+    split_to_quads(mesh).map(CheckedQuads::checked_by_caller)
+}
+
+/// [`split_to_quads`] of a mesh whose connectivity the caller has checked
+/// ([`Mesh::check_connectivity`]); the output is checked.
+pub(crate) fn split_prechecked(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
+    check_nonempty(mesh)?;
+    split_body(mesh).map(|(m, _)| m)
+}
+
 /// [`split_to_quads`], and for each output face the dense index of the input
 /// face it lies in (face `k` of the dense order gives its arity's children in
 /// a row, child `i` at the face's corner `i` from its stored half-edge).
 fn split_impl(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
     check_input(mesh)?;
+    split_body(mesh)
+}
+
+/// [`split_impl`] after its input check.
+fn split_body(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
     let d = Dense::new(mesh);
     let (nv, ne) = (d.num_vertices as u32, d.num_edges as u32);
     let mut positions = live_positions(mesh);

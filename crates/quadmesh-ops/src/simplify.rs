@@ -640,16 +640,38 @@ pub fn simplify(
     simplify_impl(mesh, priority, target_edges, opts, None)
 }
 
+/// [`simplify`] of a mesh the caller holds a
+/// [`CheckedQuads`](crate::CheckedQuads) token for: no input check.
+pub(crate) fn simplify_prechecked(
+    mesh: &mut Mesh,
+    priority: &mut impl Priority,
+    target_edges: usize,
+    opts: &SimplifyOptions,
+) -> Result<SimplifyOutcome, SimplifyError> {
+    simplify_body(mesh, priority, target_edges, opts, None)
+}
+
 /// [`simplify`], with the label rules when `labels` is given.
 fn simplify_impl(
     mesh: &mut Mesh,
     priority: &mut impl Priority,
     target_edges: usize,
     opts: &SimplifyOptions,
-    mut labels: Option<&mut LabelGuard<'_>>,
+    labels: Option<&mut LabelGuard<'_>>,
 ) -> Result<SimplifyOutcome, SimplifyError> {
     mesh.check_invariants()
         .map_err(SimplifyError::InvalidInput)?;
+    simplify_body(mesh, priority, target_edges, opts, labels)
+}
+
+/// [`simplify_impl`] after its input check.
+fn simplify_body(
+    mesh: &mut Mesh,
+    priority: &mut impl Priority,
+    target_edges: usize,
+    opts: &SimplifyOptions,
+    mut labels: Option<&mut LabelGuard<'_>>,
+) -> Result<SimplifyOutcome, SimplifyError> {
     let mut st = State {
         prio: priority,
         opts: *opts,

@@ -17,7 +17,10 @@
 use glam::DVec3;
 use quadmesh_core::{FaceId, Mesh, VertexId, Violation};
 
-use crate::quadrangulate::{QuadrangulateError, split_to_quads};
+use crate::checked::CheckedQuads;
+#[cfg(doc)]
+use crate::quadrangulate::split_to_quads;
+use crate::quadrangulate::{QuadrangulateError, split_prechecked};
 
 /// Why a subdivision step failed. The input is never modified.
 #[derive(Debug, thiserror::Error)]
@@ -51,9 +54,6 @@ pub enum SubdivideError {
         /// The vertex of the output.
         vertex: VertexId,
     },
-    /// The output broke an invariant (a bug).
-    #[error("subdivided mesh is invalid: {0}")]
-    InvalidOutput(#[source] Violation),
 }
 
 /// One Catmull-Clark step (see the module docs). The output vertex order is
@@ -61,6 +61,14 @@ pub enum SubdivideError {
 /// rule), then one edge point per live edge, then one face point per live
 /// face, each in index order.
 pub fn catmull_clark(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
+    catmull_clark_checked(mesh).map(CheckedQuads::into_mesh)
+}
+
+/// [`catmull_clark`], its output as a [`CheckedQuads`] token (for the
+/// simplifier that follows it in a canonical re-tessellation). The output is
+/// the split's, which passed the invariant checker, with only its positions
+/// moved, so it is not checked again.
+pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError> {
     mesh.check_connectivity()
         .map_err(SubdivideError::InvalidInput)?;
     for f in mesh.faces() {
@@ -69,7 +77,7 @@ pub fn catmull_clark(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
             return Err(SubdivideError::NotQuad { face: f, arity });
         }
     }
-    let mut out = split_to_quads(mesh).map_err(SubdivideError::Split)?;
+    let mut out = split_prechecked(mesh).map_err(SubdivideError::Split)?;
     let mut face_dense = vec![u32::MAX; mesh.face_capacity()];
     let mut face_point = Vec::with_capacity(mesh.num_faces());
     for f in mesh.faces() {
@@ -129,7 +137,5 @@ pub fn catmull_clark(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
         out.set_position(v, p)
             .map_err(|_| SubdivideError::NonFinite { vertex: v })?;
     }
-    out.check_invariants()
-        .map_err(SubdivideError::InvalidOutput)?;
-    Ok(out)
+    Ok(CheckedQuads::checked_by_caller(out))
 }

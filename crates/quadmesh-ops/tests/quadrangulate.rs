@@ -10,7 +10,8 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid, torus};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::quadrangulate::{
     ConvertOptions, Method, convert, pair_triangles, quad_quality, quadrangulate,
-    read_polygon_mesh, simplify_quads, split_to_quads,
+    read_polygon_mesh, simplify_checked_quads, simplify_quads, split_to_quads,
+    split_to_quads_checked,
 };
 
 // ----- fixtures ------------------------------------------------------------
@@ -317,7 +318,9 @@ proptest! {
     /// On the pure-quad meshes that the split and Catmull-Clark return (laid
     /// out as `Mesh::from_soup` builds them), `simplify_quads` gives
     /// `convert`'s mesh id for id (training's canonical re-tessellation
-    /// relies on it), and a valid mesh at the target.
+    /// relies on it), and a valid mesh at the target; so does the token path
+    /// (`*_checked`, then `simplify_checked_quads`, which skips the checks
+    /// the token stands for), and its token's mesh passes the checker.
     #[test]
     fn simplify_quads_is_convert_on_built_quads(
         spec in arb_quad_mesh(),
@@ -325,11 +328,19 @@ proptest! {
         share in 0.2f64..0.9,
     ) {
         let base = spec.mesh();
-        let quads = if smooth {
-            quadmesh_ops::subdivide::catmull_clark(&base).expect("subdivides")
+        let (quads, token) = if smooth {
+            (
+                quadmesh_ops::subdivide::catmull_clark(&base).expect("subdivides"),
+                quadmesh_ops::subdivide::catmull_clark_checked(&base).expect("subdivides"),
+            )
         } else {
-            split_to_quads(&base).expect("splits")
+            (
+                split_to_quads(&base).expect("splits"),
+                split_to_quads_checked(&base).expect("splits"),
+            )
         };
+        token.mesh().check_invariants().expect("the token's mesh is valid");
+        prop_assert_eq!(token.mesh(), &quads);
         let target = ((quads.num_edges() as f64 * share) as usize).max(16);
         let opts = ConvertOptions {
             method: Method::Pair,
@@ -338,6 +349,8 @@ proptest! {
         let (want, _) = convert(&quads, &opts).expect("converts");
         let got = simplify_quads(quads, target).expect("simplifies");
         got.check_invariants().expect("valid");
+        prop_assert_eq!(&got, &want);
+        let got = simplify_checked_quads(token, target).expect("simplifies");
         prop_assert_eq!(got, want);
     }
 

@@ -2,7 +2,8 @@
 
 use proptest::prelude::*;
 use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
-use quadmesh_core::{DVec3, Mesh};
+use quadmesh_core::{DVec3, Mesh, Violation};
+use quadmesh_ops::CheckedQuads;
 use quadmesh_ops::quadrangulate::split_to_quads;
 use quadmesh_ops::subdivide::{SubdivideError, catmull_clark};
 
@@ -120,6 +121,30 @@ fn triangles_are_refused_naming_the_face() {
         }
         other => panic!("expected NotQuad, got {other:?}"),
     }
+}
+
+/// The token is made only by the checker: a triangle is refused, naming its
+/// face, and a quad mesh is kept as it was.
+#[test]
+fn checked_quads_come_only_from_the_checker() {
+    let tri = Mesh::from_polygons(
+        &[
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ],
+        &[[0u32, 1, 2]],
+    )
+    .expect("one triangle");
+    let face = tri.faces().next().expect("a face").index();
+    assert_eq!(
+        CheckedQuads::check(tri).map(|_| ()),
+        Err(Violation::NotQuad { face, arity: 3 })
+    );
+    let quads = grid(3, 2).mesh();
+    let token = CheckedQuads::check(quads.clone()).expect("a valid quad mesh");
+    assert_eq!(token.mesh(), &quads);
+    assert_eq!(token.into_mesh(), quads);
 }
 
 proptest! {

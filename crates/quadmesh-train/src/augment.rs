@@ -139,29 +139,32 @@ pub fn canonicalise(
     canonical: Canonical,
     path: &std::path::Path,
 ) -> Result<Mesh, TrainError> {
-    use quadmesh_ops::quadrangulate::{ConvertError, simplify_quads, split_to_quads};
+    use quadmesh_ops::quadrangulate::{
+        ConvertError, simplify_checked_quads, split_to_quads_checked,
+    };
     let target_edges = canonical.edges;
     let err = |source: Box<dyn std::error::Error + Send + Sync>| TrainError::Canonicalise {
         path: path.to_owned(),
         edges: target_edges,
         source,
     };
-    let split =
-        |m: &Mesh| split_to_quads(m).map_err(|e| err(Box::new(ConvertError::Quadrangulate(e))));
+    let split_err = |e| err(Box::new(ConvertError::Quadrangulate(e)));
+    // Each refined mesh is checked once, where it is made, and handed on as
+    // a token, so the simplifier does not check it again.
     let mut m = if canonical.smooth {
-        quadmesh_ops::subdivide::catmull_clark(mesh).map_err(|e| err(Box::new(e)))?
+        quadmesh_ops::subdivide::catmull_clark_checked(mesh).map_err(|e| err(Box::new(e)))?
     } else {
-        split(mesh)?
+        split_to_quads_checked(mesh).map_err(split_err)?
     };
     for _ in 1..MAX_CANONICAL_SPLITS {
-        if m.num_edges() >= 2 * target_edges {
+        if m.mesh().num_edges() >= 2 * target_edges {
             break;
         }
-        m = split(&m)?;
+        m = split_to_quads_checked(m.mesh()).map_err(split_err)?;
     }
     // `convert(Method::Pair)`'s mesh, without rebuilding the pure-quad mesh
     // that the split made (`simplify_quads`).
-    simplify_quads(m, target_edges).map_err(|e| err(Box::new(e)))
+    simplify_checked_quads(m, target_edges).map_err(|e| err(Box::new(e)))
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

@@ -8,9 +8,10 @@ use quadmesh_core::{
     BuildOptions, FaceMap, LoadReport, Mesh, MeshError, corner_angles, face_centroid,
 };
 
+use crate::checked::CheckedQuads;
 use crate::simplify::{
     GeometricPriority, LabelRefusals, LabelledSimplifyError, SimplifyError, SimplifyOptions,
-    SimplifyOutcome, simplify, simplify_labelled,
+    SimplifyOutcome, simplify, simplify_labelled, simplify_prechecked,
 };
 
 use super::{
@@ -138,6 +139,29 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
 pub fn simplify_quads(mut mesh: Mesh, target_edges: usize) -> Result<Mesh, ConvertError> {
     let input_genus = mesh.genus();
     simplify_to(&mut mesh, target_edges)?;
+    mesh.compact();
+    check_output(&mesh, input_genus)?;
+    Ok(mesh)
+}
+
+/// [`simplify_quads`] of a mesh known to be valid: the same mesh, without
+/// the simplifier's input check (the token says it has been made).
+///
+/// # Errors
+/// As [`simplify_quads`], but never an invalid input.
+pub fn simplify_checked_quads(
+    mesh: CheckedQuads,
+    target_edges: usize,
+) -> Result<Mesh, ConvertError> {
+    let mut mesh = mesh.into_mesh();
+    let input_genus = mesh.genus();
+    simplify_prechecked(
+        &mut mesh,
+        &mut GeometricPriority::default(),
+        target_edges,
+        &SIMPLIFY,
+    )
+    .map_err(ConvertError::Simplify)?;
     mesh.compact();
     check_output(&mesh, input_genus)?;
     Ok(mesh)
