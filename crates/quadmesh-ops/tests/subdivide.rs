@@ -104,9 +104,8 @@ fn regular_grid_interior_is_fixed() {
     }
 }
 
-#[test]
-fn triangles_are_refused_naming_the_face() {
-    let m = Mesh::from_polygons(
+fn one_triangle() -> Mesh {
+    Mesh::from_polygons(
         &[
             DVec3::new(0.0, 0.0, 0.0),
             DVec3::new(1.0, 0.0, 0.0),
@@ -114,7 +113,12 @@ fn triangles_are_refused_naming_the_face() {
         ],
         &[[0u32, 1, 2]],
     )
-    .expect("one triangle");
+    .expect("one triangle")
+}
+
+#[test]
+fn triangles_are_refused_naming_the_face() {
+    let m = one_triangle();
     match catmull_clark(&m) {
         Err(SubdivideError::NotQuad { face, arity: 3 }) => {
             assert_eq!(Some(face), m.faces().next());
@@ -127,15 +131,7 @@ fn triangles_are_refused_naming_the_face() {
 /// face, and a quad mesh is kept as it was.
 #[test]
 fn checked_quads_come_only_from_the_checker() {
-    let tri = Mesh::from_polygons(
-        &[
-            DVec3::new(0.0, 0.0, 0.0),
-            DVec3::new(1.0, 0.0, 0.0),
-            DVec3::new(0.0, 1.0, 0.0),
-        ],
-        &[[0u32, 1, 2]],
-    )
-    .expect("one triangle");
+    let tri = one_triangle();
     let face = tri.faces().next().expect("a face").index();
     assert_eq!(
         CheckedQuads::check(tri).map(|_| ()),
