@@ -292,27 +292,44 @@ fn shrec11_canonical_figures_are_the_committed_summaries() {
 }
 
 /// SHREC'11 split 10 with canonical re-tessellation (`configs/shrec11-pair.toml` on each of
-/// the three drawn splits, seed 0): README's row and RESULTS' section give the mean and the
-/// per-draw final-epoch one-pass figures of `docs/results/shrec11-pair-canon-10-d{0,1,2}-s0.json`.
+/// the three drawn splits): README's row and RESULTS' section give the mean and the per-draw
+/// final-epoch one-pass figures of `docs/results/shrec11-pair-canon-10-d<draw>-s<seed>.json`,
+/// over the seeds committed for every draw (seeds 0, 1, ... in order; each draw's figure is
+/// the mean over them).
 #[test]
 fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
-    let one: Vec<f64> = (0..3)
+    let name = |draw: usize, seed: usize| format!("shrec11-pair-canon-10-d{draw}-s{seed}.json");
+    let seeds = (0..3)
+        .take_while(|&seed| {
+            (0..3).all(|d| repo().join("docs/results").join(name(d, seed)).exists())
+        })
+        .count();
+    assert!(seeds > 0, "no committed split-10 summaries");
+    let per_draw: Vec<f64> = (0..3)
         .map(|draw| {
-            let s = summary(&format!("shrec11-pair-canon-10-d{draw}-s0.json"));
-            assert_eq!((s.seed, s.classes.len()), (0, 30));
-            let command = s.command.as_deref().unwrap_or_default();
-            assert!(
-                command.contains("configs/shrec11-pair.toml")
-                    && command.contains(&format!("pair-split10-d{draw} ")),
-                "draw {draw}: the committed config on its own split"
-            );
-            s.test_acc
+            let runs: Vec<f64> = (0..seeds)
+                .map(|seed| {
+                    let s = summary(&name(draw, seed));
+                    assert_eq!((s.seed, s.classes.len()), (seed as u64, 30));
+                    let command = s.command.as_deref().unwrap_or_default();
+                    assert!(
+                        command.contains("configs/shrec11-pair.toml")
+                            && command.contains(&format!("pair-split10-d{draw} ")),
+                        "draw {draw}, seed {seed}: the committed config on its own split"
+                    );
+                    s.test_acc
+                })
+                .collect();
+            mean(&runs)
         })
         .collect();
-    let (mean, draws) = (pct(mean(&one)), per_seed(&one));
-    let phrase = format!(
-        "{mean}% on split 10 ({draws} over draws 0, 1, 2, seed 0 each, final epoch, one pass"
-    );
+    let (mean, draws) = (pct(mean(&per_draw)), per_seed(&per_draw));
+    let each = match seeds {
+        1 => "seed 0 each".to_owned(),
+        k => format!("mean of seeds 0-{} each", k - 1),
+    };
+    let phrase =
+        format!("{mean}% on split 10 ({draws} over draws 0, 1, 2, {each}, final epoch, one pass");
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
