@@ -136,12 +136,11 @@ pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertRepor
 /// # Errors
 /// [`ConvertError::Simplify`] (a non-quad or invalid input among them), and
 /// those of [`convert`]'s final checks.
-pub fn simplify_quads(mut mesh: Mesh, target_edges: usize) -> Result<Mesh, ConvertError> {
-    let input_genus = mesh.genus();
-    simplify_to(&mut mesh, target_edges)?;
-    mesh.compact();
-    check_output(&mesh, input_genus)?;
-    Ok(mesh)
+pub fn simplify_quads(mesh: Mesh, target_edges: usize) -> Result<Mesh, ConvertError> {
+    // The simplifier's own input check, as a token.
+    let mesh = CheckedQuads::check(mesh)
+        .map_err(|v| ConvertError::Simplify(SimplifyError::InvalidInput(v)))?;
+    simplify_checked_quads(mesh, target_edges)
 }
 
 /// [`simplify_quads`] of a mesh known to be valid: the same mesh, without
