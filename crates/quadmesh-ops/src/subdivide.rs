@@ -13,6 +13,15 @@
 //!   `F` the mean of the adjacent face points and `R` the mean of the
 //!   incident edges' midpoints; on the boundary, the cubic B-spline rule of
 //!   the boundary curve, `(P_prev + 6 P + P_next) / 8`.
+//!
+//! [`project_to_limit`] moves every vertex to where infinitely many such steps
+//! would take it (the limit surface, which one step does not change), keeping
+//! the connectivity: a smoothing without refinement. Inside, a vertex of
+//! valence `n` goes to `(n^2 P + 4 sum(E) + sum(D)) / (n (n + 5))` with `E` its
+//! edge neighbours and `D` the corners of its quads opposite it (Halstead,
+//! Kass and DeRose 1993; `(16, 4, 1) / 36` on a regular grid, the bicubic
+//! B-spline's limit mask); on the boundary, the boundary curve's cubic B-spline
+//! limit, `(P_prev + 4 P + P_next) / 6`.
 
 use glam::DVec3;
 use quadmesh_core::{FaceId, Mesh, VertexId, Violation};
@@ -135,6 +144,68 @@ pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError
     }
     for (v, p) in slots.into_iter().zip(positions) {
         out.set_position(v, p)
+            .map_err(|_| SubdivideError::NonFinite { vertex: v })?;
+    }
+    Ok(CheckedQuads::checked_by_caller(out))
+}
+
+/// Every vertex of `mesh` moved onto the Catmull-Clark limit surface of the
+/// mesh (see the module docs); connectivity, ids and order unchanged.
+///
+/// # Errors
+/// [`SubdivideError::InvalidInput`] or [`SubdivideError::NotQuad`] for an
+/// invalid or not pure-quad input, [`SubdivideError::NonFinite`] when a
+/// position overflows.
+pub fn project_to_limit(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
+    mesh.check_connectivity()
+        .map_err(SubdivideError::InvalidInput)?;
+    for f in mesh.faces() {
+        if mesh.quad_vertices(f).is_none() {
+            let arity = mesh.face_arity(f);
+            return Err(SubdivideError::NotQuad { face: f, arity });
+        }
+    }
+    project_checked(CheckedQuads::checked_by_caller(mesh.clone())).map(CheckedQuads::into_mesh)
+}
+
+/// [`project_to_limit`] of a checked mesh, without checking it again; the
+/// output is a token too (only positions moved).
+///
+/// # Errors
+/// [`SubdivideError::NonFinite`] when a position overflows.
+pub fn project_to_limit_checked(quads: CheckedQuads) -> Result<CheckedQuads, SubdivideError> {
+    project_checked(quads)
+}
+
+fn project_checked(quads: CheckedQuads) -> Result<CheckedQuads, SubdivideError> {
+    let mesh = quads.mesh();
+    // Every new position is computed from the old ones before any is set.
+    let mut moved = Vec::with_capacity(mesh.num_vertices());
+    for v in mesh.vertices() {
+        let p = mesh.position(v);
+        let q = if mesh.is_boundary_vertex(v) {
+            let mut sum = DVec3::ZERO;
+            for h in mesh.outgoing(v) {
+                if mesh.is_boundary_halfedge(h) || mesh.is_boundary_halfedge(h.twin()) {
+                    sum += mesh.position(mesh.head(h));
+                }
+            }
+            (sum + 4.0 * p) / 6.0
+        } else {
+            let (mut edges, mut diagonals, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
+            for h in mesh.outgoing(v) {
+                n += 1;
+                edges += mesh.position(mesh.head(h));
+                diagonals += mesh.position(mesh.head(mesh.next(h)));
+            }
+            let k = n as f64;
+            (k * k * p + 4.0 * edges + diagonals) / (k * (k + 5.0))
+        };
+        moved.push((v, q));
+    }
+    let mut out = quads.into_mesh();
+    for (v, q) in moved {
+        out.set_position(v, q)
             .map_err(|_| SubdivideError::NonFinite { vertex: v })?;
     }
     Ok(CheckedQuads::checked_by_caller(out))

@@ -5,7 +5,9 @@ use quadmesh_core::testing::{arb_quad_mesh, cube_sphere, grid};
 use quadmesh_core::{DVec3, Mesh, Violation};
 use quadmesh_ops::CheckedQuads;
 use quadmesh_ops::quadrangulate::split_to_quads;
-use quadmesh_ops::subdivide::{SubdivideError, catmull_clark};
+use quadmesh_ops::subdivide::{
+    SubdivideError, catmull_clark, project_to_limit, project_to_limit_checked,
+};
 
 fn close(a: DVec3, b: DVec3) -> bool {
     (a - b).length() < 1e-12
@@ -116,10 +118,55 @@ fn one_triangle() -> Mesh {
     .expect("one triangle")
 }
 
+/// The cube [-1, 1]^3's corner (1, 1, 1) by hand: valence 3, edge neighbours
+/// summing to (1, 1, 1), opposite corners to (-1, -1, -1), so
+/// `(9 + 4 - 1) / (3 * 8) = 1/2` in each coordinate; every corner alike.
+#[test]
+fn cube_limit_by_hand() {
+    let cube = cube_sphere(1, false).mesh();
+    let out = project_to_limit(&cube).expect("a quad mesh");
+    assert_eq!(out.face_corner_lists(), cube.face_corner_lists());
+    for (v, w) in cube.vertices().zip(out.vertices()) {
+        assert!(close(out.position(w), cube.position(v) * 0.5), "vertex {v}");
+    }
+}
+
+/// A regular grid is a uniform bicubic B-spline: its limit is the plane, and
+/// an interior vertex of it stays where it is; a boundary vertex follows the
+/// boundary curve's rule, `(P_prev + 4 P + P_next) / 6` (a straight side's
+/// vertex stays, a corner moves in).
+#[test]
+fn regular_grid_limit_is_the_grid_inside() {
+    let g = grid(4, 3).mesh();
+    let out = project_to_limit(&g).expect("a quad mesh");
+    for (v, w) in g.vertices().zip(out.vertices()) {
+        let (p, q) = (g.position(v), out.position(w));
+        assert_eq!(q.z, 0.0);
+        let corner = (p.x == 0.0 || p.x == 4.0) && (p.y == 0.0 || p.y == 3.0);
+        if corner {
+            // Neighbours one step along each side: 1/6 of a unit towards the middle.
+            let inward = DVec3::new(
+                if p.x == 0.0 { 1.0 } else { -1.0 },
+                if p.y == 0.0 { 1.0 } else { -1.0 },
+                0.0,
+            );
+            assert!(close(q, p + inward / 6.0), "corner {p}: {q}");
+        } else {
+            assert!(close(p, q), "vertex {p} moved to {q}");
+        }
+    }
+}
+
 #[test]
 fn triangles_are_refused_naming_the_face() {
     let m = one_triangle();
     match catmull_clark(&m) {
+        Err(SubdivideError::NotQuad { face, arity: 3 }) => {
+            assert_eq!(Some(face), m.faces().next());
+        }
+        other => panic!("expected NotQuad, got {other:?}"),
+    }
+    match project_to_limit(&m) {
         Err(SubdivideError::NotQuad { face, arity: 3 }) => {
             assert_eq!(Some(face), m.faces().next());
         }
@@ -167,6 +214,30 @@ proptest! {
         for w in out.vertices() {
             let q = out.position(w);
             prop_assert!(q.cmpge(lo - 1e-12).all() && q.cmple(hi + 1e-12).all(), "{}", q);
+        }
+    }
+
+    /// The limit surface is what every step keeps: a vertex's limit position
+    /// on the mesh is its limit position on the mesh after one Catmull-Clark
+    /// step (where the input's vertices come first, in order). Connectivity
+    /// and ids are unchanged, the token path gives the same mesh, and every
+    /// limit point is a convex combination of old ones.
+    #[test]
+    fn limit_is_stationary_under_catmull_clark(spec in arb_quad_mesh()) {
+        let m = spec.mesh();
+        let lim = project_to_limit(&m).expect("a quad mesh");
+        lim.check_invariants().expect("valid pure-quad mesh");
+        prop_assert_eq!(lim.face_corner_lists(), m.face_corner_lists());
+        let token = CheckedQuads::check(m.clone()).expect("valid");
+        let via_token = project_to_limit_checked(token).expect("finite");
+        prop_assert_eq!(via_token.mesh(), &lim);
+        let once = project_to_limit(&catmull_clark(&m).expect("a quad mesh")).expect("a quad mesh");
+        let (lo, hi) = m.bounding_box().expect("non-empty");
+        let scale = (hi - lo).length().max(1.0);
+        for (v, w) in lim.vertices().zip(once.vertices()) {
+            let (a, b) = (lim.position(v), once.position(w));
+            prop_assert!((a - b).length() < 1e-9 * scale, "vertex {}: {} vs {}", v, a, b);
+            prop_assert!(a.cmpge(lo - 1e-12).all() && a.cmple(hi + 1e-12).all(), "{}", a);
         }
     }
 }

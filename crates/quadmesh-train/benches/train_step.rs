@@ -168,15 +168,16 @@ fn bench_inference(c: &mut Criterion) {
     let target = 1800;
     let mut group = c.benchmark_group("inference");
     group.sample_size(20);
-    for smooth in [false, true] {
+    for (smooth, limit) in [(false, false), (true, false), (true, true)] {
         let how = quadmesh_train::augment::Canonical {
             edges: target,
             smooth,
+            limit,
         };
-        let name = if smooth {
-            "canonicalise_smooth"
-        } else {
-            "canonicalise"
+        let name = match (smooth, limit) {
+            (true, true) => "canonicalise_smooth_limit",
+            (true, false) => "canonicalise_smooth",
+            _ => "canonicalise",
         };
         group.bench_function(format!("{name}_{}_to_{target}", mesh.num_edges()), |b| {
             b.iter(|| quadmesh_train::augment::canonicalise(mesh, how, &path).expect("canonical"))

@@ -119,13 +119,18 @@ pub struct Canonical {
     /// The first split is a Catmull-Clark step (vertices moved by its rules) instead of the
     /// midpoint split: a coarse, faceted input is rounded before it is simplified.
     pub smooth: bool,
+    /// After the splits, every vertex of the refined mesh is moved onto its Catmull-Clark limit
+    /// surface ([`quadmesh_ops::subdivide::project_to_limit`]): the smooth surface a coarse,
+    /// faceted input stands for, whatever its facets, before it is simplified.
+    pub limit: bool,
 }
 
 /// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
 /// same for every input of the same shape up to what the simplifier keeps of it: every quad
 /// split into four (once through its edge midpoints and centre, or by one Catmull-Clark step
 /// with `canonical.smooth`; then again by midpoints while the mesh has fewer than twice the
-/// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all), then simplified with
+/// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all; with `canonical.limit` every
+/// vertex then moved onto the Catmull-Clark limit surface), then simplified with
 /// quadmesh-ops' geometric priority down to the target. The split erases the input's own
 /// edge pattern, so every quad the network reads is placed by the one simplifier, at one
 /// resolution, whoever meshed the input. Deterministic; genus, components and boundary loops
@@ -161,6 +166,9 @@ pub fn canonicalise(
             break;
         }
         m = split_to_quads_checked(m.mesh()).map_err(split_err)?;
+    }
+    if canonical.limit {
+        m = quadmesh_ops::subdivide::project_to_limit_checked(m).map_err(|e| err(Box::new(e)))?;
     }
     // `convert(Method::Pair)`'s mesh, without rebuilding the pure-quad mesh
     // that the split made (`simplify_quads`).

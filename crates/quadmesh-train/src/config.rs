@@ -179,6 +179,10 @@ pub struct ModelConfig {
     /// Catmull-Clark step, which rounds a coarse, faceted input before it is simplified
     /// ([`crate::augment::Canonical::smooth`]).
     pub canonical_smooth: bool,
+    /// With `canonical_edges`: after the splits, every vertex of the refined mesh is moved onto
+    /// its Catmull-Clark limit surface before it is simplified (smoothing without refinement,
+    /// [`crate::augment::Canonical::limit`]).
+    pub canonical_limit: bool,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -330,6 +334,7 @@ impl ModelConfig {
         (self.canonical_edges > 0).then_some(crate::augment::Canonical {
             edges: self.canonical_edges,
             smooth: self.canonical_smooth,
+            limit: self.canonical_limit,
         })
     }
 

@@ -279,6 +279,9 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
         if c.smooth {
             h.write(b"smooth");
         }
+        if c.limit {
+            h.write(b"limit");
+        }
     }
     if train {
         let aug = serde_json::to_vec(&settings.augment).unwrap_or_default();

@@ -19,6 +19,7 @@ fn plain(edges: usize) -> Canonical {
     Canonical {
         edges,
         smooth: false,
+        limit: false,
     }
 }
 
@@ -43,10 +44,11 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
         ("open grid", grid(9, 7).mesh()),
     ];
     for (name, mesh) in &inputs {
-        for smooth in [false, true] {
+        for (smooth, limit) in [(false, false), (true, false), (true, true), (false, true)] {
             let how = Canonical {
                 edges: target,
                 smooth,
+                limit,
             };
             let c = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert!(c.check_invariants().is_ok(), "{name}");
@@ -66,10 +68,23 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
             let again = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert_eq!(again.positions(), c.positions(), "{name}");
             assert_eq!(again.face_corner_lists(), c.face_corner_lists(), "{name}");
-            if smooth {
-                // The Catmull-Clark step moved the vertices: another mesh than the plain one.
+            if smooth || limit {
+                // The Catmull-Clark step or the limit moved the vertices: another mesh than the
+                // plain one.
                 let flat = canonicalise(mesh, plain(target), Path::new(name)).expect(name);
                 assert_ne!(flat.positions(), c.positions(), "{name}");
+            }
+            if smooth && limit {
+                let step = Canonical {
+                    limit: false,
+                    ..how
+                };
+                let step = canonicalise(mesh, step, Path::new(name)).expect(name);
+                assert_ne!(
+                    step.positions(),
+                    c.positions(),
+                    "{name}: the limit moved nothing"
+                );
             }
         }
     }
@@ -94,6 +109,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
         canonical: canonical_edges.map(|edges| Canonical {
             edges,
             smooth: false,
+            limit: false,
         }),
         cache_dir: Some(dir.join("cache")),
         progress: false,
