@@ -65,6 +65,35 @@ pub enum SubdivideError {
     },
 }
 
+/// Refuses an input that breaks a connectivity invariant or has a face that
+/// is not a quad.
+fn check_quads(mesh: &Mesh) -> Result<(), SubdivideError> {
+    mesh.check_connectivity()
+        .map_err(SubdivideError::InvalidInput)?;
+    for f in mesh.faces() {
+        if mesh.quad_vertices(f).is_none() {
+            let arity = mesh.face_arity(f);
+            return Err(SubdivideError::NotQuad { face: f, arity });
+        }
+    }
+    Ok(())
+}
+
+/// The sum of boundary vertex `v`'s two boundary neighbours: the head of the
+/// boundary half-edge leaving `v` and the tail of the one entering it.
+fn boundary_neighbours(mesh: &Mesh, v: VertexId) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    for h in mesh.outgoing(v) {
+        if mesh.is_boundary_halfedge(h) {
+            sum += mesh.position(mesh.head(h));
+        }
+        if mesh.is_boundary_halfedge(h.twin()) {
+            sum += mesh.position(mesh.head(h));
+        }
+    }
+    sum
+}
+
 /// One Catmull-Clark step (see the module docs). The output vertex order is
 /// [`split_to_quads`]'s: the input's live vertices (moved by the vertex
 /// rule), then one edge point per live edge, then one face point per live
@@ -78,14 +107,7 @@ pub fn catmull_clark(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
 /// the split's, which passed the invariant checker, with only its positions
 /// moved, so it is not checked again.
 pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError> {
-    mesh.check_connectivity()
-        .map_err(SubdivideError::InvalidInput)?;
-    for f in mesh.faces() {
-        if mesh.quad_vertices(f).is_none() {
-            let arity = mesh.face_arity(f);
-            return Err(SubdivideError::NotQuad { face: f, arity });
-        }
-    }
+    check_quads(mesh)?;
     let mut out = split_prechecked(mesh).map_err(SubdivideError::Split)?;
     let mut face_dense = vec![u32::MAX; mesh.face_capacity()];
     let mut face_point = Vec::with_capacity(mesh.num_faces());
@@ -99,18 +121,7 @@ pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError
     for v in mesh.vertices() {
         let p = mesh.position(v);
         let moved = if mesh.is_boundary_vertex(v) {
-            // The two boundary neighbours: the head of the boundary half-edge
-            // leaving v and the tail of the one entering it.
-            let mut sum = DVec3::ZERO;
-            for h in mesh.outgoing(v) {
-                if mesh.is_boundary_halfedge(h) {
-                    sum += mesh.position(mesh.head(h));
-                }
-                if mesh.is_boundary_halfedge(h.twin()) {
-                    sum += mesh.position(mesh.head(h));
-                }
-            }
-            (sum + 6.0 * p) / 8.0
+            (boundary_neighbours(mesh, v) + 6.0 * p) / 8.0
         } else {
             let (mut faces, mut mids, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
             for h in mesh.outgoing(v) {
@@ -157,14 +168,7 @@ pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError
 /// invalid or not pure-quad input, [`SubdivideError::NonFinite`] when a
 /// position overflows.
 pub fn project_to_limit(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
-    mesh.check_connectivity()
-        .map_err(SubdivideError::InvalidInput)?;
-    for f in mesh.faces() {
-        if mesh.quad_vertices(f).is_none() {
-            let arity = mesh.face_arity(f);
-            return Err(SubdivideError::NotQuad { face: f, arity });
-        }
-    }
+    check_quads(mesh)?;
     project_checked(CheckedQuads::checked_by_caller(mesh.clone())).map(CheckedQuads::into_mesh)
 }
 
@@ -184,13 +188,7 @@ fn project_checked(quads: CheckedQuads) -> Result<CheckedQuads, SubdivideError> 
     for v in mesh.vertices() {
         let p = mesh.position(v);
         let q = if mesh.is_boundary_vertex(v) {
-            let mut sum = DVec3::ZERO;
-            for h in mesh.outgoing(v) {
-                if mesh.is_boundary_halfedge(h) || mesh.is_boundary_halfedge(h.twin()) {
-                    sum += mesh.position(mesh.head(h));
-                }
-            }
-            (sum + 4.0 * p) / 6.0
+            (boundary_neighbours(mesh, v) + 4.0 * p) / 6.0
         } else {
             let (mut edges, mut diagonals, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
             for h in mesh.outgoing(v) {
