@@ -43,6 +43,11 @@ pub enum InputFeatures {
     /// The 7 and the 2 radial channels of [`quadmesh_features::radial`] (not in the paper):
     /// where on the whole shape the edge lies and which way it faces from there.
     Radial,
+    /// Only the channels that describe the surface rather than the quads: the dihedral angle
+    /// (the first of the paper's 7) and the 2 radial channels. The inner angles and diagonal
+    /// ratios, which describe the quads' shapes, are left out (an ablation for tessellation
+    /// robustness, docs/RESULTS.md).
+    Surface,
 }
 
 impl InputFeatures {
@@ -54,6 +59,7 @@ impl InputFeatures {
             InputFeatures::Radial => {
                 quadmesh_features::NUM_FEATURES + quadmesh_features::NUM_RADIAL
             }
+            InputFeatures::Surface => 1 + quadmesh_features::NUM_RADIAL,
         }
     }
 }

@@ -264,7 +264,8 @@ impl Net {
 
 /// The tensors of one batch.
 pub struct Batch {
-    /// Normalised features `[N, 7]` (`[N, 9]` with the radial channels).
+    /// Normalised features `[N, 7]` (`[N, 9]` with the radial channels, `[N, 3]` with
+    /// `InputFeatures::Surface`).
     pub x: Tensor<2>,
     /// Stencils of the batch.
     pub stencils: StencilBatch,
@@ -275,8 +276,9 @@ pub struct Batch {
 }
 
 /// Builds a batch from `(variant, class)` pairs: each variant's 7 features normalised by
-/// `stats`, followed on each row by its radial channels when `features` asks for them
-/// (computed from the variant's mesh).
+/// `stats` (with `InputFeatures::Surface` only the first, the dihedral angle), followed on each
+/// row by its radial channels when `features` asks for them (computed from the variant's
+/// mesh).
 ///
 /// # Errors
 /// [`TrainError::Nn`] for an invalid stencil.
@@ -300,14 +302,20 @@ pub fn make_batch(
                 x.extend_from_slice(&v.features);
                 stats.apply(&mut x[start..])?;
             }
-            InputFeatures::Radial => {
+            InputFeatures::Radial | InputFeatures::Surface => {
                 paper.clear();
                 paper.extend_from_slice(&v.features);
                 stats.apply(&mut paper)?;
                 quadmesh_features::radial_into(&v.mesh, &mut extra);
                 let k = quadmesh_features::NUM_RADIAL;
+                // `Surface` keeps the dihedral angle, the first channel, of the 7.
+                let keep = if features == InputFeatures::Surface {
+                    1
+                } else {
+                    FEATURES
+                };
                 for (row, more) in paper.chunks_exact(FEATURES).zip(extra.chunks_exact(k)) {
-                    x.extend_from_slice(row);
+                    x.extend_from_slice(&row[..keep]);
                     x.extend_from_slice(more);
                 }
             }

@@ -402,6 +402,7 @@ fn regularisation_keys_are_validated() {
     assert!(c.set("model.readout", "everything").is_err());
     for (text, features) in [
         ("radial", InputFeatures::Radial),
+        ("surface", InputFeatures::Surface),
         ("paper", InputFeatures::Paper),
     ] {
         c.set("model.features", text).expect("set");
@@ -418,9 +419,10 @@ fn regularisation_keys_are_validated() {
     assert_eq!(
         (
             InputFeatures::Paper.channels(),
-            InputFeatures::Radial.channels()
+            InputFeatures::Radial.channels(),
+            InputFeatures::Surface.channels()
         ),
-        (7, 9)
+        (7, 9, 3)
     );
 }
 

@@ -319,33 +319,67 @@ fn multi_level_readout_trains_and_reloads() {
     assert_eq!(report.confusion, summary.confusion);
 }
 
-/// With `model.features = radial` both networks read 9 channels per edge, and the saved
-/// models rebuild with them: evaluating the classifier's `last/` gives the run's final
-/// confusion matrix, and prediction reads the same 9 channels.
+/// With `model.features = radial` both networks read 9 channels per edge (`surface`: 3), and
+/// the saved models rebuild with them: evaluating the classifier's `last/` gives the run's
+/// final confusion matrix, and prediction reads the same channels.
 #[test]
 fn radial_features_train_and_reload() {
     let dir = common::temp_dir("e2e-radial");
     let root = dir.join("data");
     common::tiny_dataset(&root);
     let device = default_device();
-    for task in [Task::Classification, Task::Segmentation] {
-        let out = dir.join(format!("{task:?}"));
+    for (features, channels, task) in [
+        (InputFeatures::Radial, 9, Task::Classification),
+        (InputFeatures::Radial, 9, Task::Segmentation),
+        (InputFeatures::Surface, 3, Task::Classification),
+    ] {
+        let out = dir.join(format!("{task:?}-{features:?}"));
         let args = tiny_args_with(&root, &out, task, 2, |c| {
-            c.model.features = InputFeatures::Radial;
+            c.model.features = features;
         });
         let summary = train(&args, &device).expect("train");
         let (net, meta) = load_model(&out.join("last"), &device).expect("load");
-        assert_eq!(meta.model.features, InputFeatures::Radial);
+        assert_eq!(meta.model.features, features);
         let width = match &net {
             Net::Classifier(c) => c.input_channels,
             Net::Segmenter(s) => s.input_channels,
         };
-        assert_eq!(width, 9, "{task:?}");
+        assert_eq!(width, channels, "{task:?}");
         let report = eval(&out.join("last"), &root, &device).expect("eval");
         assert_eq!(report.confusion, summary.confusion, "{task:?}");
         let mesh = root.join("ring/test/m0.obj");
         let (_, predictions) = predict(&out.join("last"), &[mesh], &device).expect("predict");
         assert_eq!(predictions.len(), 1);
+    }
+}
+
+/// `surface` rows are the `radial` rows' dihedral angle and radial channels (columns 0, 7
+/// and 8), for the same variant and statistics.
+#[test]
+fn surface_rows_are_radial_rows_without_the_quad_channels() {
+    use quadmesh_train::model::make_batch;
+    use quadmesh_train::prep::{NormStats, VariantPlan, make_variants};
+    let mesh = quadmesh_core::testing::torus(8, 5).mesh();
+    let path = Path::new("torus");
+    let v = make_variants(&mesh, None, &VariantPlan::plain(path, None)).expect("variant");
+    let items = [(&v[0], 0usize)];
+    let device = default_device();
+    let stats = NormStats::identity();
+    let rows = |features| {
+        let b = make_batch(&items, Task::Classification, &stats, features, &device).expect("batch");
+        let dims = b.x.dims();
+        let data: Vec<f32> = b.x.into_data().try_to_vec::<f32>().expect("f32");
+        (dims, data)
+    };
+    let ([n, 9], radial) = rows(InputFeatures::Radial) else {
+        panic!("9 radial channels")
+    };
+    let ([m, 3], surface) = rows(InputFeatures::Surface) else {
+        panic!("3 surface channels")
+    };
+    assert_eq!((n, m), (mesh.num_edges(), mesh.num_edges()));
+    for (r, s) in radial.chunks_exact(9).zip(surface.chunks_exact(3)) {
+        assert_eq!([r[0], r[7], r[8]], [s[0], s[1], s[2]]);
     }
 }
 
