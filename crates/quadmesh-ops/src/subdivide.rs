@@ -169,7 +169,8 @@ pub fn catmull_clark_checked(mesh: &Mesh) -> Result<CheckedQuads, SubdivideError
 /// position overflows.
 pub fn project_to_limit(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
     check_quads(mesh)?;
-    project_checked(CheckedQuads::checked_by_caller(mesh.clone())).map(CheckedQuads::into_mesh)
+    project_to_limit_checked(CheckedQuads::checked_by_caller(mesh.clone()))
+        .map(CheckedQuads::into_mesh)
 }
 
 /// [`project_to_limit`] of a checked mesh, without checking it again; the
@@ -178,10 +179,6 @@ pub fn project_to_limit(mesh: &Mesh) -> Result<Mesh, SubdivideError> {
 /// # Errors
 /// [`SubdivideError::NonFinite`] when a position overflows.
 pub fn project_to_limit_checked(quads: CheckedQuads) -> Result<CheckedQuads, SubdivideError> {
-    project_checked(quads)
-}
-
-fn project_checked(quads: CheckedQuads) -> Result<CheckedQuads, SubdivideError> {
     let mesh = quads.mesh();
     // Every new position is computed from the old ones before any is set.
     let mut moved = Vec::with_capacity(mesh.num_vertices());

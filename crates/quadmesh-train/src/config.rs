@@ -54,12 +54,20 @@ impl InputFeatures {
     /// Channels per edge.
     #[must_use]
     pub fn channels(self) -> usize {
+        let radial = match self {
+            InputFeatures::Paper => 0,
+            InputFeatures::Radial | InputFeatures::Surface => quadmesh_features::NUM_RADIAL,
+        };
+        self.paper_channels() + radial
+    }
+
+    /// How many of the paper's 7 channels each row keeps, from the first: all 7, or only the
+    /// dihedral angle for `Surface`.
+    #[must_use]
+    pub fn paper_channels(self) -> usize {
         match self {
-            InputFeatures::Paper => quadmesh_features::NUM_FEATURES,
-            InputFeatures::Radial => {
-                quadmesh_features::NUM_FEATURES + quadmesh_features::NUM_RADIAL
-            }
-            InputFeatures::Surface => 1 + quadmesh_features::NUM_RADIAL,
+            InputFeatures::Paper | InputFeatures::Radial => quadmesh_features::NUM_FEATURES,
+            InputFeatures::Surface => 1,
         }
     }
 }

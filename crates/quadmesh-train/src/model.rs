@@ -308,12 +308,7 @@ pub fn make_batch(
                 stats.apply(&mut paper)?;
                 quadmesh_features::radial_into(&v.mesh, &mut extra);
                 let k = quadmesh_features::NUM_RADIAL;
-                // `Surface` keeps the dihedral angle, the first channel, of the 7.
-                let keep = if features == InputFeatures::Surface {
-                    1
-                } else {
-                    FEATURES
-                };
+                let keep = features.paper_channels();
                 for (row, more) in paper.chunks_exact(FEATURES).zip(extra.chunks_exact(k)) {
                     x.extend_from_slice(&row[..keep]);
                     x.extend_from_slice(more);
