@@ -1,4 +1,5 @@
-//! Features + stencil of one mesh, single-threaded, and of a batch; the radial channels.
+//! Features + stencil of one mesh, single-threaded, and of a batch; the radial and ball
+//! channels.
 //!
 //! `cargo bench -p quadmesh-features`. Uses a 2,028-edge cube-sphere (the
 //! size of the reference's measured mesh) and, when `../shared/datasets`
@@ -11,7 +12,7 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use quadmesh_core::testing::cube_sphere;
 use quadmesh_core::{Mesh, read_mesh};
-use quadmesh_features::{EdgeData, compute_batch_into, compute_into, radial_into};
+use quadmesh_features::{EdgeData, ball_into, compute_batch_into, compute_into, radial_into};
 
 fn real_mesh() -> Option<(String, Mesh)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets/psb-quad");
@@ -55,6 +56,9 @@ fn bench(c: &mut Criterion) {
     let mut rows = Vec::new();
     c.bench_function("radial_into/cube_sphere_2028_edges", |b| {
         b.iter(|| radial_into(black_box(&sphere), &mut rows))
+    });
+    c.bench_function("ball_into/cube_sphere_2028_edges", |b| {
+        b.iter(|| ball_into(black_box(&sphere), &mut rows))
     });
     if let Some((name, mesh)) = real_mesh() {
         eprintln!("real mesh {name}: {} edges", mesh.num_edges());

@@ -100,16 +100,29 @@
 //! are not part of [`NormStats`]; quadmesh-train appends them to the 7 when a model asks
 //! for them (`model.features = "radial"`).
 //!
+//! ## Ball channels (optional, not in the paper)
+//! [`ball`] gives 6 more: at three ball radii (0.35, 0.7 and 1.4 RMS radii) the
+//! height of the surface's weighted centroid within the ball along the edge's outward normal
+//! (a curvature averaged over the ball, `-1` on a sphere of the shape's RMS radius) and the
+//! log of the weighted area within the ball over a flat disc's (module `ball`). They average
+//! over many faces, so they hardly depend on the tessellation; quadmesh-train appends them
+//! for `model.features = "surface_ball"`.
+//!
 //! ## Normalisation
 //! [`NormAccumulator`] (Welford/Chan in `f64`) gathers per-channel mean and
 //! std over a data set, [`NormStats`] saves them as JSON next to a model and
 //! applies `(x - mean) / std` with `std >= STD_FLOOR`.
 
+mod ball;
 mod edges;
 mod geometry;
 mod norm;
 mod radial;
 
+pub use ball::{
+    BALL_AREA_LOG_MAX, BALL_CURVATURE_MAX, BALL_NAMES, BALL_SAMPLE_MAX, BALL_SCALES, NUM_BALL,
+    ball, ball_into,
+};
 pub use edges::{
     ChannelSummary, EdgeData, compute, compute_batch, compute_batch_into, compute_into,
     edge_features, edge_neighbours, stencil_into,

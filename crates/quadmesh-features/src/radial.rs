@@ -58,88 +58,27 @@ const RADIUS_NOISE: f64 = 1e-9;
 pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
     out.clear();
     out.reserve(NUM_RADIAL * mesh.num_edges());
+    let frame = ShapeFrame::new(mesh);
     let p = mesh.positions();
-    // Per face slot: centroid and twice the vector area (zero for a deleted slot, which then
-    // adds nothing to any sum below).
-    let mut faces = vec![(DVec3::ZERO, DVec3::ZERO); mesh.face_capacity()];
-    let (mut area_sum, mut weighted) = (0.0f64, DVec3::ZERO);
-    for f in mesh.faces() {
-        let (mut vec_area2, mut sum, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
-        let (mut first, mut last) = (None, DVec3::ZERO);
-        for v in mesh.face_vertices(f) {
-            let a = p[v.index()];
-            if first.is_none() {
-                first = Some(a);
-            } else {
-                vec_area2 += last.cross(a);
-            }
-            last = a;
-            sum += a;
-            n += 1;
-        }
-        if let Some(a) = first {
-            vec_area2 += last.cross(a);
-        }
-        let centroid = sum / n.max(1) as f64;
-        let area = 0.5 * vec_area2.length();
-        area_sum += area;
-        weighted += centroid * area;
-        faces[f.index()] = (centroid, vec_area2);
-    }
-    let centre = if area_sum > 0.0 {
-        weighted / area_sum
-    } else {
-        let n = mesh.num_vertices().max(1) as f64;
-        mesh.vertices().map(|v| p[v.index()]).sum::<DVec3>() / n
-    };
-    // RMS radius and the signed volume seen from the centre (times 6), both translation
-    // invariant (the volume of an open surface too, being taken from `centre`).
-    let (mut m2, mut volume6) = (0.0f64, 0.0f64);
-    for &(c, a2) in &faces {
-        let d = c - centre;
-        m2 += 0.5 * a2.length() * d.length_squared();
-        volume6 += d.dot(a2);
-    }
-    // A radius that is rounding noise against the mesh's own extent (every face centroid at
-    // the centre: a single face, or faces placed symmetrically) is no radius: dividing by it
-    // would turn the noise of a rigid motion into distances anywhere in [0, 16].
-    let extent = mesh
-        .vertices()
-        .map(|v| (p[v.index()] - centre).length())
-        .fold(0.0f64, f64::max);
-    let radius = if area_sum > 0.0 && (m2 / area_sum).sqrt() > RADIUS_NOISE * extent {
-        (m2 / area_sum).sqrt()
-    } else {
-        0.0
-    };
-    // A volume that is rounding noise against radius times area has no sign to trust.
-    let area2: f64 = faces.iter().map(|(_, a2)| a2.length()).sum();
-    let oriented = volume6.abs() > RADIUS_NOISE * radius * area2;
-    let outward = if volume6 < 0.0 { -1.0 } else { 1.0 };
     for e in mesh.edges() {
         let [a, b] = mesh.edge_vertices(e);
         let m = 0.5 * (p[a.index()] + p[b.index()]);
-        let d = m - centre;
-        let distance = if radius > 0.0 && radius.is_finite() {
-            (d.length() / radius).clamp(0.0, RADIAL_DISTANCE_MAX)
+        let d = m - frame.centre;
+        let distance = if frame.radius > 0.0 && frame.radius.is_finite() {
+            (d.length() / frame.radius).clamp(0.0, RADIAL_DISTANCE_MAX)
         } else {
             1.0
         };
-        let n: DVec3 = mesh
-            .edge_faces(e)
-            .into_iter()
-            .flatten()
-            .map(|f| faces[f.index()].1.normalize_or_zero())
-            .sum();
+        let n = frame.edge_normal(mesh, e);
         // A midpoint at the centre (to within the same noise as the radius) has no radial
         // direction: normalising the noise of a rigid motion would give any alignment.
-        let radial = if d.length() > RADIUS_NOISE * extent {
+        let radial = if d.length() > RADIUS_NOISE * frame.extent {
             d.try_normalize()
         } else {
             None
         };
         let alignment = match (n.try_normalize(), radial) {
-            (Some(n), Some(d)) if oriented => (outward * n.dot(d)).clamp(-1.0, 1.0),
+            (Some(n), Some(d)) if frame.oriented => (frame.outward * n.dot(d)).clamp(-1.0, 1.0),
             (Some(n), Some(d)) => n.dot(d).abs().min(1.0),
             _ => 0.0,
         };
@@ -151,6 +90,104 @@ pub fn radial_into(mesh: &Mesh, out: &mut Vec<f32>) {
         };
         out.push(distance as f32);
         out.push(alignment as f32);
+    }
+}
+
+/// What the radial and ball channels measure against (module docs): per face slot its
+/// centroid and twice its vector area, the area-weighted centre, the RMS radius (0 when it is
+/// rounding noise), the extent and the outward sign.
+pub(crate) struct ShapeFrame {
+    /// Per face slot: centroid and twice the vector area (zero for a deleted slot, which then
+    /// adds nothing to any sum).
+    pub(crate) faces: Vec<(DVec3, DVec3)>,
+    /// The area-weighted mean of the face centroids (the vertex mean without area).
+    pub(crate) centre: DVec3,
+    /// The RMS radius, 0 when it is rounding noise against the extent.
+    pub(crate) radius: f64,
+    /// The farthest vertex from the centre.
+    pub(crate) extent: f64,
+    /// Whether the volume seen from the centre has a sign to trust.
+    pub(crate) oriented: bool,
+    /// `1` or `-1`: the sign that makes the faces' normals point outward (when `oriented`).
+    pub(crate) outward: f64,
+}
+
+impl ShapeFrame {
+    pub(crate) fn new(mesh: &Mesh) -> Self {
+        let p = mesh.positions();
+        let mut faces = vec![(DVec3::ZERO, DVec3::ZERO); mesh.face_capacity()];
+        let (mut area_sum, mut weighted) = (0.0f64, DVec3::ZERO);
+        for f in mesh.faces() {
+            let (mut vec_area2, mut sum, mut n) = (DVec3::ZERO, DVec3::ZERO, 0usize);
+            let (mut first, mut last) = (None, DVec3::ZERO);
+            for v in mesh.face_vertices(f) {
+                let a = p[v.index()];
+                if first.is_none() {
+                    first = Some(a);
+                } else {
+                    vec_area2 += last.cross(a);
+                }
+                last = a;
+                sum += a;
+                n += 1;
+            }
+            if let Some(a) = first {
+                vec_area2 += last.cross(a);
+            }
+            let centroid = sum / n.max(1) as f64;
+            let area = 0.5 * vec_area2.length();
+            area_sum += area;
+            weighted += centroid * area;
+            faces[f.index()] = (centroid, vec_area2);
+        }
+        let centre = if area_sum > 0.0 {
+            weighted / area_sum
+        } else {
+            let n = mesh.num_vertices().max(1) as f64;
+            mesh.vertices().map(|v| p[v.index()]).sum::<DVec3>() / n
+        };
+        // RMS radius and the signed volume seen from the centre (times 6), both translation
+        // invariant (the volume of an open surface too, being taken from `centre`).
+        let (mut m2, mut volume6) = (0.0f64, 0.0f64);
+        for &(c, a2) in &faces {
+            let d = c - centre;
+            m2 += 0.5 * a2.length() * d.length_squared();
+            volume6 += d.dot(a2);
+        }
+        // A radius that is rounding noise against the mesh's own extent (every face centroid
+        // at the centre: a single face, or faces placed symmetrically) is no radius: dividing
+        // by it would turn the noise of a rigid motion into distances anywhere in [0, 16].
+        let extent = mesh
+            .vertices()
+            .map(|v| (p[v.index()] - centre).length())
+            .fold(0.0f64, f64::max);
+        let radius = if area_sum > 0.0 && (m2 / area_sum).sqrt() > RADIUS_NOISE * extent {
+            (m2 / area_sum).sqrt()
+        } else {
+            0.0
+        };
+        // A volume that is rounding noise against radius times area has no sign to trust.
+        let area2: f64 = faces.iter().map(|(_, a2)| a2.length()).sum();
+        let oriented = volume6.abs() > RADIUS_NOISE * radius * area2;
+        let outward = if volume6 < 0.0 { -1.0 } else { 1.0 };
+        ShapeFrame {
+            faces,
+            centre,
+            radius,
+            extent,
+            oriented,
+            outward,
+        }
+    }
+
+    /// The edge's normal: the sum of its faces' unit normals, as the faces are oriented (not
+    /// yet made outward).
+    pub(crate) fn edge_normal(&self, mesh: &Mesh, e: quadmesh_core::EdgeId) -> DVec3 {
+        mesh.edge_faces(e)
+            .into_iter()
+            .flatten()
+            .map(|f| self.faces[f.index()].1.normalize_or_zero())
+            .sum()
     }
 }
 

@@ -8,8 +8,8 @@ use quadmesh_core::testing::{
 };
 use quadmesh_core::{DVec3, EdgeId, Mesh};
 use quadmesh_features::{
-    EdgeData, NUM_FEATURES, NUM_RADIAL, STENCIL_WIDTH, compute, compute_batch, compute_into,
-    edge_features, edge_neighbours, radial,
+    EdgeData, NUM_BALL, NUM_FEATURES, NUM_RADIAL, STENCIL_WIDTH, ball, compute, compute_batch,
+    compute_into, edge_features, edge_neighbours, radial,
 };
 
 /// The edges of `mesh` in row order.
@@ -299,6 +299,9 @@ proptest! {
         prop_assert_eq!(r.len(), NUM_RADIAL * m.num_edges());
         prop_assert!(r.iter().all(|x| x.is_finite()));
         prop_assert!(r.chunks_exact(2).all(|row| row[0] >= 0.0 && (-1.0..=1.0).contains(&row[1])));
+        let b = ball(&m);
+        prop_assert_eq!(b.len(), NUM_BALL * m.num_edges());
+        prop_assert!(b.iter().all(|x| x.is_finite() && x.abs() <= 8.0));
     }
 
     /// The radial channels do not change under rigid motion, uniform scale, relabelling and
@@ -321,6 +324,34 @@ proptest! {
             prop_assert!(close(ra[2 * i], rb[2 * j]), "edge {} distance {} vs {}", i, ra[2 * i], rb[2 * j]);
             if check_alignment {
                 prop_assert!(close(ra[2 * i + 1], rb[2 * j + 1]), "edge {} alignment {} vs {}", i, ra[2 * i + 1], rb[2 * j + 1]);
+            }
+        }
+    }
+
+    /// The ball channels do not change under rigid motion, uniform scale, relabelling and face
+    /// order (these meshes are far below the sample limit); the curvature of a closed mesh
+    /// also not under reflection, as for the radial alignment.
+    #[test]
+    fn ball_channels_are_invariant((spec, motion) in arb_case()) {
+        let a = spec.mesh();
+        let b = apply(&spec, &motion).mesh();
+        let (ra, rb) = (ball(&a), ball(&b));
+        let mut inv = vec![0u32; motion.perm.len()];
+        for (old, &new) in motion.perm.iter().enumerate() {
+            inv[new as usize] = old as u32;
+        }
+        let check_curvature = !motion.reflect || a.num_boundary_edges() == 0;
+        let near = |x: f32, y: f32| (x - y).abs() <= 1e-4 * x.abs().max(y.abs()).max(1.0);
+        for (j, eb) in b.edges().enumerate() {
+            let [u, v] = b.edge_vertices(eb).map(|v| inv[v.index()] as usize);
+            let (u, v) = (a.vertex(u).expect("vertex"), a.vertex(v).expect("vertex"));
+            let i = a.find_halfedge(u, v).expect("edge exists in both").edge().index();
+            for k in 0..NUM_BALL {
+                if k % 2 == 0 && !check_curvature {
+                    continue;
+                }
+                let (x, y) = (ra[NUM_BALL * i + k], rb[NUM_BALL * j + k]);
+                prop_assert!(near(x, y), "edge {} channel {}: {} vs {}", i, k, x, y);
             }
         }
     }

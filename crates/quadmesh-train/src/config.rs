@@ -48,26 +48,47 @@ pub enum InputFeatures {
     /// ratios, which describe the quads' shapes, are left out (an ablation for tessellation
     /// robustness, docs/RESULTS.md).
     Surface,
+    /// The `Surface` channels and the 6 ball channels of [`quadmesh_features::ball`] (not in
+    /// the paper): how the surface bends and how much of it there is within balls of 0.35,
+    /// 0.7 and 1.4 RMS radii around the edge, averages over many faces that hardly depend
+    /// on the tessellation (an ablation for tessellation robustness, docs/RESULTS.md).
+    SurfaceBall,
 }
 
 impl InputFeatures {
     /// Channels per edge.
     #[must_use]
     pub fn channels(self) -> usize {
-        let radial = match self {
+        self.paper_channels() + self.radial_channels() + self.ball_channels()
+    }
+
+    /// How many radial channels each row has (after the paper's).
+    #[must_use]
+    pub fn radial_channels(self) -> usize {
+        match self {
             InputFeatures::Paper => 0,
-            InputFeatures::Radial | InputFeatures::Surface => quadmesh_features::NUM_RADIAL,
-        };
-        self.paper_channels() + radial
+            InputFeatures::Radial | InputFeatures::Surface | InputFeatures::SurfaceBall => {
+                quadmesh_features::NUM_RADIAL
+            }
+        }
+    }
+
+    /// How many ball channels each row has (last).
+    #[must_use]
+    pub fn ball_channels(self) -> usize {
+        match self {
+            InputFeatures::SurfaceBall => quadmesh_features::NUM_BALL,
+            _ => 0,
+        }
     }
 
     /// How many of the paper's 7 channels each row keeps, from the first: all 7, or only the
-    /// dihedral angle for `Surface`.
+    /// dihedral angle for `Surface` and `SurfaceBall`.
     #[must_use]
     pub fn paper_channels(self) -> usize {
         match self {
             InputFeatures::Paper | InputFeatures::Radial => quadmesh_features::NUM_FEATURES,
-            InputFeatures::Surface => 1,
+            InputFeatures::Surface | InputFeatures::SurfaceBall => 1,
         }
     }
 }

@@ -265,7 +265,7 @@ impl Net {
 /// The tensors of one batch.
 pub struct Batch {
     /// Normalised features `[N, 7]` (`[N, 9]` with the radial channels, `[N, 3]` with
-    /// `InputFeatures::Surface`).
+    /// `InputFeatures::Surface`, `[N, 9]` with `SurfaceBall`).
     pub x: Tensor<2>,
     /// Stencils of the batch.
     pub stencils: StencilBatch,
@@ -276,9 +276,9 @@ pub struct Batch {
 }
 
 /// Builds a batch from `(variant, class)` pairs: each variant's 7 features normalised by
-/// `stats` (with `InputFeatures::Surface` only the first, the dihedral angle), followed on each
-/// row by its radial channels when `features` asks for them (computed from the variant's
-/// mesh).
+/// `stats` (with `InputFeatures::Surface` and `SurfaceBall` only the first, the dihedral
+/// angle), followed on each row by its radial channels and then its ball channels when
+/// `features` asks for them (computed from the variant's mesh).
 ///
 /// # Errors
 /// [`TrainError::Nn`] for an invalid stencil.
@@ -291,29 +291,25 @@ pub fn make_batch(
 ) -> Result<Batch, TrainError> {
     let width = features.channels();
     let mut x = Vec::new();
-    let (mut paper, mut extra) = (Vec::new(), Vec::new());
+    let (mut paper, mut radial) = (Vec::new(), Vec::new());
     let mut target_values = Vec::new();
     let mut stencils = Vec::with_capacity(items.len());
     let mut meshes = Vec::with_capacity(items.len());
+    let keep = features.paper_channels();
+    let (nr, nb) = (features.radial_channels(), features.ball_channels());
     for (v, class) in items {
-        match features {
-            InputFeatures::Paper => {
-                let start = x.len();
-                x.extend_from_slice(&v.features);
-                stats.apply(&mut x[start..])?;
-            }
-            InputFeatures::Radial | InputFeatures::Surface => {
-                paper.clear();
-                paper.extend_from_slice(&v.features);
-                stats.apply(&mut paper)?;
-                quadmesh_features::radial_into(&v.mesh, &mut extra);
-                let k = quadmesh_features::NUM_RADIAL;
-                let keep = features.paper_channels();
-                for (row, more) in paper.chunks_exact(FEATURES).zip(extra.chunks_exact(k)) {
-                    x.extend_from_slice(&row[..keep]);
-                    x.extend_from_slice(more);
-                }
-            }
+        paper.clear();
+        paper.extend_from_slice(&v.features);
+        stats.apply(&mut paper)?;
+        radial.clear();
+        if nr > 0 {
+            quadmesh_features::radial_into(&v.mesh, &mut radial);
+        }
+        let ball = if nb > 0 { v.ball_channels() } else { &[] };
+        for (i, row) in paper.chunks_exact(FEATURES).enumerate() {
+            x.extend_from_slice(&row[..keep]);
+            x.extend_from_slice(&radial[nr * i..nr * (i + 1)]);
+            x.extend_from_slice(&ball[nb * i..nb * (i + 1)]);
         }
         stencils.push(v.stencil.as_slice());
         meshes.push(v.mesh.clone());

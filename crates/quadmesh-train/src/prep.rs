@@ -17,6 +17,7 @@
 //! is recomputed.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -57,13 +58,43 @@ pub struct Variant {
     /// Per-face labels (segmentation; the truth of the face metrics), one per face of
     /// `mesh` ([`crate::dataset::face_labels`]), empty for classification.
     pub face_labels: Vec<u32>,
+    /// The mesh's ball channels (`E x 6`, [`quadmesh_features::ball`]), computed the first time
+    /// a batch asks for them and kept: they weigh every edge against every face, so a run
+    /// that reads them pays once per variant, not once per epoch. Not part of the disk cache.
+    pub ball: OnceLock<Vec<f32>>,
 }
 
 impl Variant {
+    /// A variant of `mesh` with its raw features, stencil and labels (no ball channels yet).
+    #[must_use]
+    pub fn new(
+        mesh: Mesh,
+        features: Vec<f32>,
+        stencil: Vec<i32>,
+        labels: Vec<u32>,
+        face_labels: Vec<u32>,
+    ) -> Self {
+        Variant {
+            mesh,
+            features,
+            stencil,
+            labels,
+            face_labels,
+            ball: OnceLock::new(),
+        }
+    }
+
     /// Number of edges.
     #[must_use]
     pub fn num_edges(&self) -> usize {
         self.stencil.len() / STENCIL
+    }
+
+    /// The ball channels of the variant's mesh (computed on the first call).
+    #[must_use]
+    pub fn ball_channels(&self) -> &[f32] {
+        self.ball
+            .get_or_init(|| quadmesh_features::ball(&self.mesh))
     }
 }
 
@@ -251,13 +282,13 @@ pub fn make_variants(
                 .map(|l| crate::dataset::face_labels(&m, l, &edge))
                 .unwrap_or_default();
             let data = quadmesh_features::compute(&m);
-            Ok(Variant {
-                features: data.features,
-                stencil: data.stencil,
-                labels: edge,
+            Ok(Variant::new(
+                m,
+                data.features,
+                data.stencil,
+                edge,
                 face_labels,
-                mesh: m,
-            })
+            ))
         })
         .collect()
 }
@@ -488,13 +519,7 @@ fn decode(bytes: &[u8]) -> Option<Vec<Variant>> {
         {
             return None;
         }
-        out.push(Variant {
-            mesh,
-            features,
-            stencil,
-            labels,
-            face_labels,
-        });
+        out.push(Variant::new(mesh, features, stencil, labels, face_labels));
     }
     r.0.is_empty().then_some(out)
 }

@@ -403,6 +403,7 @@ fn regularisation_keys_are_validated() {
     for (text, features) in [
         ("radial", InputFeatures::Radial),
         ("surface", InputFeatures::Surface),
+        ("surface_ball", InputFeatures::SurfaceBall),
         ("paper", InputFeatures::Paper),
     ] {
         c.set("model.features", text).expect("set");
@@ -420,9 +421,10 @@ fn regularisation_keys_are_validated() {
         (
             InputFeatures::Paper.channels(),
             InputFeatures::Radial.channels(),
-            InputFeatures::Surface.channels()
+            InputFeatures::Surface.channels(),
+            InputFeatures::SurfaceBall.channels()
         ),
-        (7, 9, 3)
+        (7, 9, 3, 9)
     );
 }
 

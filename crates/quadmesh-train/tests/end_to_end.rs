@@ -319,7 +319,8 @@ fn multi_level_readout_trains_and_reloads() {
     assert_eq!(report.confusion, summary.confusion);
 }
 
-/// With `model.features = radial` both networks read 9 channels per edge (`surface`: 3), and
+/// With `model.features = radial` both networks read 9 channels per edge (`surface`: 3,
+/// `surface_ball`: 9), and
 /// the saved models rebuild with them: evaluating the classifier's `last/` gives the run's
 /// final confusion matrix, and prediction reads the same channels.
 #[test]
@@ -332,6 +333,7 @@ fn radial_features_train_and_reload() {
         (InputFeatures::Radial, 9, Task::Classification),
         (InputFeatures::Radial, 9, Task::Segmentation),
         (InputFeatures::Surface, 3, Task::Classification),
+        (InputFeatures::SurfaceBall, 9, Task::Classification),
     ] {
         let out = dir.join(format!("{task:?}-{features:?}"));
         let args = tiny_args_with(&root, &out, task, 2, |c| {
@@ -354,7 +356,8 @@ fn radial_features_train_and_reload() {
 }
 
 /// `surface` rows are the `radial` rows' dihedral angle and radial channels (columns 0, 7
-/// and 8), for the same variant and statistics.
+/// and 8), and `surface_ball` rows those followed by the ball channels, for the same variant
+/// and statistics.
 #[test]
 fn surface_rows_are_radial_rows_without_the_quad_channels() {
     use quadmesh_train::model::make_batch;
@@ -381,6 +384,22 @@ fn surface_rows_are_radial_rows_without_the_quad_channels() {
     for (r, s) in radial.chunks_exact(9).zip(surface.chunks_exact(3)) {
         assert_eq!([r[0], r[7], r[8]], [s[0], s[1], s[2]]);
     }
+    // `surface_ball` rows: the `surface` row, then the variant mesh's ball channels.
+    let ([k, 9], with_ball) = rows(InputFeatures::SurfaceBall) else {
+        panic!("9 surface_ball channels")
+    };
+    assert_eq!(k, mesh.num_edges());
+    let ball = quadmesh_features::ball(&v[0].mesh);
+    let nb = quadmesh_features::NUM_BALL;
+    for ((w, s), b) in with_ball
+        .chunks_exact(9)
+        .zip(surface.chunks_exact(3))
+        .zip(ball.chunks_exact(nb))
+    {
+        assert_eq!(&w[..3], s);
+        assert_eq!(&w[3..], b);
+    }
+    assert!(ball.iter().any(|&x| x != 0.0), "a torus bends");
 }
 
 /// `optim.label_smoothing` changes the training loss (never below the entropy of the smoothed
