@@ -2,7 +2,8 @@
 //!
 //! For each file, prints its element counts, the number of boundary edges and
 //! the per-channel minimum, mean and maximum of the 7 edge features (before
-//! normalisation) and of the 2 radial channels (`model.features = "radial"`). A
+//! normalisation), of the 2 radial channels (`model.features = "radial"`) and of the 6
+//! ball channels (`model.features = "surface_ball"`). A
 //! folder stands for the mesh files under it (recursively, sorted by path). A
 //! file that cannot be read is reported on stderr and the others are still
 //! shown; the exit status is then a failure.
@@ -11,9 +12,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use quadmesh_core::read_mesh;
-use quadmesh_features::{FEATURE_NAMES, RADIAL_NAMES, compute, radial};
+use quadmesh_features::{BALL_NAMES, FEATURE_NAMES, RADIAL_NAMES, ball, compute, radial};
 
-use crate::out::{CmdResult, Out, err_line, shown};
+use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 use crate::walk::{Input, expand};
 
 /// Run the `features` command on `paths`, writing to `out`.
@@ -52,27 +53,17 @@ pub fn run(paths: &[PathBuf], out: &mut Out) -> CmdResult {
             None => out.line("  (no edges)")?,
             Some(summary) => {
                 out.line(format_args!(
-                    "  {:<16} {:>12} {:>12} {:>12}",
+                    "  {:<20} {:>12} {:>12} {:>12}",
                     "channel", "min", "mean", "max"
                 ))?;
                 for (name, s) in FEATURE_NAMES.iter().zip(summary) {
                     out.line(format_args!(
-                        "  {:<16} {:>12.6} {:>12.6} {:>12.6}",
+                        "  {:<20} {:>12.6} {:>12.6} {:>12.6}",
                         name, s.min, s.mean, s.max
                     ))?;
                 }
-                let rows = radial(&mesh);
-                for (k, name) in RADIAL_NAMES.iter().enumerate() {
-                    let values = rows.iter().skip(k).step_by(RADIAL_NAMES.len());
-                    let (mut min, mut max, mut sum) = (f32::INFINITY, f32::NEG_INFINITY, 0f64);
-                    for &x in values {
-                        (min, max, sum) = (min.min(x), max.max(x), sum + f64::from(x));
-                    }
-                    let mean = sum / data.num_edges as f64;
-                    out.line(format_args!(
-                        "  {name:<16} {min:>12.6} {mean:>12.6} {max:>12.6}"
-                    ))?;
-                }
+                summarise(out, &RADIAL_NAMES, &radial(&mesh))?;
+                summarise(out, &BALL_NAMES, &ball(&mesh))?;
             }
         }
     }
@@ -81,4 +72,21 @@ pub fn run(paths: &[PathBuf], out: &mut Out) -> CmdResult {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// One min / mean / max line per channel of `rows` (`E x names.len()`, at least one edge).
+fn summarise(out: &mut Out, names: &[&str], rows: &[f32]) -> Result<(), StdoutError> {
+    let edges = rows.len() / names.len();
+    for (k, name) in names.iter().enumerate() {
+        let values = rows.iter().skip(k).step_by(names.len());
+        let (mut min, mut max, mut sum) = (f32::INFINITY, f32::NEG_INFINITY, 0f64);
+        for &x in values {
+            (min, max, sum) = (min.min(x), max.max(x), sum + f64::from(x));
+        }
+        let mean = sum / edges.max(1) as f64;
+        out.line(format_args!(
+            "  {name:<20} {min:>12.6} {mean:>12.6} {max:>12.6}"
+        ))?;
+    }
+    Ok(())
 }

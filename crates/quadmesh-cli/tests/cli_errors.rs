@@ -637,8 +637,8 @@ fn check_and_features_on_folders_and_mixed_lists() {
     }
 }
 
-/// `features` prints every channel a network can read: the 7 and the 2 radial ones (on a
-/// unit cube every edge midpoint lies sqrt(2) RMS radii out and faces outward).
+/// `features` prints every channel a network can read: the 7, the 2 radial ones (on a unit
+/// cube every edge midpoint lies sqrt(2) RMS radii out and faces outward) and the 6 ball ones.
 #[test]
 fn features_prints_the_radial_channels() {
     let c = corpus("features");
@@ -662,6 +662,14 @@ fn features_prints_the_radial_channels() {
     for x in row("radial_alignment") {
         assert!((x - 1.0).abs() < 1e-5, "{out}");
     }
+    // The ball channels: the largest ball around a cube's edge holds face centroids below
+    // its outward normal (convex); the smaller ones hold no centroid of so coarse a mesh
+    // (an empty ball reads curvature 0 and the lowest log area).
+    for name in quadmesh_features::BALL_NAMES {
+        assert_eq!(row(name).len(), 3, "{name}");
+    }
+    assert!(row("ball_curvature_1.4")[2] < 0.0, "{out}");
+    assert_eq!(row("ball_area_0.35"), [-4.0; 3], "{out}");
 }
 
 #[test]

@@ -35,6 +35,11 @@
 //! up to keep the total), so the cost stays linear in the edges; the rows then depend on the
 //! face order, which they do not below the limit.
 //!
+//! **Resolution.** Faces count as points at their centroids, so a ball needs faces that are
+//! small against it: they are meant for meshes of a few hundred faces or more (the network's
+//! canonical tessellation has about 900). Around an edge of a unit cube (6 faces) the two
+//! smaller balls hold no centroid at all.
+//!
 //! **Invariance.** Translation, rotation, reflection of a closed mesh, uniform scale, vertex
 //! relabelling, face order (below the sample limit) and orientation. Degenerate geometry
 //! reads neutral: a zero radius gives 0 and 0 everywhere, an empty ball or zero normal a
