@@ -30,9 +30,11 @@
 //! is its absolute value.
 //!
 //! **Cost.** Each edge is weighed against every face, `E x F` distance tests (about 1.6
-//! million at 1,800 edges, a few milliseconds). Above [`BALL_SAMPLE_MAX`] live faces, every
-//! `F / BALL_SAMPLE_MAX`-th face in index order stands for its neighbours (its area scaled
-//! up to keep the total), so the cost stays linear in the edges; the rows then depend on the
+//! million at 1,800 edges, a few milliseconds), the edges spread over rayon's threads (a
+//! row is its edge's alone, so the rows do not depend on the thread count). Above
+//! [`BALL_SAMPLE_MAX`] live faces, every `F / BALL_SAMPLE_MAX`-th face in index order stands
+//! for its neighbours (its area scaled up to keep the total), so the cost stays linear in
+//! the edges; the rows then depend on the
 //! face order, which they do not below the limit.
 //!
 //! **Resolution.** Faces count as points at their centroids, so a ball needs faces that are
@@ -46,7 +48,8 @@
 //! curvature of 0, and an empty ball an area of `-BALL_AREA_LOG_MAX`.
 
 use glam::DVec3;
-use quadmesh_core::Mesh;
+use quadmesh_core::{EdgeId, Mesh};
+use rayon::prelude::*;
 
 use crate::radial::ShapeFrame;
 
@@ -118,38 +121,56 @@ pub fn ball_into(mesh: &Mesh, out: &mut Vec<f32>) {
     let r2: [f64; 3] = BALL_SCALES.map(|s| (s * radius) * (s * radius));
     let inv_r2 = r2.map(|r2| 1.0 / r2);
     let p = mesh.positions();
-    for e in mesh.edges() {
-        let [a, b] = mesh.edge_vertices(e);
-        let m = 0.5 * (p[a.index()] + p[b.index()]);
-        let n = frame.edge_normal(mesh, e).normalize_or_zero() * frame.outward;
-        let (w, h) = weigh(&cx, &cy, &cz, &area, m, n, &inv_r2);
-        for k in 0..3 {
-            let curvature = if w[k] > 0.0 {
-                let c = 8.0 * radius * (h[k] / w[k]) / r2[k];
-                let c = if frame.oriented { c } else { c.abs() };
-                c.clamp(-BALL_CURVATURE_MAX, BALL_CURVATURE_MAX)
-            } else {
-                0.0
-            };
-            let disc = std::f64::consts::PI * r2[k] / 3.0;
-            let log_area = if w[k] > 0.0 {
-                (w[k] / disc)
-                    .ln()
-                    .clamp(-BALL_AREA_LOG_MAX, BALL_AREA_LOG_MAX)
-            } else {
-                -BALL_AREA_LOG_MAX
-            };
-            out.push(if curvature.is_finite() {
-                curvature
-            } else {
-                0.0
-            } as f32);
-            out.push(if log_area.is_finite() {
-                log_area
-            } else {
-                -BALL_AREA_LOG_MAX
-            } as f32);
-        }
+    let edges: Vec<EdgeId> = mesh.edges().collect();
+    out.resize(NUM_BALL * edges.len(), 0.0);
+    // Each row depends on its edge alone, so the rows are filled in parallel (the same
+    // numbers as one thread, in the same order within each row's sums).
+    out.par_chunks_mut(NUM_BALL)
+        .zip(edges.par_iter())
+        .with_min_len(EDGES_PER_TASK)
+        .for_each(|(row, &e)| {
+            let [a, b] = mesh.edge_vertices(e);
+            let m = 0.5 * (p[a.index()] + p[b.index()]);
+            let n = frame.edge_normal(mesh, e).normalize_or_zero() * frame.outward;
+            let (w, h) = weigh(&cx, &cy, &cz, &area, m, n, &inv_r2);
+            for k in 0..3 {
+                row[2 * k] = ball_curvature(w[k], h[k], radius, r2[k], frame.oriented);
+                row[2 * k + 1] = ball_log_area(w[k], r2[k]);
+            }
+        });
+}
+
+/// Edges per rayon task: each weighs every face, so a few dozen already pay for a task.
+const EDGES_PER_TASK: usize = 32;
+
+/// The curvature channel of one scale from the weighed area `w` and height sum `h`.
+fn ball_curvature(w: f64, h: f64, radius: f64, r2: f64, oriented: bool) -> f32 {
+    let curvature = if w > 0.0 {
+        let c = 8.0 * radius * (h / w) / r2;
+        let c = if oriented { c } else { c.abs() };
+        c.clamp(-BALL_CURVATURE_MAX, BALL_CURVATURE_MAX)
+    } else {
+        0.0
+    };
+    if curvature.is_finite() {
+        curvature as f32
+    } else {
+        0.0
+    }
+}
+
+/// The log area channel of one scale from the weighed area `w`.
+fn ball_log_area(w: f64, r2: f64) -> f32 {
+    let disc = std::f64::consts::PI * r2 / 3.0;
+    let log_area = if w > 0.0 {
+        (w / disc).ln().clamp(-BALL_AREA_LOG_MAX, BALL_AREA_LOG_MAX)
+    } else {
+        -BALL_AREA_LOG_MAX
+    };
+    if log_area.is_finite() {
+        log_area as f32
+    } else {
+        -BALL_AREA_LOG_MAX as f32
     }
 }
 
