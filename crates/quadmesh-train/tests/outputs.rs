@@ -24,9 +24,9 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
     // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
-    // a head reading every level, the radial channels, canonical re-tessellation, 250 epochs,
-    // with re-tessellation as the only augmentation, scored also with 32 test-time
-    // re-tessellations.
+    // a head reading every level, the surface and ball channels, canonical re-tessellation,
+    // 250 epochs, with re-tessellation as the only augmentation, scored also with 32
+    // test-time re-tessellations.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
     want.data.root = "../shared/datasets/psb-quad".into();
@@ -40,7 +40,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.optim.label_smoothing = 0.1;
     want.run.out = "runs/psb-quad".into();
     want.model.net.readout = Readout::Levels;
-    want.model.features = InputFeatures::Radial;
+    want.model.features = InputFeatures::SurfaceBall;
     // Every mesh re-tessellated to 1,800 edges through a Catmull-Clark step first.
     (want.model.canonical_edges, want.model.canonical_smooth) = (1800, true);
     want.run.final_tta = 32;
