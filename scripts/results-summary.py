@@ -16,7 +16,8 @@ run, out, command, commit, source = sys.argv[1:]
 with open(f"{run}/summary.json") as f:
     summary = json.load(f)
 doc = {"command": command, "commit": commit}
-doc.update(summary)
+# The run's own file has the two keys, empty: they keep their place and take the values.
+doc.update({k: v for k, v in summary.items() if k not in doc})
 doc["source"] = source
 with open(out, "w") as f:
     json.dump(doc, f, indent=2)
