@@ -96,7 +96,6 @@ pub fn ball_into(mesh: &Mesh, out: &mut Vec<f32>) {
         out.resize(NUM_BALL * mesh.num_edges(), 0.0);
         return;
     }
-    // The weighed faces, as separate coordinate arrays: centroid and area.
     let live: Vec<usize> = mesh.faces().map(|f| f.index()).collect();
     let (picked, scale): (Vec<usize>, f64) = if live.len() > BALL_SAMPLE_MAX {
         let n = live.len();
@@ -107,16 +106,13 @@ pub fn ball_into(mesh: &Mesh, out: &mut Vec<f32>) {
     } else {
         (live, 1.0)
     };
-    let mut cx = Vec::with_capacity(picked.len());
-    let mut cy = Vec::with_capacity(picked.len());
-    let mut cz = Vec::with_capacity(picked.len());
-    let mut area = Vec::with_capacity(picked.len());
+    let mut faces = Weighed::default();
     for &f in &picked {
         let (c, a2) = frame.faces[f];
-        cx.push(c.x);
-        cy.push(c.y);
-        cz.push(c.z);
-        area.push(0.5 * a2.length() * scale);
+        faces.cx.push(c.x);
+        faces.cy.push(c.y);
+        faces.cz.push(c.z);
+        faces.area.push(0.5 * a2.length() * scale);
     }
     let r2: [f64; 3] = BALL_SCALES.map(|s| (s * radius) * (s * radius));
     let inv_r2 = r2.map(|r2| 1.0 / r2);
@@ -132,7 +128,7 @@ pub fn ball_into(mesh: &Mesh, out: &mut Vec<f32>) {
             let [a, b] = mesh.edge_vertices(e);
             let m = 0.5 * (p[a.index()] + p[b.index()]);
             let n = frame.edge_normal(mesh, e).normalize_or_zero() * frame.outward;
-            let (w, h) = weigh(&cx, &cy, &cz, &area, m, n, &inv_r2);
+            let (w, h) = faces.weigh(m, n, &inv_r2);
             for k in 0..3 {
                 row[2 * k] = ball_curvature(w[k], h[k], radius, r2[k], frame.oriented);
                 row[2 * k + 1] = ball_log_area(w[k], r2[k]);
@@ -174,36 +170,43 @@ fn ball_log_area(w: f64, r2: f64) -> f32 {
     }
 }
 
-/// Per scale, the kernel-weighted area of the faces around `m` and the weighted sum of their
-/// heights along `n` (faces beyond the largest ball are skipped).
-fn weigh(
-    cx: &[f64],
-    cy: &[f64],
-    cz: &[f64],
-    area: &[f64],
-    m: DVec3,
-    n: DVec3,
-    inv_r2: &[f64; 3],
-) -> ([f64; 3], [f64; 3]) {
-    let (mut w, mut h) = ([0.0f64; 3], [0.0f64; 3]);
-    let faces = cx.iter().zip(cy).zip(cz.iter().zip(area));
-    for ((&x, &y), (&z, &a)) in faces {
-        let (dx, dy, dz) = (x - m.x, y - m.y, z - m.z);
-        let d2 = dx * dx + dy * dy + dz * dz;
-        if d2 * inv_r2[2] >= 1.0 {
-            continue;
-        }
-        let dn = dx * n.x + dy * n.y + dz * n.z;
-        for k in 0..3 {
-            let t = 1.0 - d2 * inv_r2[k];
-            if t > 0.0 {
-                let weight = a * t * t;
-                w[k] += weight;
-                h[k] += weight * dn;
+/// The weighed faces, as separate coordinate arrays: centroid and area.
+#[derive(Default)]
+struct Weighed {
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    cz: Vec<f64>,
+    area: Vec<f64>,
+}
+
+impl Weighed {
+    /// Per scale, the kernel-weighted area of the faces around `m` and the weighted sum of
+    /// their heights along `n` (faces beyond the largest ball are skipped).
+    fn weigh(&self, m: DVec3, n: DVec3, inv_r2: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let (mut w, mut h) = ([0.0f64; 3], [0.0f64; 3]);
+        let faces = self
+            .cx
+            .iter()
+            .zip(&self.cy)
+            .zip(self.cz.iter().zip(&self.area));
+        for ((&x, &y), (&z, &a)) in faces {
+            let (dx, dy, dz) = (x - m.x, y - m.y, z - m.z);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            if d2 * inv_r2[2] >= 1.0 {
+                continue;
+            }
+            let dn = dx * n.x + dy * n.y + dz * n.z;
+            for k in 0..3 {
+                let t = 1.0 - d2 * inv_r2[k];
+                if t > 0.0 {
+                    let weight = a * t * t;
+                    w[k] += weight;
+                    h[k] += weight * dn;
+                }
             }
         }
+        (w, h)
     }
-    (w, h)
 }
 
 #[cfg(test)]
