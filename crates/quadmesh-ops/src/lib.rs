@@ -32,6 +32,7 @@ pub mod ops;
 pub mod pool;
 pub mod pool_parallel;
 pub mod quadrangulate;
+pub mod quadric;
 pub mod record;
 pub mod simplify;
 pub mod subdivide;
@@ -46,6 +47,7 @@ pub use ops::{
     doublet_remove, edge_collapse, edge_rotate, vertex_rotate,
 };
 pub use pool::{PoolError, PoolOutcome, PoolScratch, pool_mesh};
+pub use quadric::QuadricPriority;
 pub use record::{OpKind, OpRecord};
 pub use simplify::{
     ExternalPriority, GeometricPriority, LabelRefusals, LabelledSimplify, LabelledSimplifyError,

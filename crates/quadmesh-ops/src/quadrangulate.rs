@@ -40,7 +40,7 @@ use quadmesh_core::{FaceId, HalfedgeId, Mesh, MeshError, PolygonSoup, VertexId, 
 
 pub use convert::{
     ConvertError, ConvertOptions, ConvertReport, LabelledConversion, convert, convert_labelled,
-    read_polygon_mesh, simplify_checked_quads, simplify_quads,
+    read_polygon_mesh, simplify_checked_quads, simplify_checked_quads_with, simplify_quads,
 };
 
 use crate::checked::CheckedQuads;

@@ -72,6 +72,13 @@ pub trait Priority {
             self.diagonal_cost(mesh, f, c[1], c[3]),
         ]
     }
+    /// Told of each operation the simplifier performed (a collapse, then each doublet
+    /// removal of the cleaning after it), with its record, before any cost around it is
+    /// recomputed: a priority that keeps state per vertex updates it here. The default does
+    /// nothing.
+    fn performed(&mut self, mesh: &Mesh, rec: &OpRecord) {
+        let _ = (mesh, rec);
+    }
 }
 
 /// Tarini-style geometric priority: short edges and thin quads first.
@@ -692,7 +699,9 @@ fn simplify_body(
 
     work.extend(mesh.vertices());
     let lab = labels.as_deref_mut();
-    n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |_| {});
+    n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |m, r| {
+        st.prio.performed(m, r);
+    });
     st.push_all(mesh);
     let mut progress_since_round = 0usize;
     let mut rounds = 0usize;
@@ -733,6 +742,7 @@ fn simplify_body(
         if let Some(g) = labels.as_deref_mut() {
             g.absorb_collapse(mesh, &rec);
         }
+        st.prio.performed(mesh, &rec);
         if tag == 0 {
             n_edge += 1;
         } else {
@@ -745,7 +755,8 @@ fn simplify_body(
         work.clear();
         work.extend_from_slice(rec.touched_vertices());
         let lab = labels.as_deref_mut();
-        n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |r| {
+        n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |m, r| {
+            st.prio.performed(m, r);
             touched.extend_from_slice(r.touched_vertices());
         });
         st.epoch = st.epoch.wrapping_add(1);
@@ -786,10 +797,10 @@ fn clean_step(
     rec: &mut OpRecord,
     allow: impl FnMut(&Mesh) -> bool,
     labels: Option<&mut LabelGuard<'_>>,
-    mut on_op: impl FnMut(&OpRecord),
+    mut on_op: impl FnMut(&Mesh, &OpRecord),
 ) -> usize {
     match labels {
-        None => run_worklist(mesh, work, rec, allow, |_, r| on_op(r)),
+        None => run_worklist(mesh, work, rec, allow, |m, r| on_op(m, r)),
         Some(g) => {
             let g = std::cell::RefCell::new(g);
             run_worklist_with(
@@ -798,9 +809,9 @@ fn clean_step(
                 rec,
                 allow,
                 |m, v| g.borrow_mut().doublet_ok(m, v),
-                |_, r| {
+                |m, r| {
                     g.borrow_mut().absorb_doublet(r);
-                    on_op(r);
+                    on_op(m, r);
                 },
             )
         }

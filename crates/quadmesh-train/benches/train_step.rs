@@ -173,6 +173,7 @@ fn bench_inference(c: &mut Criterion) {
             edges: target,
             smooth,
             limit,
+            quadric: 0.0,
         };
         let name = match (smooth, limit) {
             (true, true) => "canonicalise_smooth_limit",

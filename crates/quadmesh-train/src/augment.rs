@@ -112,7 +112,7 @@ pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
 pub const MAX_CANONICAL_SPLITS: usize = 3;
 
 /// How every mesh a canonical model reads is re-tessellated ([`canonicalise`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Canonical {
     /// The edge count every mesh is simplified to.
     pub edges: usize,
@@ -123,6 +123,11 @@ pub struct Canonical {
     /// surface ([`quadmesh_ops::subdivide::project_to_limit`]): the smooth surface a coarse,
     /// faceted input stands for, whatever its facets, before it is simplified.
     pub limit: bool,
+    /// Weight of the quadric error in the simplifier's priority
+    /// ([`quadmesh_ops::QuadricPriority`]): above 0 a collapse that moves the surface away
+    /// from where the refined mesh had it costs more, so thin parts (legs) are not collapsed
+    /// away first because their faces are small; 0: the geometric priority alone.
+    pub quadric: f64,
 }
 
 /// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
@@ -131,7 +136,8 @@ pub struct Canonical {
 /// with `canonical.smooth`; then again by midpoints while the mesh has fewer than twice the
 /// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all; with `canonical.limit` every
 /// vertex then moved onto the Catmull-Clark limit surface), then simplified with
-/// quadmesh-ops' geometric priority down to the target. The split erases the input's own
+/// quadmesh-ops' geometric priority (plus the quadric error with `canonical.quadric` above 0)
+/// down to the target. The split erases the input's own
 /// edge pattern, so every quad the network reads is placed by the one simplifier, at one
 /// resolution, whoever meshed the input. Deterministic; genus, components and boundary loops
 /// are kept.
@@ -169,6 +175,14 @@ pub fn canonicalise(
     }
     if canonical.limit {
         m = quadmesh_ops::subdivide::project_to_limit_checked(m).map_err(|e| err(Box::new(e)))?;
+    }
+    if canonical.quadric > 0.0 {
+        return quadmesh_ops::quadrangulate::simplify_checked_quads_with(
+            m,
+            target_edges,
+            canonical.quadric,
+        )
+        .map_err(|e| err(Box::new(e)));
     }
     // `convert(Method::Pair)`'s mesh, without rebuilding the pure-quad mesh
     // that the split made (`simplify_quads`).

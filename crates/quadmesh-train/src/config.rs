@@ -218,6 +218,10 @@ pub struct ModelConfig {
     /// its Catmull-Clark limit surface before it is simplified (smoothing without refinement,
     /// [`crate::augment::Canonical::limit`]).
     pub canonical_limit: bool,
+    /// With `canonical_edges`: the weight of the quadric error in the canonical
+    /// simplification's priority ([`crate::augment::Canonical::quadric`]; 0, the default: the
+    /// geometric priority alone).
+    pub canonical_quadric: f64,
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -370,6 +374,7 @@ impl ModelConfig {
             edges: self.canonical_edges,
             smooth: self.canonical_smooth,
             limit: self.canonical_limit,
+            quadric: self.canonical_quadric,
         })
     }
 

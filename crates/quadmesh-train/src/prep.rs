@@ -313,6 +313,10 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
         if c.limit {
             h.write(b"limit");
         }
+        if c.quadric != 0.0 {
+            h.write(b"quadric");
+            h.write(&c.quadric.to_bits().to_le_bytes());
+        }
     }
     if train {
         let aug = serde_json::to_vec(&settings.augment).unwrap_or_default();

@@ -20,6 +20,7 @@ fn plain(edges: usize) -> Canonical {
         edges,
         smooth: false,
         limit: false,
+        quadric: 0.0,
     }
 }
 
@@ -44,11 +45,13 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
         ("open grid", grid(9, 7).mesh()),
     ];
     for (name, mesh) in &inputs {
-        for (smooth, limit) in [(false, false), (true, false), (true, true), (false, true)] {
+        let ways = [(false, false), (true, false), (true, true), (false, true)];
+        for ((smooth, limit), quadric) in ways.into_iter().flat_map(|w| [(w, 0.0), (w, 3.0)]) {
             let how = Canonical {
                 edges: target,
                 smooth,
                 limit,
+                quadric,
             };
             let c = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert!(c.check_invariants().is_ok(), "{name}");
@@ -110,6 +113,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
             edges,
             smooth: false,
             limit: false,
+            quadric: 0.0,
         }),
         cache_dir: Some(dir.join("cache")),
         progress: false,

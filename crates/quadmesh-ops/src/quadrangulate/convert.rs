@@ -166,6 +166,28 @@ pub fn simplify_checked_quads(
     Ok(mesh)
 }
 
+/// [`simplify_checked_quads`] with the quadric error of each collapse in its priority
+/// ([`QuadricPriority`](crate::QuadricPriority) with `quadric_weight`, the quadrics taken from
+/// `mesh`'s faces): thin parts are not collapsed away first because their faces are small.
+/// A weight of 0 gives exactly [`simplify_checked_quads`]' mesh.
+///
+/// # Errors
+/// As [`simplify_checked_quads`].
+pub fn simplify_checked_quads_with(
+    mesh: CheckedQuads,
+    target_edges: usize,
+    quadric_weight: f64,
+) -> Result<Mesh, ConvertError> {
+    let mut mesh = mesh.into_mesh();
+    let input_genus = mesh.genus();
+    let mut priority = crate::QuadricPriority::new(&mesh, quadric_weight);
+    simplify_prechecked(&mut mesh, &mut priority, target_edges, &SIMPLIFY)
+        .map_err(ConvertError::Simplify)?;
+    mesh.compact();
+    check_output(&mesh, input_genus)?;
+    Ok(mesh)
+}
+
 /// A conversion with per-face labels ([`convert_labelled`]).
 #[derive(Clone, Debug)]
 pub struct LabelledConversion {

@@ -1,0 +1,156 @@
+//! The quadric priority: valid results with fresh heap keys on random meshes, exactly the
+//! geometric order at weight 0, and a thin part kept where the geometric order wears it
+//! down.
+
+mod common;
+
+use proptest::prelude::*;
+use quadmesh_core::testing::{MeshSpec, arb_closed_quad_mesh, arb_quad_mesh};
+use quadmesh_core::{DVec3, Mesh};
+use quadmesh_ops::{GeometricPriority, QuadricPriority, SimplifyOptions, simplify};
+
+fn verify_opts() -> SimplifyOptions {
+    SimplifyOptions {
+        verify: true,
+        ..SimplifyOptions::default()
+    }
+}
+
+/// `mesh` simplified to `target` edges with the quadric priority of `weight`, checked.
+fn quadric(mesh: &Mesh, target: usize, weight: f64, opts: &SimplifyOptions) -> Mesh {
+    let mut m = mesh.clone();
+    let mut prio = QuadricPriority::new(&m, weight);
+    let out = simplify(&mut m, &mut prio, target, opts).expect("simplify");
+    m.check_invariants().expect("valid result");
+    common::assert_no_folds(&m);
+    assert_eq!(m.euler_characteristic(), mesh.euler_characteristic());
+    assert_eq!(m.num_boundary_edges(), mesh.num_boundary_edges());
+    assert_eq!(out.edges, m.num_edges());
+    if mesh.num_edges() >= target {
+        assert!(out.edges >= target);
+    }
+    m
+}
+
+fn geometric(mesh: &Mesh, target: usize) -> Mesh {
+    let mut m = mesh.clone();
+    simplify(
+        &mut m,
+        &mut GeometricPriority::default(),
+        target,
+        &SimplifyOptions::default(),
+    )
+    .expect("simplify");
+    m
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Every step leaves a valid mesh and heap keys equal to a fresh recomputation, though
+    /// the costs depend on the quadrics that each collapse and doublet removal merges.
+    #[test]
+    fn closed_meshes_to_30_percent(spec in arb_closed_quad_mesh(), weight in 0.5f64..20.0) {
+        let m = spec.mesh();
+        quadric(&m, m.num_edges() * 3 / 10, weight, &verify_opts());
+    }
+
+    #[test]
+    fn meshes_with_boundary(spec in arb_quad_mesh(), weight in 0.5f64..20.0) {
+        let m = spec.mesh();
+        quadric(&m, m.num_edges() * 3 / 10, weight, &verify_opts());
+    }
+
+    /// Weight 0 is the geometric priority, collapse for collapse.
+    #[test]
+    fn weight_zero_is_the_geometric_order(spec in arb_quad_mesh()) {
+        let m = spec.mesh();
+        let target = m.num_edges() * 4 / 10;
+        let a = quadric(&m, target, 0.0, &SimplifyOptions::default());
+        let b = geometric(&m, target);
+        prop_assert_eq!(a.positions(), b.positions());
+        prop_assert_eq!(a.face_corner_lists(), b.face_corner_lists());
+    }
+}
+
+/// The surface of a box of `n[0] x n[1] x n[2]` cells of size `cell` (axis `k` spans
+/// `n[k] * cell[k]`), starting at `origin`: a closed genus-0 quad mesh.
+fn lattice_box(n: [i64; 3], cell: [f64; 3], origin: [f64; 3]) -> MeshSpec {
+    use std::collections::HashMap;
+    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+    let (mut positions, mut quads) = (Vec::new(), Vec::new());
+    let mut vid = |p: [i64; 3], positions: &mut Vec<DVec3>| -> u32 {
+        *index.entry(p).or_insert_with(|| {
+            positions.push(DVec3::new(
+                origin[0] + p[0] as f64 * cell[0],
+                origin[1] + p[1] as f64 * cell[1],
+                origin[2] + p[2] as f64 * cell[2],
+            ));
+            (positions.len() - 1) as u32
+        })
+    };
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for side in [0, n[axis]] {
+            for i in 0..n[u] {
+                for j in 0..n[v] {
+                    let corner = |di: i64, dj: i64| {
+                        let mut p = [0i64; 3];
+                        p[axis] = side;
+                        p[u] = i + di;
+                        p[v] = j + dj;
+                        p
+                    };
+                    let mut c = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
+                    if side == 0 {
+                        c.reverse();
+                    }
+                    quads.push(c.map(|p| vid(p, &mut positions)));
+                }
+            }
+        }
+    }
+    MeshSpec {
+        positions,
+        quads,
+        euler: 2,
+        genus: 0,
+        components: 1,
+        boundary_loops: 0,
+    }
+}
+
+/// A long thin post of small square faces (2 x 2 x 40 cells of 0.05) beside a block of
+/// large ones (3 x 3 x 3 cells of 0.6), simplified to 40% of the edges. The geometric order
+/// takes the post's small faces first and thins it towards a needle (59% of its area left);
+/// with the quadric error, pulling the post's corners in off the planes of its sides costs, so
+/// the block's flat faces share the collapses and the post keeps more of itself (76%).
+#[test]
+fn a_thin_post_keeps_more_of_its_area() {
+    let post = lattice_box([2, 2, 40], [0.05, 0.05, 0.05], [0.0, 0.0, 0.0]);
+    let block = lattice_box([3, 3, 3], [0.6, 0.6, 0.6], [1.0, 0.0, 0.0]);
+    let m = MeshSpec::union(&[post, block]).mesh();
+    let target = m.num_edges() * 40 / 100;
+    // The post's area: the faces with a corner at x below 0.5 (the union shifts the block
+    // 3 along x).
+    let area = |m: &Mesh| {
+        m.faces()
+            .map(|f| {
+                let c: Vec<DVec3> = m.face_vertices(f).map(|v| m.position(v)).collect();
+                let mut n = DVec3::ZERO;
+                for i in 0..c.len() {
+                    n += c[i].cross(c[(i + 1) % c.len()]);
+                }
+                if c[0].x < 0.5 { 0.5 * n.length() } else { 0.0 }
+            })
+            .sum::<f64>()
+    };
+    let before = area(&m);
+    let plain = area(&geometric(&m, target));
+    let kept = area(&quadric(&m, target, 3.0, &SimplifyOptions::default()));
+    assert!(kept > 0.7 * before, "quadric: post area {kept} of {before}");
+    assert!(
+        plain < 0.85 * kept,
+        "geometric: post area {plain} against {kept}"
+    );
+}
