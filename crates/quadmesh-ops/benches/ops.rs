@@ -2,7 +2,8 @@
 //!
 //! `cargo bench -p quadmesh-ops --bench ops`. Pools a 2,028-edge cube-sphere
 //! (the size of the reference's measured mesh) to 1,100 edges with random
-//! priorities, and simplifies a 100,352-edge torus to 2,000 edges. When
+//! priorities, simplifies it split 1->4 (8,112 edges) back to 2,000 with the geometric and
+//! the quadric priority, and simplifies a 100,352-edge torus to 2,000 edges. When
 //! `../shared/datasets/psb-quad` exists it also pools real meshes to 1,100
 //! and simplifies them to 600, checking invariants (a manual check).
 
@@ -12,7 +13,9 @@ use std::path::Path;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use quadmesh_core::testing::{cube_sphere, torus};
 use quadmesh_core::{Mesh, read_mesh};
-use quadmesh_ops::{GeometricPriority, PoolScratch, SimplifyOptions, pool_mesh, simplify};
+use quadmesh_ops::{
+    GeometricPriority, PoolScratch, QuadricPriority, SimplifyOptions, pool_mesh, simplify,
+};
 
 fn lcg_priorities(n: usize, mut s: u64) -> Vec<f32> {
     (0..n)
@@ -117,6 +120,58 @@ fn bench(c: &mut Criterion) {
             BatchSize::SmallInput,
         )
     });
+    // The canonical re-tessellation's simplification: a 2,028-edge mesh split 1->4 (8,112
+    // edges) back to 2,000, with the geometric priority and with the quadric error (the
+    // quadrics' set-up included). Thread CPU time per call is printed too, since the wall
+    // time of a shared machine moves with its load.
+    let refined = quadmesh_ops::quadrangulate::split_to_quads(&sphere).expect("split");
+    assert_eq!(refined.num_edges(), 8112);
+    let geometric = |m: &mut Mesh| {
+        simplify(
+            m,
+            &mut GeometricPriority::default(),
+            2000,
+            &SimplifyOptions::default(),
+        )
+        .expect("simplify")
+    };
+    let quadric = |m: &mut Mesh| {
+        let mut prio = QuadricPriority::new(m, 3.0);
+        simplify(m, &mut prio, 2000, &SimplifyOptions::default()).expect("simplify")
+    };
+    for _ in 0..3 {
+        for (name, f) in [
+            ("geometric", &geometric as &dyn Fn(&mut Mesh) -> _),
+            ("quadric 3", &quadric),
+        ] {
+            let n = 40u32;
+            let before = on_cpu_ns();
+            for _ in 0..n {
+                let mut m = refined.clone();
+                black_box(f(&mut m));
+            }
+            if let (Some(a), Some(b)) = (before, on_cpu_ns()) {
+                let ms = (b - a) as f64 / f64::from(n) / 1e6;
+                eprintln!(
+                    "simplify 8112 -> 2000, {name}: on-CPU {ms:.2} ms per call (with the clone)"
+                );
+            }
+        }
+    }
+    c.bench_function("simplify/split_cube_sphere_8112_to_2000_geometric", |b| {
+        b.iter_batched_ref(
+            || refined.clone(),
+            |m| black_box(geometric(m)),
+            BatchSize::SmallInput,
+        )
+    });
+    c.bench_function("simplify/split_cube_sphere_8112_to_2000_quadric", |b| {
+        b.iter_batched_ref(
+            || refined.clone(),
+            |m| black_box(quadric(m)),
+            BatchSize::SmallInput,
+        )
+    });
     let big = torus(224, 224).mesh();
     assert_eq!(big.num_edges(), 100_352);
     let mut g = c.benchmark_group("large");
@@ -151,3 +206,10 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 criterion_main!(benches);
+
+/// Nanoseconds this thread has spent on a CPU (Linux), to tell the cost of
+/// the code from the wait for a core on a shared machine.
+fn on_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
