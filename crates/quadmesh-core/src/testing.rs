@@ -134,22 +134,34 @@ pub fn grid(nx: usize, ny: usize) -> MeshSpec {
 /// A cube whose faces are split `n` by `n`, projected onto the unit sphere
 /// when `sphere` is true (genus 0, closed).
 pub fn cube_sphere(n: usize, sphere: bool) -> MeshSpec {
-    let n = n.max(1) as i64;
+    let n = n.max(1);
+    let mut spec = lattice_box([n, n, n]);
+    for p in &mut spec.positions {
+        let c = *p / n as f64 * 2.0 - 1.0;
+        *p = if sphere { c.normalize() } else { c };
+    }
+    spec
+}
+
+/// The surface of a box of `n[0] x n[1] x n[2]` unit cells with a corner at the origin
+/// (each `n[k]` at least 1): a closed genus-0 mesh of quads, each side split into its cells,
+/// facing outward.
+pub fn lattice_box(n: [usize; 3]) -> MeshSpec {
+    let n = n.map(|k| k.max(1) as i64);
     let mut index: HashMap<[i64; 3], u32> = HashMap::new();
     let mut positions = Vec::new();
     let mut quads = Vec::new();
     let mut vid = |p: [i64; 3], positions: &mut Vec<DVec3>| -> u32 {
         *index.entry(p).or_insert_with(|| {
-            let c = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / n as f64 * 2.0 - 1.0;
-            positions.push(if sphere { c.normalize() } else { c });
+            positions.push(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             (positions.len() - 1) as u32
         })
     };
     for axis in 0..3 {
-        for side in [0, n] {
-            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-            for i in 0..n {
-                for j in 0..n {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for side in [0, n[axis]] {
+            for i in 0..n[u] {
+                for j in 0..n[v] {
                     let corner = |di: i64, dj: i64| {
                         let mut p = [0i64; 3];
                         p[axis] = side;

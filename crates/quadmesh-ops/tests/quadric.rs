@@ -5,7 +5,7 @@
 mod common;
 
 use proptest::prelude::*;
-use quadmesh_core::testing::{MeshSpec, arb_closed_quad_mesh, arb_quad_mesh};
+use quadmesh_core::testing::{MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, lattice_box};
 use quadmesh_core::{DVec3, Mesh};
 use quadmesh_ops::{GeometricPriority, QuadricPriority, SimplifyOptions, simplify};
 
@@ -73,51 +73,13 @@ proptest! {
     }
 }
 
-/// The surface of a box of `n[0] x n[1] x n[2]` cells of size `cell` (axis `k` spans
-/// `n[k] * cell[k]`), starting at `origin`: a closed genus-0 quad mesh.
-fn lattice_box(n: [i64; 3], cell: [f64; 3], origin: [f64; 3]) -> MeshSpec {
-    use std::collections::HashMap;
-    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
-    let (mut positions, mut quads) = (Vec::new(), Vec::new());
-    let mut vid = |p: [i64; 3], positions: &mut Vec<DVec3>| -> u32 {
-        *index.entry(p).or_insert_with(|| {
-            positions.push(DVec3::new(
-                origin[0] + p[0] as f64 * cell[0],
-                origin[1] + p[1] as f64 * cell[1],
-                origin[2] + p[2] as f64 * cell[2],
-            ));
-            (positions.len() - 1) as u32
-        })
-    };
-    for axis in 0..3 {
-        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        for side in [0, n[axis]] {
-            for i in 0..n[u] {
-                for j in 0..n[v] {
-                    let corner = |di: i64, dj: i64| {
-                        let mut p = [0i64; 3];
-                        p[axis] = side;
-                        p[u] = i + di;
-                        p[v] = j + dj;
-                        p
-                    };
-                    let mut c = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
-                    if side == 0 {
-                        c.reverse();
-                    }
-                    quads.push(c.map(|p| vid(p, &mut positions)));
-                }
-            }
-        }
+/// [`lattice_box`] with cells of size `cell`, its corner at `origin`.
+fn scaled_box(n: [usize; 3], cell: f64, origin: [f64; 3]) -> MeshSpec {
+    let mut spec = lattice_box(n);
+    for p in &mut spec.positions {
+        *p = *p * cell + DVec3::from_array(origin);
     }
-    MeshSpec {
-        positions,
-        quads,
-        euler: 2,
-        genus: 0,
-        components: 1,
-        boundary_loops: 0,
-    }
+    spec
 }
 
 /// A long thin post of small square faces (2 x 2 x 40 cells of 0.05) beside a block of
@@ -127,8 +89,8 @@ fn lattice_box(n: [i64; 3], cell: [f64; 3], origin: [f64; 3]) -> MeshSpec {
 /// the block's flat faces share the collapses and the post keeps more of itself (76%).
 #[test]
 fn a_thin_post_keeps_more_of_its_area() {
-    let post = lattice_box([2, 2, 40], [0.05, 0.05, 0.05], [0.0, 0.0, 0.0]);
-    let block = lattice_box([3, 3, 3], [0.6, 0.6, 0.6], [1.0, 0.0, 0.0]);
+    let post = scaled_box([2, 2, 40], 0.05, [0.0, 0.0, 0.0]);
+    let block = scaled_box([3, 3, 3], 0.6, [1.0, 0.0, 0.0]);
     let m = MeshSpec::union(&[post, block]).mesh();
     let target = m.num_edges() * 40 / 100;
     // The post's area: the faces with a corner at x below 0.5 (the union shifts the block
