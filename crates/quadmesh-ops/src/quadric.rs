@@ -194,21 +194,21 @@ impl Priority for QuadricPriority {
             }
             // a doublet removal: its vertex's planes are shared by the vertices around it
             None => {
-                let around: Vec<VertexId> = rec
-                    .touched_vertices()
-                    .iter()
-                    .copied()
-                    .filter(|v| !removed.contains(v))
-                    .collect();
-                if around.is_empty() {
+                let around = || {
+                    rec.touched_vertices()
+                        .iter()
+                        .filter(|v| !removed.contains(v))
+                };
+                let count = around().count();
+                if count == 0 {
                     return;
                 }
-                let s = 1.0 / around.len() as f64;
+                let s = 1.0 / count as f64;
                 for &r in removed {
                     let Some(&q) = self.quadrics.get(r.index()) else {
                         continue;
                     };
-                    for &t in &around {
+                    for t in around() {
                         if let Some(dst) = self.quadrics.get_mut(t.index()) {
                             dst.add(&q, s);
                         }

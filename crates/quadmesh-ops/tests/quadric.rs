@@ -6,7 +6,7 @@ mod common;
 
 use proptest::prelude::*;
 use quadmesh_core::testing::{MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, lattice_box};
-use quadmesh_core::{DVec3, Mesh};
+use quadmesh_core::{DVec3, Mesh, face_area};
 use quadmesh_ops::{GeometricPriority, QuadricPriority, SimplifyOptions, simplify};
 
 fn verify_opts() -> SimplifyOptions {
@@ -97,14 +97,12 @@ fn a_thin_post_keeps_more_of_its_area() {
     // 3 along x).
     let area = |m: &Mesh| {
         m.faces()
-            .map(|f| {
-                let c: Vec<DVec3> = m.face_vertices(f).map(|v| m.position(v)).collect();
-                let mut n = DVec3::ZERO;
-                for i in 0..c.len() {
-                    n += c[i].cross(c[(i + 1) % c.len()]);
-                }
-                if c[0].x < 0.5 { 0.5 * n.length() } else { 0.0 }
+            .filter(|&f| {
+                m.face_vertices(f)
+                    .next()
+                    .is_some_and(|v| m.position(v).x < 0.5)
             })
+            .map(|f| face_area(m, f))
             .sum::<f64>()
     };
     let before = area(&m);

@@ -25,24 +25,14 @@
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
-use quadmesh_core::Mesh;
+use quadmesh_core::{Mesh, face_area, face_centroid};
 use quadmesh_train::augment::{Canonical, canonicalise};
 
-/// Face centroids and areas (Newell's normal) of `m`.
+/// Face centroids and areas of `m`.
 fn faces(m: &Mesh) -> (Vec<DVec3>, Vec<f64>) {
-    let (mut pts, mut areas) = (Vec::new(), Vec::new());
-    for f in m.faces() {
-        let c: Vec<DVec3> = m.face_vertices(f).map(|v| m.position(v)).collect();
-        let k = c.len();
-        let (mut n, mut s) = (DVec3::ZERO, DVec3::ZERO);
-        for i in 0..k {
-            n += c[i].cross(c[(i + 1) % k]);
-            s += c[i];
-        }
-        pts.push(s / k as f64);
-        areas.push(0.5 * n.length());
-    }
-    (pts, areas)
+    m.faces()
+        .map(|f| (face_centroid(m, f), face_area(m, f)))
+        .unzip()
 }
 
 /// Mean distance from each of `from` to its nearest point of `to`.

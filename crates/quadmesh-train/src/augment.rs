@@ -151,7 +151,7 @@ pub fn canonicalise(
     path: &std::path::Path,
 ) -> Result<Mesh, TrainError> {
     use quadmesh_ops::quadrangulate::{
-        ConvertError, simplify_checked_quads, split_to_quads_checked,
+        ConvertError, simplify_checked_quads_with, split_to_quads_checked,
     };
     let target_edges = canonical.edges;
     let err = |source: Box<dyn std::error::Error + Send + Sync>| TrainError::Canonicalise {
@@ -176,17 +176,9 @@ pub fn canonicalise(
     if canonical.limit {
         m = quadmesh_ops::subdivide::project_to_limit_checked(m).map_err(|e| err(Box::new(e)))?;
     }
-    if canonical.quadric > 0.0 {
-        return quadmesh_ops::quadrangulate::simplify_checked_quads_with(
-            m,
-            target_edges,
-            canonical.quadric,
-        )
-        .map_err(|e| err(Box::new(e)));
-    }
-    // `convert(Method::Pair)`'s mesh, without rebuilding the pure-quad mesh
-    // that the split made (`simplify_quads`).
-    simplify_checked_quads(m, target_edges).map_err(|e| err(Box::new(e)))
+    // `convert(Method::Pair)`'s mesh (at quadric weight 0), without rebuilding the
+    // pure-quad mesh that the split made (`simplify_quads`).
+    simplify_checked_quads_with(m, target_edges, canonical.quadric).map_err(|e| err(Box::new(e)))
 }
 
 /// Multiplies every coordinate axis `k` by `s[k]`.

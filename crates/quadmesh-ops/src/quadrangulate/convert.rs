@@ -152,24 +152,13 @@ pub fn simplify_checked_quads(
     mesh: CheckedQuads,
     target_edges: usize,
 ) -> Result<Mesh, ConvertError> {
-    let mut mesh = mesh.into_mesh();
-    let input_genus = mesh.genus();
-    simplify_prechecked(
-        &mut mesh,
-        &mut GeometricPriority::default(),
-        target_edges,
-        &SIMPLIFY,
-    )
-    .map_err(ConvertError::Simplify)?;
-    mesh.compact();
-    check_output(&mesh, input_genus)?;
-    Ok(mesh)
+    simplify_checked_by(mesh, target_edges, &mut GeometricPriority::default())
 }
 
 /// [`simplify_checked_quads`] with the quadric error of each collapse in its priority
 /// ([`QuadricPriority`](crate::QuadricPriority) with `quadric_weight`, the quadrics taken from
 /// `mesh`'s faces): thin parts are not collapsed away first because their faces are small.
-/// A weight of 0 gives exactly [`simplify_checked_quads`]' mesh.
+/// A weight of 0 is [`simplify_checked_quads`] itself.
 ///
 /// # Errors
 /// As [`simplify_checked_quads`].
@@ -178,10 +167,23 @@ pub fn simplify_checked_quads_with(
     target_edges: usize,
     quadric_weight: f64,
 ) -> Result<Mesh, ConvertError> {
+    if quadric_weight == 0.0 {
+        return simplify_checked_quads(mesh, target_edges);
+    }
+    let mut priority = crate::QuadricPriority::new(mesh.mesh(), quadric_weight);
+    simplify_checked_by(mesh, target_edges, &mut priority)
+}
+
+/// The simplification of [`simplify_checked_quads`] with `priority`: compacted, its output
+/// checked.
+fn simplify_checked_by(
+    mesh: CheckedQuads,
+    target_edges: usize,
+    priority: &mut impl crate::Priority,
+) -> Result<Mesh, ConvertError> {
     let mut mesh = mesh.into_mesh();
     let input_genus = mesh.genus();
-    let mut priority = crate::QuadricPriority::new(&mesh, quadric_weight);
-    simplify_prechecked(&mut mesh, &mut priority, target_edges, &SIMPLIFY)
+    simplify_prechecked(&mut mesh, priority, target_edges, &SIMPLIFY)
         .map_err(ConvertError::Simplify)?;
     mesh.compact();
     check_output(&mesh, input_genus)?;
