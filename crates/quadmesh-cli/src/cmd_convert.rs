@@ -1,4 +1,4 @@
-//! `quadmesh convert IN OUT [--target-edges N] [--method split|pair]`:
+//! `quadmesh convert IN OUT [--target-edges N] [--method split|pair] [--quadric W]`:
 //! polygon meshes to simplified pure-quad meshes.
 //!
 //! `IN` is a mesh file (`.obj`, `.off`, optionally `.gz`) or a data set
@@ -37,7 +37,7 @@ use crate::convert_tree::{
 use crate::out::{CmdResult, Out, StdoutError, err_line, shown};
 
 /// The arguments of `quadmesh convert`.
-#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct ConvertCmd {
     /// Input mesh file (.obj, .off, optionally .gz) or data set folder
     /// (`<class>/<id>.off.gz`, `<class>/{train,test}/*.obj`, or `{train,test}/*.obj` with
@@ -56,6 +56,14 @@ pub struct ConvertCmd {
     /// quads)
     #[arg(long, value_name = "split|pair", default_value = "pair", value_parser = method)]
     pub method: Method,
+    /// Weigh the quadric error (how far a collapse moves the surface off its own planes)
+    /// into the simplifier's priority with weight W: thin parts (legs, fingers, handles)
+    /// keep their shape instead of being collapsed away first because their faces are
+    /// small. 0 (the default) is the geometric priority alone; training's canonical step
+    /// takes the same weight from model.canonical_quadric. Only with --target-edges
+    #[arg(long, value_name = "W", default_value_t = 0.0, value_parser = weight,
+          allow_negative_numbers = true)]
+    pub quadric: f64,
     /// Segmentation labels of a single input mesh: `.fseg` (one 0-based label per face) or
     /// MeshCNN's `.eseg`/`.eseg.gz` (one label per edge from 1, MeshCNN's edge order).
     /// Without it, a label file beside the mesh (or in `../seg/`) is used when there is one
@@ -73,6 +81,7 @@ impl ConvertCmd {
         ConvertOptions {
             method: self.method,
             target_edges: self.target_edges,
+            quadric: self.quadric,
         }
     }
 }
@@ -82,6 +91,13 @@ fn positive(v: &str) -> Result<usize, String> {
         .ok()
         .filter(|&n| n > 0)
         .ok_or_else(|| format!("`{v}` is not a positive integer"))
+}
+
+fn weight(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|w| w.is_finite() && *w >= 0.0)
+        .ok_or_else(|| format!("`{v}` is not a finite number of at least 0"))
 }
 
 fn positive_u32(v: &str) -> Result<u32, String> {

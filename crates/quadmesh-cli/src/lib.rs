@@ -4,7 +4,7 @@
 //! ```text
 //! quadmesh check FILE|DIR...      validate meshes, print V/E/F, boundary, genus, components
 //! quadmesh features FILE|DIR...   per-channel min/mean/max of the edge features
-//! quadmesh convert IN OUT [--target-edges N] [--method split|pair] [--labels FILE]
+//! quadmesh convert IN OUT [--target-edges N] [--method split|pair] [--quadric W] [--labels FILE]
 //! quadmesh train [ARGS] | eval MODEL DATA [--tta K] | predict MODEL MESH... [--tta K]
 //! quadmesh resplit DATA OUT --train N [--seed S] [--copy]   a seeded re-split
 //! quadmesh completions SHELL      a completion script for bash, zsh, fish, elvish, powershell
@@ -278,6 +278,29 @@ mod tests {
             Err(K::ValueValidation)
         );
         assert_eq!(convert(&["a", "b", "--fast"]), Err(K::UnknownArgument));
+    }
+
+    #[test]
+    fn convert_quadric_argument() {
+        use clap::error::ErrorKind as K;
+        let quadric = |extra: &[&str]| {
+            let mut all = vec!["convert", "a", "b", "--target-edges", "900"];
+            all.extend_from_slice(extra);
+            match parse(&all).map_err(|e| e.kind())? {
+                Command::Convert(c) => Ok(c.options().quadric),
+                other => panic!("{other:?}"),
+            }
+        };
+        assert_eq!(quadric(&[]), Ok(0.0));
+        assert_eq!(quadric(&["--quadric", "3"]), Ok(3.0));
+        assert_eq!(quadric(&["--quadric", "0.5"]), Ok(0.5));
+        for bad in ["-1", "inf", "NaN", "x"] {
+            assert_eq!(
+                quadric(&["--quadric", bad]),
+                Err(K::ValueValidation),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

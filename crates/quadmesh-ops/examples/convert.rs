@@ -21,6 +21,7 @@ fn main() -> ExitCode {
     let mut opts = ConvertOptions {
         method: Method::Split,
         target_edges: None,
+        quadric: 0.0,
     };
     let mut rest = args[2..].iter();
     while let Some(flag) = rest.next() {

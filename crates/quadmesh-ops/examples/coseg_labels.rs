@@ -120,6 +120,7 @@ fn main() -> ExitCode {
             let opts = ConvertOptions {
                 method,
                 target_edges,
+                quadric: 0.0,
             };
             // the fastest of `repeat` runs of each
             let (mut best_plain, mut best_labelled) = (f64::INFINITY, f64::INFINITY);

@@ -319,18 +319,19 @@ proptest! {
         seeds in seeds(),
         split in any::<bool>(),
         keep in 0.2f64..1.0,
+        quadric in prop_oneof![Just(0.0), 0.5f64..10.0],
     ) {
         let tri = triangulate(&spec, &diag);
         let labels = grow_labels(&tri, &seeds);
         let method = if split { Method::Split } else { Method::Pair };
-        let plain = convert_with(&tri, &labels, &ConvertOptions { method, target_edges: None });
+        let plain = convert_with(&tri, &labels, &ConvertOptions { method, target_edges: None, quadric: 0.0 });
         check_conversion(&tri, &labels, &plain).map_err(TestCaseError::fail)?;
         let before = shares(&tri, &labels);
         let drift = share_drift(&before, &shares(&plain.mesh, &plain.face_labels));
         let tol = share_tolerance(tri.num_faces(), false);
         prop_assert!(drift <= tol, "area share drift {} > {}", drift, tol);
         let target = ((plain.mesh.num_edges() as f64 * keep) as usize).max(4);
-        let opts = ConvertOptions { method, target_edges: Some(target) };
+        let opts = ConvertOptions { method, target_edges: Some(target), quadric };
         let out = convert_with(&tri, &labels, &opts);
         check_conversion(&tri, &labels, &out).map_err(TestCaseError::fail)?;
         let drift = share_drift(&before, &shares(&out.mesh, &out.face_labels));
@@ -339,7 +340,7 @@ proptest! {
     }
 
     /// With one label everywhere the labelled conversion is the conversion:
-    /// the same mesh, byte for byte, and nothing refused.
+    /// the same mesh, byte for byte, and nothing refused, with either priority.
     #[test]
     fn one_label_everywhere_changes_nothing(
         spec in arb_quad_mesh(),
@@ -347,12 +348,13 @@ proptest! {
         split in any::<bool>(),
         keep in 0.2f64..1.0,
         label in 0u32..5,
+        quadric in prop_oneof![Just(0.0), 0.5f64..10.0],
     ) {
         let tri = triangulate(&spec, &diag);
         let method = if split { Method::Split } else { Method::Pair };
         let target = ((tri.num_edges() as f64 * keep) as usize).max(4);
         for target_edges in [None, Some(target)] {
-            let opts = ConvertOptions { method, target_edges };
+            let opts = ConvertOptions { method, target_edges, quadric };
             let (plain, report) = convert(&tri, &opts).expect("converts");
             let labelled = convert_with(&tri, &vec![label; tri.num_faces()], &opts);
             prop_assert_eq!(obj_text(&plain), obj_text(&labelled.mesh));

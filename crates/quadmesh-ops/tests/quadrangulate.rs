@@ -264,6 +264,7 @@ fn convert_reports_counts_and_quality() {
     let opts = ConvertOptions {
         method: Method::Pair,
         target_edges: None,
+        quadric: 0.0,
     };
     let (out, rep) = convert(&tri, &opts).expect("valid");
     assert_eq!(
@@ -288,6 +289,7 @@ fn convert_simplifies_to_the_target() {
         let opts = ConvertOptions {
             method,
             target_edges: Some(120),
+            quadric: 0.0,
         };
         let (out, rep) = convert(&tri, &opts).expect("valid");
         out.check_invariants().expect("valid");
@@ -345,6 +347,7 @@ proptest! {
         let opts = ConvertOptions {
             method: Method::Pair,
             target_edges: Some(target),
+            quadric: 0.0,
         };
         let (want, _) = convert(&quads, &opts).expect("converts");
         let got = simplify_quads(quads, target).expect("simplifies");
@@ -449,6 +452,7 @@ fn converting_large_polygons_reaches_the_target_or_the_boundary() {
     let opts = ConvertOptions {
         method: Method::Pair,
         target_edges: Some(2000),
+        quadric: 0.0,
     };
     let run = |name: &str, m: &Mesh| match convert(m, &opts) {
         Ok((out, rep)) => {
@@ -536,6 +540,7 @@ fn a_misoriented_large_face_is_repaired_on_reading() {
     let opts = ConvertOptions {
         method: Method::Pair,
         target_edges: Some(2000),
+        quadric: 0.0,
     };
     let (out, _) = convert(&read, &opts).expect("converts");
     assert_eq!(out.num_edges(), 2000);

@@ -7,6 +7,7 @@ mod common;
 use proptest::prelude::*;
 use quadmesh_core::testing::{MeshSpec, arb_closed_quad_mesh, arb_quad_mesh, lattice_box};
 use quadmesh_core::{DVec3, Mesh, face_area};
+use quadmesh_ops::quadrangulate::{ConvertOptions, Method, convert, convert_labelled};
 use quadmesh_ops::{GeometricPriority, QuadricPriority, SimplifyOptions, simplify};
 
 fn verify_opts() -> SimplifyOptions {
@@ -83,31 +84,65 @@ fn scaled_box(n: [usize; 3], cell: f64, origin: [f64; 3]) -> MeshSpec {
 }
 
 /// A long thin post of small square faces (2 x 2 x 40 cells of 0.05) beside a block of
-/// large ones (3 x 3 x 3 cells of 0.6), simplified to 40% of the edges. The geometric order
-/// takes the post's small faces first and thins it towards a needle (59% of its area left);
-/// with the quadric error, pulling the post's corners in off the planes of its sides costs, so
-/// the block's flat faces share the collapses and the post keeps more of itself (76%).
-#[test]
-fn a_thin_post_keeps_more_of_its_area() {
+/// large ones (3 x 3 x 3 cells of 0.6).
+fn post_and_block() -> Mesh {
     let post = scaled_box([2, 2, 40], 0.05, [0.0, 0.0, 0.0]);
     let block = scaled_box([3, 3, 3], 0.6, [1.0, 0.0, 0.0]);
-    let m = MeshSpec::union(&[post, block]).mesh();
+    MeshSpec::union(&[post, block]).mesh()
+}
+
+/// The post's area in [`post_and_block`]'s output: the faces with a corner at x below 0.5
+/// (the union shifts the block 3 along x).
+fn post_area(m: &Mesh) -> f64 {
+    m.faces()
+        .filter(|&f| {
+            m.face_vertices(f)
+                .next()
+                .is_some_and(|v| m.position(v).x < 0.5)
+        })
+        .map(|f| face_area(m, f))
+        .sum::<f64>()
+}
+
+/// [`post_and_block`] simplified to 40% of the edges. The geometric order takes the post's
+/// small faces first and thins it towards a needle (59% of its area left); with the quadric
+/// error, pulling the post's corners in off the planes of its sides costs, so the block's flat
+/// faces share the collapses and the post keeps more of itself (76%).
+#[test]
+fn a_thin_post_keeps_more_of_its_area() {
+    let m = post_and_block();
     let target = m.num_edges() * 40 / 100;
-    // The post's area: the faces with a corner at x below 0.5 (the union shifts the block
-    // 3 along x).
-    let area = |m: &Mesh| {
-        m.faces()
-            .filter(|&f| {
-                m.face_vertices(f)
-                    .next()
-                    .is_some_and(|v| m.position(v).x < 0.5)
-            })
-            .map(|f| face_area(m, f))
-            .sum::<f64>()
+    let before = post_area(&m);
+    let plain = post_area(&geometric(&m, target));
+    let kept = post_area(&quadric(&m, target, 3.0, &SimplifyOptions::default()));
+    assert!(kept > 0.7 * before, "quadric: post area {kept} of {before}");
+    assert!(
+        plain < 0.85 * kept,
+        "geometric: post area {plain} against {kept}"
+    );
+}
+
+/// `convert`'s `quadric` option (what `quadmesh convert --quadric W` sets) reaches the
+/// simplifier: the same post keeps more of its area through a whole conversion with the
+/// weight than without, in the plain and the labelled conversion alike.
+#[test]
+fn conversion_with_the_quadric_weight_keeps_the_post() {
+    let m = post_and_block();
+    let target = m.num_edges() * 40 / 100;
+    let before = post_area(&m);
+    let run = |quadric: f64| {
+        let opts = ConvertOptions {
+            method: Method::Pair,
+            target_edges: Some(target),
+            quadric,
+        };
+        let (out, _) = convert(&m, &opts).expect("converts");
+        let labelled = convert_labelled(&m, &vec![1; m.num_faces()], &opts).expect("converts");
+        assert_eq!(out.positions(), labelled.mesh.positions());
+        assert!(out.num_edges() <= target + 1, "{} edges", out.num_edges());
+        post_area(&out)
     };
-    let before = area(&m);
-    let plain = area(&geometric(&m, target));
-    let kept = area(&quadric(&m, target, 3.0, &SimplifyOptions::default()));
+    let (plain, kept) = (run(0.0), run(3.0));
     assert!(kept > 0.7 * before, "quadric: post area {kept} of {before}");
     assert!(
         plain < 0.85 * kept,

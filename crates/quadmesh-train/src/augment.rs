@@ -102,6 +102,7 @@ pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
     let opts = quadmesh_ops::quadrangulate::ConvertOptions {
         method: quadmesh_ops::quadrangulate::Method::Split,
         target_edges: Some(target_edges),
+        quadric: 0.0,
     };
     let (m, _) = quadmesh_ops::quadrangulate::convert(mesh, &opts).ok()?;
     (m.is_pure_quad() && m.num_edges() > 0).then_some(m)

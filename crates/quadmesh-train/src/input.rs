@@ -81,6 +81,7 @@ pub fn read_for_model(
             let pair = ConvertOptions {
                 method: Method::Pair,
                 target_edges: None,
+                quadric: 0.0,
             };
             let (mut quad, _) = convert(&poly, &pair).map_err(convert_err)?;
             let mut steps = vec!["triangle pairing".to_owned()];
@@ -98,6 +99,7 @@ pub fn read_for_model(
                     let simplify = ConvertOptions {
                         method: Method::Pair,
                         target_edges: Some(target),
+                        quadric: 0.0,
                     };
                     quad = convert(&quad, &simplify).map_err(convert_err)?.0;
                     steps.push(format!("simplification to {target} edges"));

@@ -72,6 +72,7 @@ fn main() {
             let opts = ConvertOptions {
                 method: Method::Pair,
                 target_edges: Some(target),
+                quadric: 0.0,
             };
             let (mut tq, mut tc) = (f64::INFINITY, f64::INFINITY);
             let mut last = None;

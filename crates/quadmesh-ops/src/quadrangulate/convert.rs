@@ -19,12 +19,18 @@ use super::{
 };
 
 /// What [`convert`] does.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ConvertOptions {
     /// How faces become quads.
     pub method: Method,
     /// Simplify to at most this many edges (`None`: no simplification).
     pub target_edges: Option<usize>,
+    /// The weight of the quadric error in the simplifier's priority
+    /// ([`QuadricPriority`](crate::QuadricPriority), the quadrics taken from the
+    /// quadrangulated mesh's faces); 0 (the default) is the geometric priority alone, which
+    /// takes small faces first and so wears thin parts (legs, fingers) away. Finite and
+    /// non-negative (a negative or non-finite weight counts as 0).
+    pub quadric: f64,
 }
 
 impl Default for ConvertOptions {
@@ -32,6 +38,7 @@ impl Default for ConvertOptions {
         ConvertOptions {
             method: Method::Pair,
             target_edges: None,
+            quadric: 0.0,
         }
     }
 }
@@ -107,13 +114,14 @@ fn counts(m: &Mesh) -> [usize; 3] {
 }
 
 /// Quadrangulate `mesh` and (if `opts.target_edges` is set) simplify it to
-/// at most that many edges with the simplifier's geometric priority. The
+/// at most that many edges with the simplifier's geometric priority (with the
+/// quadric error added when `opts.quadric` is above 0). The
 /// result is a compact, valid pure-quad mesh with the input's genus.
 pub fn convert(mesh: &Mesh, opts: &ConvertOptions) -> Result<(Mesh, ConvertReport), ConvertError> {
     let (mut quad, qrep) = quadrangulate(mesh, opts.method).map_err(ConvertError::Quadrangulate)?;
     let quad_counts = counts(&quad);
     let simplified = match opts.target_edges {
-        Some(target) => Some(simplify_to(&mut quad, target)?),
+        Some(target) => Some(simplify_to(&mut quad, target, opts.quadric)?),
         None => None,
     };
     quad.compact();
@@ -258,9 +266,14 @@ pub fn convert_labelled(
     let mut covering = std::mem::take(&mut track.of_input);
     let (simplified, refusals) = match opts.target_edges {
         Some(target) => {
-            let mut priority = GeometricPriority::default();
-            let run = simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
-                .map_err(|e| match e {
+            let run = if weight_of(opts.quadric) > 0.0 {
+                let mut priority = crate::QuadricPriority::new(&quad, opts.quadric);
+                simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
+            } else {
+                let mut priority = GeometricPriority::default();
+                simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
+            }
+            .map_err(|e| match e {
                 LabelledSimplifyError::Simplify(e) => ConvertError::Simplify(e),
                 LabelledSimplifyError::LabelCount { expected, found } => {
                     ConvertError::LabelCount { expected, found }
@@ -371,9 +384,28 @@ fn check_output(out: &Mesh, input_genus: i64) -> Result<i64, ConvertError> {
 }
 
 /// Simplify with the default [`GeometricPriority`] down to `target` edges.
-fn simplify_to(mesh: &mut Mesh, target: usize) -> Result<SimplifyOutcome, ConvertError> {
-    simplify(mesh, &mut GeometricPriority::default(), target, &SIMPLIFY)
-        .map_err(ConvertError::Simplify)
+fn simplify_to(
+    mesh: &mut Mesh,
+    target: usize,
+    quadric: f64,
+) -> Result<SimplifyOutcome, ConvertError> {
+    let quadric = weight_of(quadric);
+    if quadric > 0.0 {
+        let mut priority = crate::QuadricPriority::new(mesh, quadric);
+        simplify(mesh, &mut priority, target, &SIMPLIFY)
+    } else {
+        simplify(mesh, &mut GeometricPriority::default(), target, &SIMPLIFY)
+    }
+    .map_err(ConvertError::Simplify)
+}
+
+/// [`ConvertOptions::quadric`] as used: a negative or non-finite weight is 0.
+fn weight_of(quadric: f64) -> f64 {
+    if quadric.is_finite() && quadric > 0.0 {
+        quadric
+    } else {
+        0.0
+    }
 }
 
 /// The simplifier's options in a conversion: the defaults, without compaction
