@@ -141,7 +141,8 @@ fn bench_step(c: &mut Criterion) {
 /// `inference/canonicalise_*` re-tessellates the largest zoo training mesh to 1,800 edges
 /// (`model.canonical_edges` of the psb-quad config: a 1->4 split, then quadmesh-ops'
 /// simplifier; `canonicalise_smooth_*` with a Catmull-Clark step as the split,
-/// `model.canonical_smooth`), `inference/features_forward_*` computes that mesh's features and runs
+/// `model.canonical_smooth`; `canonicalise_smooth_quadric_*` with the quadric error in the
+/// simplifier's priority too, `model.canonical_quadric = 3`), `inference/features_forward_*` computes that mesh's features and runs
 /// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
 /// the plain device, as `quadmesh predict` does for one mesh.
 fn bench_inference(c: &mut Criterion) {
@@ -168,16 +169,22 @@ fn bench_inference(c: &mut Criterion) {
     let target = 1800;
     let mut group = c.benchmark_group("inference");
     group.sample_size(20);
-    for (smooth, limit) in [(false, false), (true, false), (true, true)] {
+    for (smooth, limit, quadric) in [
+        (false, false, 0.0),
+        (true, false, 0.0),
+        (true, true, 0.0),
+        (true, false, 3.0),
+    ] {
         let how = quadmesh_train::augment::Canonical {
             edges: target,
             smooth,
             limit,
-            quadric: 0.0,
+            quadric,
         };
-        let name = match (smooth, limit) {
-            (true, true) => "canonicalise_smooth_limit",
-            (true, false) => "canonicalise_smooth",
+        let name = match (smooth, limit, quadric > 0.0) {
+            (true, false, true) => "canonicalise_smooth_quadric",
+            (true, true, _) => "canonicalise_smooth_limit",
+            (true, false, false) => "canonicalise_smooth",
             _ => "canonicalise",
         };
         group.bench_function(format!("{name}_{}_to_{target}", mesh.num_edges()), |b| {

@@ -101,13 +101,14 @@ fn readme_quick_preset_figures_are_the_committed_summary() {
 }
 
 /// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds
-/// (canonical re-tessellation and the surface and ball channels, `psb-quad-ball-s*`) of the final test accuracy, one pass and
+/// (canonical re-tessellation with the quadric-error simplifier and the surface and ball
+/// channels, `psb-quad-quadric-s*`) of the final test accuracy, one pass and
 /// with 32 test-time re-tessellations, and RESULTS' per-seed figures.
 #[test]
 fn psb_quad_headline_figures_are_the_committed_summaries() {
     let runs: Vec<SummaryFile> = (0..3)
         .map(|seed| {
-            let s = summary(&format!("psb-quad-ball-s{seed}.json"));
+            let s = summary(&format!("psb-quad-quadric-s{seed}.json"));
             assert_eq!((s.seed, s.classes.len()), (seed, 19));
             s
         })
@@ -165,11 +166,11 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
 }
 
 /// The one-pass accuracy of the committed psb-quad config's final models on every test set of
-/// the tessellation-robustness section, `docs/results/psb-quad-ball-heldout.json`
+/// the tessellation-robustness section, `docs/results/psb-quad-quadric-heldout.json`
 /// (`quadmesh eval RUN/last DATA`): RESULTS' per-seed rows and mean row, and README's figures.
 #[test]
 fn heldout_mesher_figures_are_the_committed_evaluations() {
-    let path = repo().join("docs/results/psb-quad-ball-heldout.json");
+    let path = repo().join("docs/results/psb-quad-quadric-heldout.json");
     let text = std::fs::read_to_string(&path).expect("the evaluations read");
     let v: serde_json::Value = serde_json::from_str(&text).expect("the evaluations parse");
     assert!(v["command"].is_string() && v["commit"].is_string());
@@ -198,7 +199,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         .position(|s| *s == "psb-quad")
         .expect("psb-quad");
     for (seed, row) in acc.iter().enumerate() {
-        let s = summary(&format!("psb-quad-ball-s{seed}.json"));
+        let s = summary(&format!("psb-quad-quadric-s{seed}.json"));
         assert!(
             (row[psb] - s.test_acc).abs() < 1e-9,
             "seed {seed}: psb-quad"

@@ -24,7 +24,8 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     let quick = TrainConfig::load(&root.join("quick.toml")).expect("quick.toml");
     assert_eq!(quick, TrainConfig::quick());
     // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
-    // a head reading every level, the surface and ball channels, canonical re-tessellation,
+    // a head reading every level, the surface and ball channels, canonical re-tessellation
+    // (quadric-error simplification),
     // 250 epochs, with re-tessellation as the only augmentation, scored also with 32
     // test-time re-tessellations.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
@@ -41,8 +42,10 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.run.out = "runs/psb-quad".into();
     want.model.net.readout = Readout::Levels;
     want.model.features = InputFeatures::SurfaceBall;
-    // Every mesh re-tessellated to 1,800 edges through a Catmull-Clark step first.
+    // Every mesh re-tessellated to 1,800 edges through a Catmull-Clark step first, simplified
+    // with the quadric error in the priority.
     (want.model.canonical_edges, want.model.canonical_smooth) = (1800, true);
+    want.model.canonical_quadric = 3.0;
     want.run.final_tta = 32;
     want.run.progress = false;
     assert_eq!(psb, want);
