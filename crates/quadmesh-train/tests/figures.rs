@@ -269,14 +269,13 @@ fn shrec11_figures_are_the_committed_summaries() {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// SHREC'11 with canonical re-tessellation (`configs/shrec11-pair.toml` now): README's row
-/// and RESULTS' section give the mean and per-seed final-epoch one-pass figures of
-/// `docs/results/shrec11-pair-canon-s{0,1,2}.json`.
-#[test]
-fn shrec11_canonical_figures_are_the_committed_summaries() {
+/// SHREC'11 split 16 with canonical re-tessellation (`configs/shrec11-pair.toml`): README's
+/// row and RESULTS' section give the mean and per-seed final-epoch one-pass figures of
+/// `docs/results/<prefix>-s{0,1,2}.json`.
+fn shrec11_split16_figures(prefix: &str) {
     let one: Vec<f64> = (0..3)
         .map(|seed| {
-            let s = summary(&format!("shrec11-pair-canon-s{seed}.json"));
+            let s = summary(&format!("{prefix}-s{seed}.json"));
             assert_eq!((s.seed, s.classes.len()), (seed, 30));
             assert!(
                 s.command
@@ -292,14 +291,27 @@ fn shrec11_canonical_figures_are_the_committed_summaries() {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
+/// The config before (the paper's 7 and the radial channels, the geometric priority in the
+/// canonical step): `shrec11-pair-canon-s*`.
+#[test]
+fn shrec11_canonical_figures_are_the_committed_summaries() {
+    shrec11_split16_figures("shrec11-pair-canon");
+}
+
+/// The committed config (the surface and ball channels, the quadric error in the canonical
+/// step): `shrec11-pair-quadric-s*`.
+#[test]
+fn shrec11_quadric_figures_are_the_committed_summaries() {
+    shrec11_split16_figures("shrec11-pair-quadric");
+}
+
 /// SHREC'11 split 10 with canonical re-tessellation (`configs/shrec11-pair.toml` on each of
 /// the three drawn splits): README's row and RESULTS' section give the mean and the per-draw
-/// final-epoch one-pass figures of `docs/results/shrec11-pair-canon-10-d<draw>-s<seed>.json`,
-/// over the seeds committed for every draw (seeds 0, 1, ... in order; each draw's figure is
-/// the mean over them).
-#[test]
-fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
-    let name = |draw: usize, seed: usize| format!("shrec11-pair-canon-10-d{draw}-s{seed}.json");
+/// final-epoch one-pass figures of `docs/results/<prefix>-10-d<draw>-s<seed>.json`, over the
+/// seeds committed for every draw (seeds 0, 1, ... in order; each draw's figure is the mean
+/// over them).
+fn shrec11_split10_figures(prefix: &str) {
+    let name = |draw: usize, seed: usize| format!("{prefix}-10-d{draw}-s{seed}.json");
     let seeds = (0..3)
         .take_while(|&seed| {
             (0..3).all(|d| repo().join("docs/results").join(name(d, seed)).exists())
@@ -333,6 +345,18 @@ fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
         format!("{mean}% on split 10 ({draws} over draws 0, 1, 2, {each}, final epoch, one pass");
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
+}
+
+/// The config before: `shrec11-pair-canon-10-*`.
+#[test]
+fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
+    shrec11_split10_figures("shrec11-pair-canon");
+}
+
+/// The committed config: `shrec11-pair-quadric-10-*`.
+#[test]
+fn shrec11_split10_quadric_figures_are_the_committed_summaries() {
+    shrec11_split10_figures("shrec11-pair-quadric");
 }
 
 /// COSEG (segmentation, `configs/coseg-<set>.toml`): README's row of each set and RESULTS'
