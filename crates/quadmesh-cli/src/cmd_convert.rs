@@ -60,9 +60,9 @@ pub struct ConvertCmd {
     /// into the simplifier's priority with weight W: thin parts (legs, fingers, handles)
     /// keep their shape instead of being collapsed away first because their faces are
     /// small. 0 (the default) is the geometric priority alone; training's canonical step
-    /// takes the same weight from model.canonical_quadric. Only with --target-edges
+    /// takes the same weight from model.canonical_quadric. Needs --target-edges
     #[arg(long, value_name = "W", default_value_t = 0.0, value_parser = weight,
-          allow_negative_numbers = true)]
+          allow_negative_numbers = true, requires = "target_edges")]
     pub quadric: f64,
     /// Segmentation labels of a single input mesh: `.fseg` (one 0-based label per face) or
     /// MeshCNN's `.eseg`/`.eseg.gz` (one label per edge from 1, MeshCNN's edge order).

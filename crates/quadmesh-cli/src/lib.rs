@@ -294,6 +294,13 @@ mod tests {
         assert_eq!(quadric(&[]), Ok(0.0));
         assert_eq!(quadric(&["--quadric", "3"]), Ok(3.0));
         assert_eq!(quadric(&["--quadric", "0.5"]), Ok(0.5));
+        // Without a target there is nothing to simplify: refused, not ignored.
+        assert_eq!(
+            parse(&["convert", "a", "b", "--quadric", "3"])
+                .map_err(|e| e.kind())
+                .err(),
+            Some(K::MissingRequiredArgument)
+        );
         for bad in ["-1", "inf", "NaN", "x"] {
             assert_eq!(
                 quadric(&["--quadric", bad]),

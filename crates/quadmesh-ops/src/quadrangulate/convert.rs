@@ -383,7 +383,8 @@ fn check_output(out: &Mesh, input_genus: i64) -> Result<i64, ConvertError> {
     Ok(genus)
 }
 
-/// Simplify with the default [`GeometricPriority`] down to `target` edges.
+/// Simplify down to `target` edges with the default [`GeometricPriority`], or with the
+/// [`QuadricPriority`](crate::QuadricPriority) of weight `quadric` when it is above 0.
 fn simplify_to(
     mesh: &mut Mesh,
     target: usize,
