@@ -66,7 +66,7 @@ pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -
         };
         if pick {
             let target = (frac * mesh.num_edges() as f64).round() as usize;
-            if let Some(m) = retessellate(mesh, target) {
+            if let Some(m) = retessellate(mesh, target, config.retess_quadric) {
                 *mesh = m;
                 report.retessellated = true;
             }
@@ -94,15 +94,16 @@ pub fn augment(mesh: &mut Mesh, config: &AugmentConfig, rng: &mut dyn RngCore) -
 
 /// Another pure-quad tessellation of `mesh`'s surface with about `target_edges` edges: every
 /// quad split into four through its edge midpoints and centre (4x the edges), then simplified
-/// with quadmesh-ops' geometric priority down to `target_edges` (`quadmesh convert --method
-/// split --target-edges N`). Genus, components and boundary loops are kept. `None` when the
-/// conversion refuses (then the caller keeps the mesh as it was).
+/// down to `target_edges` with quadmesh-ops' geometric priority, the quadric error weighed in
+/// with weight `quadric` when it is above 0 (`quadmesh convert --method split --target-edges N
+/// --quadric W`). Genus, components and boundary loops are kept. `None` when the conversion
+/// refuses (then the caller keeps the mesh as it was).
 #[must_use]
-pub fn retessellate(mesh: &Mesh, target_edges: usize) -> Option<Mesh> {
+pub fn retessellate(mesh: &Mesh, target_edges: usize, quadric: f64) -> Option<Mesh> {
     let opts = quadmesh_ops::quadrangulate::ConvertOptions {
         method: quadmesh_ops::quadrangulate::Method::Split,
         target_edges: Some(target_edges),
-        quadric: 0.0,
+        quadric,
     };
     let (m, _) = quadmesh_ops::quadrangulate::convert(mesh, &opts).ok()?;
     (m.is_pure_quad() && m.num_edges() > 0).then_some(m)

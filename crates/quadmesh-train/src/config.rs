@@ -178,8 +178,8 @@ pub struct AugmentConfig {
     /// Re-tessellation (not in the paper; classification only): with probability
     /// `retess_prob` a variant is replaced by a new tessellation of the same surface: every
     /// quad split into four through its edge midpoints and centre, then simplified back with
-    /// quadmesh-ops' geometric priority to `U[retess_min, retess_max]` times the mesh's edge
-    /// count. It trains a network to read the shape, not one mesher's edge pattern.
+    /// quadmesh-ops' geometric priority (and the quadric error, `retess_quadric`) to
+    /// `U[retess_min, retess_max]` times the mesh's edge count. It trains a network to read the shape, not one mesher's edge pattern.
     pub retess: bool,
     /// Probability that a variant is re-tessellated.
     pub retess_prob: f64,
@@ -187,6 +187,11 @@ pub struct AugmentConfig {
     pub retess_min: f64,
     /// Largest target edge count, as a fraction of the mesh's edges.
     pub retess_max: f64,
+    /// Weight of the quadric error in the re-tessellation's simplifier priority (`quadmesh
+    /// convert --quadric W`; [`quadmesh_ops::QuadricPriority`]): above 0 a coarse variant
+    /// keeps thin parts and the shape's outline, as another mesher's coarse decimation does,
+    /// instead of collapsing small faces first; 0 (the default): the geometric priority alone.
+    pub retess_quadric: f64,
 }
 
 /// What the network is and reads (`[model]`): quadmesh-nn's [`MeshNetConfig`] (the shape:
@@ -320,6 +325,7 @@ impl Default for AugmentConfig {
             retess_prob: 0.5,
             retess_min: 0.8,
             retess_max: 1.2,
+            retess_quadric: 0.0,
         }
     }
 }
@@ -673,6 +679,9 @@ impl TrainConfig {
                 "augment.retess_min",
                 "need 0.1 <= retess_min <= retess_max <= 4",
             );
+        }
+        if !(a.retess_quadric.is_finite() && a.retess_quadric >= 0.0) {
+            return bad("augment.retess_quadric", "must be a non-negative number");
         }
         if a.retess && self.task == Task::Segmentation {
             return bad(

@@ -249,7 +249,7 @@ fn retess_only() -> AugmentConfig {
 fn retessellation_is_a_new_quad_mesh_of_the_same_surface() {
     let mesh = cube_sphere(10, true).mesh();
     let e = mesh.num_edges();
-    let m = retessellate(&mesh, e).expect("retessellated");
+    let m = retessellate(&mesh, e, 0.0).expect("retessellated");
     m.check_invariants().expect("valid");
     assert!(m.is_pure_quad());
     assert_eq!(m.genus(), mesh.genus());
@@ -295,6 +295,40 @@ fn retessellation_is_a_new_quad_mesh_of_the_same_surface() {
 }
 
 #[test]
+fn the_quadric_weight_of_re_tessellation_reaches_the_simplifier() {
+    let mesh = cube_sphere(10, true).mesh();
+    let frac = 0.4;
+    // The target `augment` aims at for this fraction.
+    let target = (frac * mesh.num_edges() as f64).round() as usize;
+    let convert = |quadric| {
+        let opts = quadmesh_ops::quadrangulate::ConvertOptions {
+            method: quadmesh_ops::quadrangulate::Method::Split,
+            target_edges: Some(target),
+            quadric,
+        };
+        quadmesh_ops::quadrangulate::convert(&mesh, &opts)
+            .expect("converted")
+            .0
+    };
+    let plain = retessellate(&mesh, target, 0.0).expect("retessellated");
+    let quadric = retessellate(&mesh, target, 3.0).expect("retessellated");
+    quadric.check_invariants().expect("valid");
+    assert_eq!(plain.positions(), convert(0.0).positions());
+    assert_eq!(quadric.positions(), convert(3.0).positions());
+    assert_ne!(plain.positions(), quadric.positions());
+    // `augment` passes the configured weight on.
+    let cfg = AugmentConfig {
+        retess_min: frac,
+        retess_max: frac,
+        retess_quadric: 3.0,
+        ..retess_only()
+    };
+    let mut a = mesh.clone();
+    assert!(augment(&mut a, &cfg, &mut ChaCha8Rng::seed_from_u64(1)).retessellated);
+    assert_eq!(a.positions(), quadric.positions());
+}
+
+#[test]
 fn retessellation_is_refused_for_segmentation_and_out_of_range_values() {
     let base = Config::quick();
     let with = |f: &dyn Fn(&mut Config)| {
@@ -317,6 +351,12 @@ fn retessellation_is_refused_for_segmentation_and_out_of_range_values() {
         }),
         ("augment.retess_min", &|c: &mut Config| {
             c.augment.retess_min = 0.0
+        }),
+        ("augment.retess_quadric", &|c: &mut Config| {
+            c.augment.retess_quadric = -1.0
+        }),
+        ("augment.retess_quadric", &|c: &mut Config| {
+            c.augment.retess_quadric = f64::NAN
         }),
     ] {
         match with(f) {
