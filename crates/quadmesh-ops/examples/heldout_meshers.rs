@@ -15,6 +15,7 @@
 //!
 //! | mesher | triangles after QEM | then | edges |
 //! |---|---|---|---|
+//! | `orig-tri3` | none: psb-tri's own triangles (2,682-55,644) | 1->3 split | ~16,000-334,000 |
 //! | `qem-tri3-4k` | 667 | 1->3 split of every triangle | ~4,000 |
 //! | `qem-tri3-3k` | 500 | 1->3 split | ~3,000 |
 //! | `qem-pair4` | 450 | triangle pairing, one 1->4 split | ~1,800 |
@@ -57,45 +58,51 @@ enum Finish {
 
 struct Mesher {
     name: &'static str,
-    triangles: usize,
+    /// The QEM target; `None`: no decimation, the input's own triangles.
+    triangles: Option<usize>,
     finish: Finish,
 }
 
 /// In decreasing order of triangles (one decimator walks through them).
-const MESHERS: [Mesher; 7] = [
+const MESHERS: [Mesher; 8] = [
+    Mesher {
+        name: "orig-tri3",
+        triangles: None,
+        finish: Finish::Tri3,
+    },
     Mesher {
         name: "qem-tri3-4k",
-        triangles: 667,
+        triangles: Some(667),
         finish: Finish::Tri3,
     },
     Mesher {
         name: "qem-tri3-3k",
-        triangles: 500,
+        triangles: Some(500),
         finish: Finish::Tri3,
     },
     Mesher {
         name: "qem-pair4",
-        triangles: 450,
+        triangles: Some(450),
         finish: Finish::Pair4,
     },
     Mesher {
         name: "qem-tri3",
-        triangles: 300,
+        triangles: Some(300),
         finish: Finish::Tri3,
     },
     Mesher {
         name: "qem-pair4-1k",
-        triangles: 250,
+        triangles: Some(250),
         finish: Finish::Pair4,
     },
     Mesher {
         name: "qem-tri3-1k",
-        triangles: 167,
+        triangles: Some(167),
         finish: Finish::Tri3,
     },
     Mesher {
         name: "qem-cc",
-        triangles: 150,
+        triangles: Some(150),
         finish: Finish::Cc,
     },
 ];
@@ -232,14 +239,19 @@ fn run_shape(shape: &Shape, out: &Path) -> Vec<Outcome> {
     MESHERS
         .iter()
         .map(|m| {
-            let report = dec.decimate_to(m.triangles);
-            if !report.reached {
-                eprintln!(
-                    "note: {}/{} {}: decimation stopped at {} triangles (target {})",
-                    shape.class, shape.id, m.name, report.faces, m.triangles
-                );
-            }
-            let tri = dec.mesh().map_err(|e| format!("decimation: {e}"))?;
+            let tri = match m.triangles {
+                None => input.clone(),
+                Some(target) => {
+                    let report = dec.decimate_to(target);
+                    if !report.reached {
+                        eprintln!(
+                            "note: {}/{} {}: decimation stopped at {} triangles (target {target})",
+                            shape.class, shape.id, m.name, report.faces
+                        );
+                    }
+                    dec.mesh().map_err(|e| format!("decimation: {e}"))?
+                }
+            };
             let quad = finish(&tri, m.finish)?;
             validate(&quad, &input)?;
             let dir = out.join(m.name).join(&shape.class).join(shape.split.dir());
