@@ -167,7 +167,8 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
 
 /// The one-pass accuracy of the committed psb-quad config's final models on every test set of
 /// the tessellation-robustness section, `docs/results/psb-quad-quadric-heldout.json`
-/// (`quadmesh eval RUN/last DATA`): RESULTS' per-seed rows and mean row, and README's figures.
+/// (`quadmesh eval RUN/last DATA`; `orig-tri3` in its own key, scored later): RESULTS' per-seed
+/// rows and mean row, and README's figures.
 #[test]
 fn heldout_mesher_figures_are_the_committed_evaluations() {
     let path = repo().join("docs/results/psb-quad-quadric-heldout.json");
@@ -232,7 +233,29 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         "docs/RESULTS.md",
         &format!("| **mean of 3 seeds** | {mean_cells} |"),
     );
+    // psb-tri's own triangles split 1->3 (`orig-tri3`), scored after the config was chosen.
+    let orig: Vec<f64> = (0..3)
+        .map(|seed| {
+            v["orig-tri3"]["accuracy"][seed.to_string()]
+                .as_f64()
+                .expect("an orig-tri3 accuracy per seed")
+        })
+        .collect();
+    let orig_mean = pct(mean(&orig));
+    assert_says(
+        &results,
+        "docs/RESULTS.md",
+        &format!(
+            "| chosen config (`psb-quad-quadric-s*`) | {} | **{orig_mean}%** |",
+            cells(&orig)
+        ),
+    );
     let readme = prose("README.md");
+    assert_says(
+        &readme,
+        "README.md",
+        &format!("{orig_mean}% on psb-tri's own triangles split 1->3 with no decimation"),
+    );
     let held: Vec<String> = ["qem-tri3-3k", "qem-pair4-1k"]
         .iter()
         .map(|name| {
