@@ -328,6 +328,32 @@ fn shrec11_quadric_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-quadric");
 }
 
+/// SHREC'11 split 16, the pair-then-split config (`configs/shrec11-pair-split.toml`): README's
+/// row and RESULTS' section give the per-seed final-epoch one-pass figures of
+/// `docs/results/shrec11-pair-split-s{0,1}.json` (seeds 0 and 1 so far).
+#[test]
+fn shrec11_pair_split_figures_are_the_committed_summaries() {
+    let one: Vec<f64> = (0..2)
+        .map(|seed| {
+            let s = summary(&format!("shrec11-pair-split-s{seed}.json"));
+            assert_eq!((s.seed, s.classes.len()), (seed, 30));
+            assert!(
+                s.command
+                    .as_deref()
+                    .is_some_and(|c| c.contains("configs/shrec11-pair-split.toml"))
+            );
+            s.test_acc
+        })
+        .collect();
+    let phrase = format!(
+        "{}% on split 16 ({}, seeds 0 and 1, final epoch, one pass",
+        pct(mean(&one)),
+        per_seed(&one)
+    );
+    assert_says(&prose("README.md"), "README.md", &phrase);
+    assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
+}
+
 /// SHREC'11 split 10 with canonical re-tessellation (`configs/shrec11-pair.toml` on each of
 /// the three drawn splits): README's row and RESULTS' section give the mean and the per-draw
 /// final-epoch one-pass figures of `docs/results/<prefix>-10-d<draw>-s<seed>.json`, over the
