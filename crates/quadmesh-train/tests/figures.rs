@@ -292,24 +292,24 @@ fn shrec11_figures_are_the_committed_summaries() {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// SHREC'11 split 16 with canonical re-tessellation (`configs/shrec11-pair.toml`): README's
-/// row and RESULTS' section give the mean and per-seed final-epoch one-pass figures of
-/// `docs/results/<prefix>-s{0,1,2}.json`.
-fn shrec11_split16_figures(prefix: &str) {
-    let one: Vec<f64> = (0..3)
+/// SHREC'11 split 16 with canonical re-tessellation: README's row and RESULTS' section give the
+/// mean and per-seed final-epoch one-pass figures of `docs/results/<prefix>-s{0,..}.json`,
+/// runs of `configs/<config>.toml`; `seeds` says which seeds (`"mean of 3 seeds"`).
+fn shrec11_split16_figures(prefix: &str, config: &str, count: u64, seeds: &str) {
+    let one: Vec<f64> = (0..count)
         .map(|seed| {
             let s = summary(&format!("{prefix}-s{seed}.json"));
             assert_eq!((s.seed, s.classes.len()), (seed, 30));
             assert!(
                 s.command
                     .as_deref()
-                    .is_some_and(|c| c.contains("configs/shrec11-pair.toml"))
+                    .is_some_and(|c| c.contains(&format!("configs/{config}.toml")))
             );
             s.test_acc
         })
         .collect();
-    let (mean, seeds) = (pct(mean(&one)), per_seed(&one));
-    let phrase = format!("{mean}% on split 16 ({seeds}, mean of 3 seeds, final epoch, one pass");
+    let (mean, each) = (pct(mean(&one)), per_seed(&one));
+    let phrase = format!("{mean}% on split 16 ({each}, {seeds}, final epoch, one pass");
     assert_says(&prose("README.md"), "README.md", &phrase);
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
@@ -318,40 +318,25 @@ fn shrec11_split16_figures(prefix: &str) {
 /// canonical step): `shrec11-pair-canon-s*`.
 #[test]
 fn shrec11_canonical_figures_are_the_committed_summaries() {
-    shrec11_split16_figures("shrec11-pair-canon");
+    shrec11_split16_figures("shrec11-pair-canon", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
 /// The committed config (the surface and ball channels, the quadric error in the canonical
 /// step): `shrec11-pair-quadric-s*`.
 #[test]
 fn shrec11_quadric_figures_are_the_committed_summaries() {
-    shrec11_split16_figures("shrec11-pair-quadric");
+    shrec11_split16_figures("shrec11-pair-quadric", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
-/// SHREC'11 split 16, the pair-then-split config (`configs/shrec11-pair-split.toml`): README's
-/// row and RESULTS' section give the per-seed final-epoch one-pass figures of
-/// `docs/results/shrec11-pair-split-s{0,1}.json` (seeds 0 and 1 so far).
+/// The pair-then-split config (`configs/shrec11-pair-split.toml`), seeds 0 and 1 so far.
 #[test]
 fn shrec11_pair_split_figures_are_the_committed_summaries() {
-    let one: Vec<f64> = (0..2)
-        .map(|seed| {
-            let s = summary(&format!("shrec11-pair-split-s{seed}.json"));
-            assert_eq!((s.seed, s.classes.len()), (seed, 30));
-            assert!(
-                s.command
-                    .as_deref()
-                    .is_some_and(|c| c.contains("configs/shrec11-pair-split.toml"))
-            );
-            s.test_acc
-        })
-        .collect();
-    let phrase = format!(
-        "{}% on split 16 ({}, seeds 0 and 1, final epoch, one pass",
-        pct(mean(&one)),
-        per_seed(&one)
+    shrec11_split16_figures(
+        "shrec11-pair-split",
+        "shrec11-pair-split",
+        2,
+        "seeds 0 and 1",
     );
-    assert_says(&prose("README.md"), "README.md", &phrase);
-    assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
 /// SHREC'11 split 10 with canonical re-tessellation (`configs/shrec11-pair.toml` on each of
