@@ -179,7 +179,8 @@ pub struct AugmentConfig {
     /// `retess_prob` a variant is replaced by a new tessellation of the same surface: every
     /// quad split into four through its edge midpoints and centre, then simplified back with
     /// quadmesh-ops' geometric priority (and the quadric error, `retess_quadric`) to
-    /// `U[retess_min, retess_max]` times the mesh's edge count. It trains a network to read the shape, not one mesher's edge pattern.
+    /// `U[retess_min, retess_max]` times the mesh's edge count. It trains a network to read the
+    /// shape, not one mesher's edge pattern.
     pub retess: bool,
     /// Probability that a variant is re-tessellated.
     pub retess_prob: f64,
