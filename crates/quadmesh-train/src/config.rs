@@ -192,7 +192,17 @@ pub struct AugmentConfig {
     /// convert --quadric W`; [`quadmesh_ops::QuadricPriority`]): above 0 a coarse variant
     /// keeps thin parts and the shape's outline, as another mesher's coarse decimation does,
     /// instead of collapsing small faces first; 0 (the default): the geometric priority alone.
+    /// Left out of the serialised config when 0, so that a config without it serialises, and
+    /// so seeds its training variants (the preprocessing cache key, [`crate::prep`]), exactly as
+    /// before the key existed.
+    #[serde(skip_serializing_if = "is_zero")]
     pub retess_quadric: f64,
+}
+
+/// `serde`'s test for leaving a weight of 0 out.
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// What the network is and reads (`[model]`): quadmesh-nn's [`MeshNetConfig`] (the shape:
