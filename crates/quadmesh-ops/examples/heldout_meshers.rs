@@ -239,8 +239,10 @@ fn run_shape(shape: &Shape, out: &Path) -> Vec<Outcome> {
     MESHERS
         .iter()
         .map(|m| {
+            // The input itself when there is no decimation: no copy.
+            let decimated;
             let tri = match m.triangles {
-                None => input.clone(),
+                None => &input,
                 Some(target) => {
                     let report = dec.decimate_to(target);
                     if !report.reached {
@@ -249,10 +251,11 @@ fn run_shape(shape: &Shape, out: &Path) -> Vec<Outcome> {
                             shape.class, shape.id, m.name, report.faces
                         );
                     }
-                    dec.mesh().map_err(|e| format!("decimation: {e}"))?
+                    decimated = dec.mesh().map_err(|e| format!("decimation: {e}"))?;
+                    &decimated
                 }
             };
-            let quad = finish(&tri, m.finish)?;
+            let quad = finish(tri, m.finish)?;
             validate(&quad, &input)?;
             let dir = out.join(m.name).join(&shape.class).join(shape.split.dir());
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
