@@ -200,7 +200,6 @@ pub struct AugmentConfig {
 }
 
 /// `serde`'s test for leaving a weight of 0 out.
-#[allow(clippy::trivially_copy_pass_by_ref)]
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
