@@ -11,9 +11,11 @@
 #   qem-tri3-3k   QEM to ~500 triangles, 1->3 split                                  (~3,000 edges)
 #   qem-pair4-1k  QEM to ~250 triangles, triangle pairing, one 1->4 split            (~1,000 edges)
 #   orig-tri3     no decimation: psb-tri's own triangles, 1->3 split        (16,000-334,000 edges)
+#   orig-pair4    no decimation: psb-tri's own triangles, pairing, 1->4 split (11,000-223,000 edges)
 # qem-tri3-3k and qem-pair4-1k were made after the method of docs/RESULTS.md ("One forward pass on
 # meshers quadmesh has never seen") was chosen and are kept out of every training and tuning
-# decision, and so is orig-tri3 (added later; docs/HELDOUT.md says which mesher was used for what). Every mesh is checked (valid pure-quad,
+# decision, and so is orig-pair4 (added later; orig-tri3 took part in two decisions; docs/HELDOUT.md
+# says which mesher was used for what). Every mesh is checked (valid pure-quad,
 # closed, the input's genus and components); a shape that fails is one line on stderr, the others
 # are still written, and the script exits non-zero at the end. Extra arguments go to the example
 # (--only-test: the 76 test shapes only; --per-shape: one line per shape and mesher). Deterministic;

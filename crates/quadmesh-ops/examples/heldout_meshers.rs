@@ -16,6 +16,7 @@
 //! | mesher | triangles after QEM | then | edges |
 //! |---|---|---|---|
 //! | `orig-tri3` | none: psb-tri's own triangles (2,682-55,644) | 1->3 split | ~16,000-334,000 |
+//! | `orig-pair4` | none: psb-tri's own triangles | triangle pairing, one 1->4 split | ~11,000-223,000 |
 //! | `qem-tri3-4k` | 667 | 1->3 split of every triangle | ~4,000 |
 //! | `qem-tri3-3k` | 500 | 1->3 split | ~3,000 |
 //! | `qem-pair4` | 450 | triangle pairing, one 1->4 split | ~1,800 |
@@ -64,11 +65,16 @@ struct Mesher {
 }
 
 /// In decreasing order of triangles (one decimator walks through them).
-const MESHERS: [Mesher; 8] = [
+const MESHERS: [Mesher; 9] = [
     Mesher {
         name: "orig-tri3",
         triangles: None,
         finish: Finish::Tri3,
+    },
+    Mesher {
+        name: "orig-pair4",
+        triangles: None,
+        finish: Finish::Pair4,
     },
     Mesher {
         name: "qem-tri3-4k",

@@ -142,7 +142,9 @@ fn bench_step(c: &mut Criterion) {
 /// (`model.canonical_edges` of the psb-quad config: a 1->4 split, then quadmesh-ops'
 /// simplifier; `canonicalise_smooth_*` with a Catmull-Clark step as the split,
 /// `model.canonical_smooth`; `canonicalise_smooth_quadric_*` with the quadric error in the
-/// simplifier's priority too, `model.canonical_quadric = 3`), `inference/features_forward_*` computes that mesh's features and runs
+/// simplifier's priority too, `model.canonical_quadric = 3`; `canonicalise_fine_*` that step
+/// for the mesh split 1->4 three times, with and without `model.canonical_presimplify`),
+/// `inference/features_forward_*` computes that mesh's features and runs
 /// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
 /// the plain device, as `quadmesh predict` does for one mesh.
 fn bench_inference(c: &mut Criterion) {
@@ -180,6 +182,7 @@ fn bench_inference(c: &mut Criterion) {
             smooth,
             limit,
             quadric,
+            presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
         };
         let name = match (smooth, limit, quadric > 0.0) {
             (true, false, true) => "canonicalise_smooth_quadric",
@@ -191,6 +194,31 @@ fn bench_inference(c: &mut Criterion) {
             b.iter(|| quadmesh_train::augment::canonicalise(mesh, how, &path).expect("canonical"))
         });
     }
+    // A fine input (the same mesh split 1->4 three times, like a scan or a CAD export of
+    // ~100,000 edges) with and without `model.canonical_presimplify`, the committed step.
+    let mut fine = mesh.clone();
+    for _ in 0..3 {
+        fine = quadmesh_ops::quadrangulate::split_to_quads(&fine).expect("split");
+    }
+    group.sample_size(10);
+    for presimplify in [quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY, 0] {
+        let how = quadmesh_train::augment::Canonical {
+            edges: target,
+            smooth: true,
+            limit: false,
+            quadric: 3.0,
+            presimplify,
+        };
+        let name = if presimplify > 0 {
+            "canonicalise_fine_presimplify"
+        } else {
+            "canonicalise_fine"
+        };
+        group.bench_function(format!("{name}_{}_to_{target}", fine.num_edges()), |b| {
+            b.iter(|| quadmesh_train::augment::canonicalise(&fine, how, &path).expect("fine"))
+        });
+    }
+    group.sample_size(20);
     group.bench_function(
         format!("features_forward_psb-quad_{}", mesh.num_edges()),
         |b| {

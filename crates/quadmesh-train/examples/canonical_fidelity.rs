@@ -114,6 +114,7 @@ fn run() -> Result<(), String> {
         smooth,
         limit: false,
         quadric,
+        presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
     };
     let (mut sum, mut n) = ((0.0, 0.0, 0.0), 0usize);
     let mut per_mesh = Vec::new();

@@ -130,6 +130,13 @@ pub struct Canonical {
     /// from where the refined mesh had it costs more, so thin parts (legs) are not collapsed
     /// away first because their faces are small; 0: the geometric priority alone.
     pub quadric: f64,
+    /// An input with more than `presimplify` times `edges` edges is first simplified to
+    /// `edges` (with the same priority) and that mesh is re-tessellated instead; 0: off. The
+    /// refinement then starts from a mesh of about the target's size, as it does for the
+    /// training meshes, so the final simplification removes about three quarters of the
+    /// edges, as it does for them, rather than 99% of a mesh a hundred times finer (a scan,
+    /// a CAD export), which leaves other quads (docs/RESULTS.md, "Fine inputs").
+    pub presimplify: usize,
 }
 
 /// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
@@ -139,7 +146,8 @@ pub struct Canonical {
 /// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all; with `canonical.limit` every
 /// vertex then moved onto the Catmull-Clark limit surface), then simplified with
 /// quadmesh-ops' geometric priority (plus the quadric error with `canonical.quadric` above 0)
-/// down to the target. The split erases the input's own
+/// down to the target; an input finer than `canonical.presimplify` times the target is first
+/// simplified to the target the same way. The split erases the input's own
 /// edge pattern, so every quad the network reads is placed by the one simplifier, at one
 /// resolution, whoever meshed the input. Deterministic; genus, components and boundary loops
 /// are kept.
@@ -162,6 +170,21 @@ pub fn canonicalise(
         source,
     };
     let split_err = |e| err(Box::new(ConvertError::Quadrangulate(e)));
+    // A fine input: simplified to the target first (a pure-quad input only; anything else
+    // goes the usual way, whose first split makes quads of it).
+    let presimplified;
+    let mesh = if canonical.presimplify > 0
+        && mesh.num_edges() > canonical.presimplify.saturating_mul(target_edges)
+        && mesh.is_pure_quad()
+    {
+        let checked =
+            quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?;
+        presimplified = simplify_checked_quads_with(checked, target_edges, canonical.quadric)
+            .map_err(|e| err(Box::new(e)))?;
+        &presimplified
+    } else {
+        mesh
+    };
     // Each refined mesh is checked once, where it is made, and handed on as
     // a token, so the simplifier does not check it again.
     let mut m = if canonical.smooth {

@@ -210,7 +210,7 @@ fn is_zero(x: &f64) -> bool {
 ///
 /// Its keys are checked against the known ones when a configuration is read
 /// ([`TrainConfig::from_toml`]): `#[serde(flatten)]` cannot deny unknown fields itself.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ModelConfig {
     /// The network's shape (quadmesh-nn).
@@ -237,6 +237,31 @@ pub struct ModelConfig {
     /// simplification's priority ([`crate::augment::Canonical::quadric`]; 0, the default: the
     /// geometric priority alone).
     pub canonical_quadric: f64,
+    /// With `canonical_edges`: an input with more than this many times `canonical_edges`
+    /// edges is first simplified to `canonical_edges` (same priority), and that mesh is
+    /// re-tessellated as any other ([`crate::augment::Canonical::presimplify`]), so that the
+    /// refinement always starts from a mesh of about the target's size, as it does for the
+    /// training meshes; 0: off. [`DEFAULT_CANONICAL_PRESIMPLIFY`] by default, also for a model
+    /// saved before the key existed (every mesh its committed configs train on is below it).
+    pub canonical_presimplify: usize,
+}
+
+/// The default of [`ModelConfig::canonical_presimplify`]: inputs with more than 4 times the
+/// canonical edge count are simplified to it first.
+pub const DEFAULT_CANONICAL_PRESIMPLIFY: usize = 4;
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            net: MeshNetConfig::default(),
+            features: InputFeatures::default(),
+            canonical_edges: 0,
+            canonical_smooth: false,
+            canonical_limit: false,
+            canonical_quadric: 0.0,
+            canonical_presimplify: DEFAULT_CANONICAL_PRESIMPLIFY,
+        }
+    }
 }
 
 /// Adam and the lambda learning-rate schedule.
@@ -391,6 +416,7 @@ impl ModelConfig {
             smooth: self.canonical_smooth,
             limit: self.canonical_limit,
             quadric: self.canonical_quadric,
+            presimplify: self.canonical_presimplify,
         })
     }
 

@@ -327,6 +327,23 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
     h.finish()
 }
 
+/// The name of a mesh's cache entry: its [`cache_key`], which also seeds its variants, and the
+/// settings added after it that do not seed them (so that every earlier run keeps its
+/// numbers), so that an entry made without them is not read with them. Today that is the
+/// canonical step's `presimplify` (absent when off).
+fn entry_key(key: u64, settings: &PrepSettings) -> u64 {
+    match settings.canonical {
+        Some(c) if c.presimplify > 0 => {
+            let mut h = Fnv64::default();
+            h.write(&key.to_le_bytes());
+            h.write(b"presimplify");
+            h.write(&(c.presimplify as u64).to_le_bytes());
+            h.finish()
+        }
+        _ => key,
+    }
+}
+
 /// Preprocesses every entry (in parallel, with a progress bar), reading and writing the cache.
 ///
 /// # Errors
@@ -379,10 +396,11 @@ fn prepare_one(entry: &MeshEntry, settings: &PrepSettings) -> Result<Prepared, T
         Vec::new()
     };
     let key = cache_key(&mesh_bytes, &label_bytes, settings, train);
+    let file_key = entry_key(key, settings);
     let cache_path = settings
         .cache_dir
         .as_ref()
-        .map(|d| d.join(format!("{key:016x}.qmc")));
+        .map(|d| d.join(format!("{file_key:016x}.qmc")));
     if let Some(p) = &cache_path
         && let Ok(bytes) = std::fs::read(p)
         && let Some(variants) = decode(&bytes)

@@ -21,6 +21,7 @@ fn plain(edges: usize) -> Canonical {
         smooth: false,
         limit: false,
         quadric: 0.0,
+        presimplify: 0,
     }
 }
 
@@ -52,6 +53,7 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
                 smooth,
                 limit,
                 quadric,
+                presimplify: 0,
             };
             let c = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert!(c.check_invariants().is_ok(), "{name}");
@@ -98,6 +100,63 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
 }
 
 #[test]
+fn a_fine_input_is_simplified_to_the_target_before_it_is_re_tessellated() {
+    use quadmesh_ops::CheckedQuads;
+    use quadmesh_ops::quadrangulate::simplify_checked_quads_with;
+    let target = 150;
+    let path = Path::new("fine");
+    // 1,200 edges, more than 4 x 150.
+    let fine = cube_sphere(10, true).mesh();
+    // 588 edges, not more.
+    let coarse = cube_sphere(7, true).mesh();
+    for (smooth, quadric) in [(false, 0.0), (true, 0.0), (true, 3.0)] {
+        let on = Canonical {
+            edges: target,
+            smooth,
+            limit: false,
+            quadric,
+            presimplify: 4,
+        };
+        let off = Canonical {
+            presimplify: 0,
+            ..on
+        };
+        let got = canonicalise(&fine, on, path).expect("fine");
+        assert!(got.check_invariants().is_ok() && got.is_pure_quad());
+        assert!(near(got.num_edges(), target), "{} edges", got.num_edges());
+        // The step of a mesh simplified to the target with the same priority first...
+        let checked = CheckedQuads::check(fine.clone()).expect("quads");
+        let first = simplify_checked_quads_with(checked, target, quadric).expect("simplify");
+        let want = canonicalise(&first, off, path).expect("first");
+        assert_eq!(got.positions(), want.positions());
+        assert_eq!(got.face_corner_lists(), want.face_corner_lists());
+        // ...which is not the step of the fine mesh itself.
+        let direct = canonicalise(&fine, off, path).expect("direct");
+        assert_ne!(got.positions(), direct.positions());
+        // An input at or below the threshold is re-tessellated as before.
+        let a = canonicalise(&coarse, on, path).expect("coarse");
+        let b = canonicalise(&coarse, off, path).expect("coarse");
+        assert_eq!(a.positions(), b.positions());
+        let eight = Canonical {
+            presimplify: 8,
+            ..on
+        };
+        let c = canonicalise(&fine, eight, path).expect("8 x 150 = 1,200");
+        assert_eq!(c.positions(), direct.positions());
+    }
+    // A config or a model saved before the key existed takes the default.
+    let config = quadmesh_train::TrainConfig::from_toml(
+        "[model]\ncanonical_edges = 150\n",
+        Path::new("x.toml"),
+    )
+    .expect("config");
+    assert_eq!(
+        config.model.canonical().map(|c| c.presimplify),
+        Some(quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY)
+    );
+}
+
+#[test]
 fn every_variant_of_a_canonical_run_is_canonical() {
     let dir = common::temp_dir("canonical-prep");
     let root = dir.join("data");
@@ -114,6 +173,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
             smooth: false,
             limit: false,
             quadric: 0.0,
+            presimplify: 0,
         }),
         cache_dir: Some(dir.join("cache")),
         progress: false,
@@ -136,8 +196,25 @@ fn every_variant_of_a_canonical_run_is_canonical() {
         }
     }
     // The canonical entries are cached apart from the plain ones.
-    let entries = std::fs::read_dir(dir.join("cache")).expect("cache").count();
-    assert_eq!(entries, 2 * (ds.train.len() + ds.test.len()));
+    let count = || std::fs::read_dir(dir.join("cache")).expect("cache").count();
+    assert_eq!(count(), 2 * (ds.train.len() + ds.test.len()));
+    // Pre-simplification (`model.canonical_presimplify`) has entries of its own, and on these
+    // small meshes (below 4 x 100 edges) the same variants: it changes no seed.
+    let mut with = settings(Some(target));
+    if let Some(c) = with.canonical.as_mut() {
+        c.presimplify = 4;
+    }
+    for split in [&ds.train, &ds.test] {
+        let before = prepare_all(split, &settings(Some(target)), "t").expect("canonical");
+        let after = prepare_all(split, &with, "t").expect("presimplify");
+        for (b, a) in before.iter().zip(&after) {
+            for (vb, va) in b.variants.iter().zip(&a.variants) {
+                assert_eq!(vb.num_edges(), va.num_edges());
+                assert_eq!(vb.features, va.features, "{}", a.entry.path.display());
+            }
+        }
+    }
+    assert_eq!(count(), 3 * (ds.train.len() + ds.test.len()));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -153,7 +230,14 @@ fn a_canonical_model_reads_every_input_canonicalised() {
     train(&config, false, &default_device()).expect("train");
     let json = dir.join("run/last/model.json");
     let meta = ModelMeta::load(&json).expect("model.json");
-    assert_eq!(meta.model.canonical(), Some(plain(90)));
+    let presimplify = quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY;
+    assert_eq!(
+        meta.model.canonical(),
+        Some(Canonical {
+            presimplify,
+            ..plain(90)
+        })
+    );
 
     // eval reads a data set of test meshes alone (no train folders) as it reads the whole.
     let test_only = dir.join("test-only");
