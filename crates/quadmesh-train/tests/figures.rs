@@ -167,7 +167,8 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
 
 /// The one-pass accuracy of the committed psb-quad config's final models on every test set of
 /// the tessellation-robustness section, `docs/results/psb-quad-quadric-heldout.json`
-/// (`quadmesh eval RUN/last DATA`; `orig-tri3` in its own key, scored later): RESULTS' per-seed
+/// (`quadmesh eval RUN/last DATA`; `orig-tri3` and `orig-pair4` in the key `fine`, scored later,
+/// with and without `model.canonical_presimplify`): RESULTS' per-seed
 /// rows and mean row, and README's figures.
 #[test]
 fn heldout_mesher_figures_are_the_committed_evaluations() {
@@ -233,29 +234,75 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         "docs/RESULTS.md",
         &format!("| **mean of 3 seeds** | {mean_cells} |"),
     );
-    // psb-tri's own triangles split 1->3 (`orig-tri3`), scored after the config was chosen.
-    let orig: Vec<f64> = (0..3)
-        .map(|seed| {
-            v["orig-tri3"]["accuracy"][seed.to_string()]
-                .as_f64()
-                .expect("an orig-tri3 accuracy per seed")
-        })
-        .collect();
-    let orig_mean = pct(mean(&orig));
-    assert_says(
-        &results,
-        "docs/RESULTS.md",
-        &format!(
-            "| chosen config (`psb-quad-quadric-s*`) | {} | **{orig_mean}%** |",
-            cells(&orig)
-        ),
-    );
+    // psb-tri's own triangles (`orig-tri3`, `orig-pair4`), scored after the config was
+    // chosen, with fine inputs simplified to the canonical size first (4) and without (0).
+    let fine = |factor: &str, mesher: &str| -> Vec<f64> {
+        (0..3)
+            .map(|seed| {
+                v["fine"]["canonical_presimplify"][factor]["accuracy"][mesher][seed.to_string()]
+                    .as_f64()
+                    .expect("a fine-mesher accuracy per seed")
+            })
+            .collect()
+    };
     let readme = prose("README.md");
-    assert_says(
-        &readme,
-        "README.md",
-        &format!("{orig_mean}% on psb-tri's own triangles split 1->3 with no decimation"),
+    let rows = [
+        (
+            "0",
+            "orig-tri3",
+            "| chosen config (`psb-quad-quadric-s*`), the canonical step as it was then (`canonical_presimplify = 0`) | ",
+        ),
+        (
+            "0",
+            "orig-tri3",
+            "| the Catmull-Clark step of the input itself, as before (`canonical_presimplify = 0`) | ",
+        ),
+        (
+            "4",
+            "orig-tri3",
+            "| **chosen config, fine inputs simplified to 1,800 edges first (the default now: \"Fine inputs\" below)** | ",
+        ),
+        (
+            "4",
+            "orig-tri3",
+            "| **simplified to 1,800 edges, then the canonical step (chosen, the default)** | ",
+        ),
+        (
+            "0",
+            "orig-pair4",
+            "| `canonical_presimplify = 0` (the step before) | ",
+        ),
+        ("4", "orig-pair4", "| **4 (the default)** | "),
+    ];
+    for (factor, mesher, row) in rows {
+        let acc = fine(factor, mesher);
+        let m = pct(mean(&acc));
+        let m = if factor == "4" {
+            format!("**{m}%**")
+        } else {
+            format!("{m}%")
+        };
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!("{row}{} | {m} |", cells(&acc)),
+        );
+    }
+    let (tri3, pair4) = (
+        pct(mean(&fine("4", "orig-tri3"))),
+        pct(mean(&fine("4", "orig-pair4"))),
     );
+    let (tri3_off, pair4_off) = (
+        pct(mean(&fine("0", "orig-tri3"))),
+        pct(mean(&fine("0", "orig-pair4"))),
+    );
+    for phrase in [
+        format!("{tri3}% on psb-tri's own triangles split 1->3 with no decimation"),
+        format!("and {pair4}% on them paired and split 1->4"),
+        format!("the default; {tri3_off}% / {pair4_off}% without it"),
+    ] {
+        assert_says(&readme, "README.md", &phrase);
+    }
     let held: Vec<String> = ["qem-tri3-3k", "qem-pair4-1k"]
         .iter()
         .map(|name| {
