@@ -11,7 +11,8 @@
 //! # Cache
 //! The variants of one mesh are stored in `<cache_dir>/<key>.qmc`, where `key` is a 64-bit
 //! FNV-1a hash of [`CACHE_VERSION`], the bytes of the mesh file and of its label file, the
-//! augmentation settings, the number of variants and the seed. A second run with the same
+//! augmentation settings, the number of variants and the seed, and then of the settings added
+//! since that do not seed the variants (`entry_key`). A second run with the same
 //! data and settings reads the cache instead of recomputing. Files are written to a
 //! temporary name and renamed, so a killed run never leaves a torn entry; an unreadable entry
 //! is recomputed.
