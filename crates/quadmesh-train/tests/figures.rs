@@ -375,14 +375,14 @@ fn shrec11_quadric_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-quadric", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
-/// The pair-then-split config (`configs/shrec11-pair-split.toml`), seeds 0 and 1 so far.
+/// The pair-then-split config (`configs/shrec11-pair-split.toml`).
 #[test]
 fn shrec11_pair_split_figures_are_the_committed_summaries() {
     shrec11_split16_figures(
         "shrec11-pair-split",
         "shrec11-pair-split",
-        2,
-        "seeds 0 and 1",
+        3,
+        "mean of 3 seeds",
     );
 }
 
