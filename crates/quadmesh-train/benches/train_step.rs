@@ -183,6 +183,7 @@ fn bench_inference(c: &mut Criterion) {
             limit,
             quadric,
             presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
+            refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
         };
         let name = match (smooth, limit, quadric > 0.0) {
             (true, false, true) => "canonicalise_smooth_quadric",
@@ -208,6 +209,7 @@ fn bench_inference(c: &mut Criterion) {
             limit: false,
             quadric: 3.0,
             presimplify,
+            refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
         };
         let name = if presimplify > 0 {
             "canonicalise_fine_presimplify"

@@ -115,6 +115,7 @@ fn run() -> Result<(), String> {
         limit: false,
         quadric,
         presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
+        refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
     };
     let (mut sum, mut n) = ((0.0, 0.0, 0.0), 0usize);
     let mut per_mesh = Vec::new();

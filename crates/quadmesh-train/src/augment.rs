@@ -137,13 +137,16 @@ pub struct Canonical {
     /// edges, as it does for them, rather than 99% of a mesh a hundred times finer (a scan,
     /// a CAD export), which leaves other quads (docs/RESULTS.md, "Fine inputs").
     pub presimplify: usize,
+    /// After the first split, the refined mesh is split 1->4 again while it has fewer than
+    /// `refine` times `edges` edges (at most [`MAX_CANONICAL_SPLITS`] splits in all).
+    pub refine: f64,
 }
 
 /// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
 /// same for every input of the same shape up to what the simplifier keeps of it: every quad
 /// split into four (once through its edge midpoints and centre, or by one Catmull-Clark step
-/// with `canonical.smooth`; then again by midpoints while the mesh has fewer than twice the
-/// target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all; with `canonical.limit` every
+/// with `canonical.smooth`; then again by midpoints while the mesh has fewer than
+/// `canonical.refine` (2 by default) times the target's edges, at most [`MAX_CANONICAL_SPLITS`] splits in all; with `canonical.limit` every
 /// vertex then moved onto the Catmull-Clark limit surface), then simplified with
 /// quadmesh-ops' geometric priority (plus the quadric error with `canonical.quadric` above 0)
 /// down to the target; an input finer than `canonical.presimplify` times the target is first
@@ -193,7 +196,7 @@ pub fn canonicalise(
         split_to_quads_checked(mesh).map_err(split_err)?
     };
     for _ in 1..MAX_CANONICAL_SPLITS {
-        if m.mesh().num_edges() >= 2 * target_edges {
+        if m.mesh().num_edges() as f64 >= canonical.refine * target_edges as f64 {
             break;
         }
         m = split_to_quads_checked(m.mesh()).map_err(split_err)?;

@@ -244,7 +244,18 @@ pub struct ModelConfig {
     /// training meshes; 0: off. [`DEFAULT_CANONICAL_PRESIMPLIFY`] by default, also for a model
     /// saved before the key existed (every mesh its committed configs train on is below it).
     pub canonical_presimplify: usize,
+    /// With `canonical_edges`: after the first split the refined mesh is split 1->4 again
+    /// while it has fewer than this many times `canonical_edges` edges (at most
+    /// [`crate::augment::MAX_CANONICAL_SPLITS`] splits in all), so that the simplification
+    /// removes at least that share of what the refinement made
+    /// ([`crate::augment::Canonical::refine`]); [`DEFAULT_CANONICAL_REFINE`] by default, also
+    /// for a model saved before the key existed.
+    pub canonical_refine: f64,
 }
+
+/// The default of [`ModelConfig::canonical_refine`]: refine to at least twice the canonical
+/// edge count.
+pub const DEFAULT_CANONICAL_REFINE: f64 = 2.0;
 
 /// The default of [`ModelConfig::canonical_presimplify`]: inputs with more than 4 times the
 /// canonical edge count are simplified to it first.
@@ -260,6 +271,7 @@ impl Default for ModelConfig {
             canonical_limit: false,
             canonical_quadric: 0.0,
             canonical_presimplify: DEFAULT_CANONICAL_PRESIMPLIFY,
+            canonical_refine: DEFAULT_CANONICAL_REFINE,
         }
     }
 }
@@ -417,6 +429,7 @@ impl ModelConfig {
             limit: self.canonical_limit,
             quadric: self.canonical_quadric,
             presimplify: self.canonical_presimplify,
+            refine: self.canonical_refine,
         })
     }
 
@@ -699,6 +712,12 @@ impl TrainConfig {
         }
         if self.model.canonical_edges > 0 && self.model.canonical_edges < MIN_CANONICAL_EDGES {
             return bad("model.canonical_edges", "must be 0 (off) or at least 16");
+        }
+        if !(self.model.canonical_refine.is_finite() && self.model.canonical_refine >= 0.0) {
+            return bad(
+                "model.canonical_refine",
+                "must be a finite number, at least 0",
+            );
         }
         let a = &self.augment;
         if !(0.0..=1.0).contains(&a.slide_fraction) || !(0.0..=1.0).contains(&a.rotate_fraction) {

@@ -57,7 +57,10 @@ mod train;
 pub mod transfer;
 
 pub use args::TrainArgs;
-pub use config::{DEFAULT_CANONICAL_PRESIMPLIFY, InputFeatures, Readout, Task, TrainConfig};
+pub use config::{
+    DEFAULT_CANONICAL_PRESIMPLIFY, DEFAULT_CANONICAL_REFINE, InputFeatures, Readout, Task,
+    TrainConfig,
+};
 pub use error::{Split, TrainError};
 pub use eval::{EvalOptions, EvalReport, MAX_TTA, eval, eval_with, tta_augment};
 pub use metrics::{Confusion, EpochMetrics, FaceMetrics, FaceSummary, MeshFaces};

@@ -330,19 +330,28 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
 
 /// The name of a mesh's cache entry: its [`cache_key`], which also seeds its variants, and the
 /// settings added after it that do not seed them (so that every earlier run keeps its
-/// numbers), so that an entry made without them is not read with them. Today that is the
-/// canonical step's `presimplify` (absent when off).
+/// numbers), so that an entry made without them is not read with them: the canonical step's
+/// `presimplify` (absent when off) and `refine` (absent at its default).
 fn entry_key(key: u64, settings: &PrepSettings) -> u64 {
-    match settings.canonical {
-        Some(c) if c.presimplify > 0 => {
-            let mut h = Fnv64::default();
-            h.write(&key.to_le_bytes());
-            h.write(b"presimplify");
-            h.write(&(c.presimplify as u64).to_le_bytes());
-            h.finish()
-        }
-        _ => key,
+    let Some(c) = settings.canonical else {
+        return key;
+    };
+    let default_refine = c.refine == crate::config::DEFAULT_CANONICAL_REFINE;
+    if c.presimplify == 0 && default_refine {
+        return key;
     }
+    let mut h = Fnv64::default();
+    h.write(&key.to_le_bytes());
+    if c.presimplify > 0 {
+        h.write(b"presimplify");
+        h.write(&(c.presimplify as u64).to_le_bytes());
+    }
+    // Absent at the default, so that the entries of earlier runs keep their names.
+    if !default_refine {
+        h.write(b"refine");
+        h.write(&c.refine.to_bits().to_le_bytes());
+    }
+    h.finish()
 }
 
 /// Preprocesses every entry (in parallel, with a progress bar), reading and writing the cache.

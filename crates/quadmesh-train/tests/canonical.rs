@@ -22,6 +22,7 @@ fn plain(edges: usize) -> Canonical {
         limit: false,
         quadric: 0.0,
         presimplify: 0,
+        refine: 2.0,
     }
 }
 
@@ -54,6 +55,7 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
                 limit,
                 quadric,
                 presimplify: 0,
+                refine: 2.0,
             };
             let c = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert!(c.check_invariants().is_ok(), "{name}");
@@ -116,6 +118,7 @@ fn a_fine_input_is_simplified_to_the_target_before_it_is_re_tessellated() {
             limit: false,
             quadric,
             presimplify: 4,
+            refine: 2.0,
         };
         let off = Canonical {
             presimplify: 0,
@@ -157,6 +160,51 @@ fn a_fine_input_is_simplified_to_the_target_before_it_is_re_tessellated() {
 }
 
 #[test]
+fn the_refinement_goes_on_until_the_configured_multiple_of_the_target() {
+    let target = 150;
+    let path = Path::new("refine");
+    // 192 edges; the first split makes 768, 5.1 times the target.
+    let mesh = cube_sphere(4, true).mesh();
+    let at = |refine: f64| {
+        let how = Canonical {
+            refine,
+            ..plain(target)
+        };
+        canonicalise(&mesh, how, path).expect("canonical")
+    };
+    let two = at(2.0);
+    // Below 5.1 nothing more is split: the same mesh as the default.
+    assert_eq!(at(5.0).positions(), two.positions());
+    // Above it a second split: another mesh, of the same size, from 3,072 edges.
+    let eight = at(8.0);
+    assert_ne!(eight.positions(), two.positions());
+    assert!(
+        near(eight.num_edges(), target),
+        "{} edges",
+        eight.num_edges()
+    );
+    assert_eq!(eight.genus(), mesh.genus());
+    // Splits stop at MAX_CANONICAL_SPLITS whatever the multiple.
+    assert_eq!(at(1e9).positions(), at(1e6).positions());
+    // A config without the key takes the default; a negative or NaN multiple is refused.
+    let config = quadmesh_train::TrainConfig::from_toml(
+        "[model]\ncanonical_edges = 150\n",
+        Path::new("x.toml"),
+    )
+    .expect("config");
+    assert_eq!(
+        config.model.canonical().map(|c| c.refine),
+        Some(quadmesh_train::DEFAULT_CANONICAL_REFINE)
+    );
+    for bad in [-1.0, f64::NAN] {
+        let mut c = config.clone();
+        c.model.canonical_refine = bad;
+        let err = c.validate().expect_err("refused");
+        assert!(err.to_string().contains("canonical_refine"), "{err}");
+    }
+}
+
+#[test]
 fn every_variant_of_a_canonical_run_is_canonical() {
     let dir = common::temp_dir("canonical-prep");
     let root = dir.join("data");
@@ -174,6 +222,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
             limit: false,
             quadric: 0.0,
             presimplify: 0,
+            refine: 2.0,
         }),
         cache_dir: Some(dir.join("cache")),
         progress: false,
