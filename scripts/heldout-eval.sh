@@ -12,19 +12,23 @@
 # (orig-tri3's and orig-pair4's meshes of 10,000-334,000 edges take about a minute each on 2 busy
 # cores). QM names the quadmesh binary (default target/release/quadmesh). PRESIMPLIFY=N scores a
 # copy of the model with model.canonical_presimplify = N (0: fine inputs are not simplified to
-# the canonical size before the canonical step, as before 2026-12-24; docs/RESULTS.md).
+# the canonical size before the canonical step, as before 2026-12-24; docs/RESULTS.md), and
+# REFINE=R one with model.canonical_refine = R (the refinement's multiple of the canonical edges).
 set -euo pipefail
-model=${1:?usage: [QM=BIN] [PRESIMPLIFY=N] heldout-eval.sh MODEL [--all]}
+model=${1:?usage: [QM=BIN] [PRESIMPLIFY=N] [REFINE=R] heldout-eval.sh MODEL [--all]}
 qm=${QM:-target/release/quadmesh}
-if [ -n "${PRESIMPLIFY:-}" ]; then
+if [ -n "${PRESIMPLIFY:-}${REFINE:-}" ]; then
   copy=$(mktemp -d)
   trap 'rm -rf "$copy"' EXIT
   cp "$model"/* "$copy"/
   python3 -c 'import json, sys
 p = sys.argv[1] + "/model.json"
 d = json.load(open(p))
-d["model"]["canonical_presimplify"] = int(sys.argv[2])
-json.dump(d, open(p, "w"), indent=2)' "$copy" "$PRESIMPLIFY"
+if sys.argv[2]:
+    d["model"]["canonical_presimplify"] = int(sys.argv[2])
+if sys.argv[3]:
+    d["model"]["canonical_refine"] = float(sys.argv[3])
+json.dump(d, open(p, "w"), indent=2)' "$copy" "${PRESIMPLIFY:-}" "${REFINE:-}"
   model=$copy
 fi
 sets=(../shared/datasets/psb-quad target/psb-own/pair target/psb-own/split
