@@ -148,15 +148,19 @@ fn a_fine_input_is_simplified_to_the_target_before_it_is_re_tessellated() {
         assert_eq!(c.positions(), direct.positions());
     }
     // A config or a model saved before the key existed takes the default.
-    let config = quadmesh_train::TrainConfig::from_toml(
-        "[model]\ncanonical_edges = 150\n",
-        Path::new("x.toml"),
-    )
-    .expect("config");
     assert_eq!(
-        config.model.canonical().map(|c| c.presimplify),
+        without_the_new_keys()
+            .model
+            .canonical()
+            .map(|c| c.presimplify),
         Some(quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY)
     );
+}
+
+/// A canonical config written before `canonical_presimplify` and `canonical_refine` existed.
+fn without_the_new_keys() -> quadmesh_train::TrainConfig {
+    let text = "[model]\ncanonical_edges = 150\n";
+    quadmesh_train::TrainConfig::from_toml(text, Path::new("x.toml")).expect("config")
 }
 
 #[test]
@@ -187,11 +191,7 @@ fn the_refinement_goes_on_until_the_configured_multiple_of_the_target() {
     // Splits stop at MAX_CANONICAL_SPLITS whatever the multiple.
     assert_eq!(at(1e9).positions(), at(1e6).positions());
     // A config without the key takes the default; a negative or NaN multiple is refused.
-    let config = quadmesh_train::TrainConfig::from_toml(
-        "[model]\ncanonical_edges = 150\n",
-        Path::new("x.toml"),
-    )
-    .expect("config");
+    let config = without_the_new_keys();
     assert_eq!(
         config.model.canonical().map(|c| c.refine),
         Some(quadmesh_train::DEFAULT_CANONICAL_REFINE)
