@@ -142,8 +142,10 @@ fn bench_step(c: &mut Criterion) {
 /// (`model.canonical_edges` of the psb-quad config: a 1->4 split, then quadmesh-ops'
 /// simplifier; `canonicalise_smooth_*` with a Catmull-Clark step as the split,
 /// `model.canonical_smooth`; `canonicalise_smooth_quadric_*` with the quadric error in the
-/// simplifier's priority too, `model.canonical_quadric = 3`; `canonicalise_fine_*` that step
-/// for the mesh split 1->4 three times, with and without `model.canonical_presimplify`),
+/// simplifier's priority too, `model.canonical_quadric = 3`, all with the refinement depth
+/// `model.canonical_refine` had before it was a key (2); `canonicalise_committed_*` the step of
+/// `configs/psb-quad.toml` as it is; `canonicalise_fine_*` that step for the mesh split 1->4
+/// three times, with and without `model.canonical_presimplify`),
 /// `inference/features_forward_*` computes that mesh's features and runs
 /// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
 /// the plain device, as `quadmesh predict` does for one mesh.
@@ -195,6 +197,25 @@ fn bench_inference(c: &mut Criterion) {
             b.iter(|| quadmesh_train::augment::canonicalise(mesh, how, &path).expect("canonical"))
         });
     }
+    // The committed config's step (`configs/psb-quad.toml`'s `[model]`: the quadric priority and
+    // its `canonical_refine`, which splits once more while the mesh has fewer than that many
+    // times 1,800 edges).
+    let committed = config
+        .model
+        .canonical()
+        .expect("configs/psb-quad.toml has a canonical step");
+    group.bench_function(
+        format!(
+            "canonicalise_committed_refine{}_{}_to_{target}",
+            committed.refine,
+            mesh.num_edges()
+        ),
+        |b| {
+            b.iter(|| {
+                quadmesh_train::augment::canonicalise(mesh, committed, &path).expect("canonical")
+            })
+        },
+    );
     // A fine input (the same mesh split 1->4 three times, like a scan or a CAD export of
     // ~100,000 edges) with and without `model.canonical_presimplify`, the committed step.
     let mut fine = mesh.clone();
@@ -204,12 +225,8 @@ fn bench_inference(c: &mut Criterion) {
     group.sample_size(10);
     for presimplify in [quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY, 0] {
         let how = quadmesh_train::augment::Canonical {
-            edges: target,
-            smooth: true,
-            limit: false,
-            quadric: 3.0,
             presimplify,
-            refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
+            ..committed
         };
         let name = if presimplify > 0 {
             "canonicalise_fine_presimplify"

@@ -101,14 +101,20 @@ fn readme_quick_preset_figures_are_the_committed_summary() {
 }
 
 /// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds
-/// (canonical re-tessellation with the quadric-error simplifier and the surface and ball
-/// channels, `psb-quad-quadric-s*`) of the final test accuracy, one pass and
-/// with 32 test-time re-tessellations, and RESULTS' per-seed figures.
+/// (canonical re-tessellation refined to 8 times the canonical edges, the quadric-error
+/// simplifier and the surface and ball channels, `psb-quad-refine8-s*`) of the final test
+/// accuracy, one pass and with 32 test-time re-tessellations, and RESULTS' per-seed figures.
 #[test]
 fn psb_quad_headline_figures_are_the_committed_summaries() {
     let runs: Vec<SummaryFile> = (0..3)
         .map(|seed| {
-            let s = summary(&format!("psb-quad-quadric-s{seed}.json"));
+            let s = summary(&format!("psb-quad-refine8-s{seed}.json"));
+            assert!(
+                s.command
+                    .as_deref()
+                    .is_some_and(|c| c.contains("model.canonical_refine=8")),
+                "seed {seed}: a run of the committed refinement"
+            );
             assert_eq!((s.seed, s.classes.len()), (seed, 19));
             s
         })
@@ -165,24 +171,21 @@ fn psb_quad_headline_figures_are_the_committed_summaries() {
     );
 }
 
-/// The one-pass accuracy of the committed psb-quad config's final models on every test set of
-/// the tessellation-robustness section, `docs/results/psb-quad-quadric-heldout.json`
-/// (`quadmesh eval RUN/last DATA`; `orig-tri3` and `orig-pair4` in the key `fine`, scored later,
-/// with and without `model.canonical_presimplify`): RESULTS' per-seed
-/// rows and mean row, and README's figures.
-#[test]
-fn heldout_mesher_figures_are_the_committed_evaluations() {
-    let path = repo().join("docs/results/psb-quad-quadric-heldout.json");
+/// One committed held-out evaluation (`docs/results/<name>`: `quadmesh eval RUN/last DATA` of
+/// a config's three final models on every test set of the tessellation-robustness section):
+/// its set names and one row of accuracies per seed, the psb-quad column checked against the
+/// runs' own summaries `<runs>-s<seed>.json`.
+fn heldout_evaluation(name: &str, runs: &str) -> (serde_json::Value, Vec<String>, Vec<Vec<f64>>) {
+    let path = repo().join("docs/results").join(name);
     let text = std::fs::read_to_string(&path).expect("the evaluations read");
     let v: serde_json::Value = serde_json::from_str(&text).expect("the evaluations parse");
     assert!(v["command"].is_string() && v["commit"].is_string());
-    let sets: Vec<&str> = v["sets"]
+    let sets: Vec<String> = v["sets"]
         .as_array()
         .expect("sets")
         .iter()
-        .map(|s| s.as_str().expect("a set name"))
+        .map(|s| s.as_str().expect("a set name").to_owned())
         .collect();
-    assert_eq!(sets.len(), 10);
     let acc: Vec<Vec<f64>> = (0..3)
         .map(|seed| {
             let row: Vec<f64> = v["accuracy"][seed.to_string()]
@@ -196,24 +199,45 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         })
         .collect();
     // The psb-quad column is the run's own final one-pass figure.
-    let psb = sets
-        .iter()
-        .position(|s| *s == "psb-quad")
-        .expect("psb-quad");
+    let psb = sets.iter().position(|s| s == "psb-quad").expect("psb-quad");
     for (seed, row) in acc.iter().enumerate() {
-        let s = summary(&format!("psb-quad-quadric-s{seed}.json"));
+        let s = summary(&format!("{runs}-s{seed}.json"));
         assert!(
             (row[psb] - s.test_acc).abs() < 1e-9,
-            "seed {seed}: psb-quad"
+            "{name}, seed {seed}: psb-quad"
         );
     }
-    let cells = |row: &[f64]| {
-        row.iter()
-            .map(|&a| format!("{:.2}%", 100.0 * a))
-            .collect::<Vec<_>>()
-            .join(" | ")
-    };
+    (v, sets, acc)
+}
+
+/// "a% | b% | ..." of a table row.
+fn cells(row: &[f64]) -> String {
+    row.iter()
+        .map(|&a| format!("{:.2}%", 100.0 * a))
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
+/// The mean over the seeds of each column.
+fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
+    (0..acc[0].len())
+        .map(|k| mean(&acc.iter().map(|r| r[k]).collect::<Vec<_>>()))
+        .collect()
+}
+
+/// The one-pass accuracy of the committed psb-quad config's final models on every test set of
+/// the tessellation-robustness section, `docs/results/psb-quad-refine8-heldout.json`
+/// (`scripts/heldout-eval.sh RUN/last --all`: the twelve sets, `orig-tri3` and `orig-pair4`
+/// included), and of the config before (`canonical_refine = 2`,
+/// `docs/results/psb-quad-quadric-heldout.json`; `orig-tri3` and `orig-pair4` in the key
+/// `fine`, scored later, with and without `model.canonical_presimplify`): RESULTS' per-seed
+/// rows and mean rows, and README's figures.
+#[test]
+fn heldout_mesher_figures_are_the_committed_evaluations() {
     let results = prose("docs/RESULTS.md");
+    let readme = prose("README.md");
+    let (_, sets, acc) = heldout_evaluation("psb-quad-refine8-heldout.json", "psb-quad-refine8");
+    assert_eq!(sets.len(), 12);
     for (seed, row) in acc.iter().enumerate() {
         assert_says(
             &results,
@@ -221,9 +245,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &format!("| chosen config, seed {seed} | {} |", cells(row)),
         );
     }
-    let means: Vec<f64> = (0..sets.len())
-        .map(|k| mean(&acc.iter().map(|r| r[k]).collect::<Vec<_>>()))
-        .collect();
+    let means = column_means(&acc);
     let mean_cells = means
         .iter()
         .map(|&a| format!("**{}%**", pct(a)))
@@ -234,6 +256,33 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         "docs/RESULTS.md",
         &format!("| **mean of 3 seeds** | {mean_cells} |"),
     );
+    let of = |name: &str| mesher_mean(&sets, &acc, name);
+    for phrase in [
+        format!(
+            "meshers kept out of every decision: {}% (qem-tri3-3k) and {}% (qem-pair4-1k)",
+            of("qem-tri3-3k"),
+            of("qem-pair4-1k")
+        ),
+        format!(
+            "{}% on psb-tri's own triangles paired and split 1->4",
+            of("orig-pair4")
+        ),
+        format!(
+            "{}% on psb-tri's own triangles split 1->3 with no decimation",
+            of("orig-tri3")
+        ),
+        format!(
+            "{}% / {}% on the two shaped like an independent check's meshers",
+            of("qem-pair4"),
+            of("qem-tri3")
+        ),
+    ] {
+        assert_says(&readme, "README.md", &phrase);
+    }
+
+    // The config before (`canonical_refine = 2`).
+    let (v, sets, acc) = heldout_evaluation("psb-quad-quadric-heldout.json", "psb-quad-quadric");
+    assert_eq!(sets.len(), 10);
     // psb-tri's own triangles (`orig-tri3`, `orig-pair4`), scored after the config was
     // chosen, with fine inputs simplified to the canonical size first (4) and without (0).
     let fine = |factor: &str, mesher: &str| -> Vec<f64> {
@@ -245,7 +294,30 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             })
             .collect()
     };
-    let readme = prose("README.md");
+    let (tri3, pair4) = (fine("4", "orig-tri3"), fine("4", "orig-pair4"));
+    for (seed, row) in acc.iter().enumerate() {
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!(
+                "| `canonical_refine = 2` (the config before, `psb-quad-quadric-s*`), seed {seed} | {} | {} |",
+                cells(row),
+                cells(&[tri3[seed], pair4[seed]])
+            ),
+        );
+    }
+    let mut before = column_means(&acc);
+    before.extend([mean(&tri3), mean(&pair4)]);
+    let mean_cells = before
+        .iter()
+        .map(|&a| format!("{}%", pct(a)))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    assert_says(
+        &results,
+        "docs/RESULTS.md",
+        &format!("| `canonical_refine = 2`, mean of 3 seeds | {mean_cells} |"),
+    );
     let rows = [
         (
             "0",
@@ -288,36 +360,28 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &format!("{row}{} | {m} |", cells(&acc)),
         );
     }
-    let (tri3, pair4) = (
-        pct(mean(&fine("4", "orig-tri3"))),
-        pct(mean(&fine("4", "orig-pair4"))),
-    );
-    let (tri3_off, pair4_off) = (
-        pct(mean(&fine("0", "orig-tri3"))),
-        pct(mean(&fine("0", "orig-pair4"))),
-    );
     for phrase in [
-        format!("{tri3}% on psb-tri's own triangles split 1->3 with no decimation"),
-        format!("and {pair4}% on them paired and split 1->4"),
-        format!("the default; {tri3_off}% / {pair4_off}% without it"),
+        format!(
+            "(orig-tri3, 16,000-334,000 edges; the config before {}%, and {}% before an input",
+            pct(mean(&tri3)),
+            pct(mean(&fine("0", "orig-tri3")))
+        ),
+        format!(
+            "(qem-pair4-1k) (the config before {}% / {}%)",
+            mesher_mean(&sets, &acc, "qem-tri3-3k"),
+            mesher_mean(&sets, &acc, "qem-pair4-1k")
+        ),
+        format!("no decimation; the config before {}%)", pct(mean(&pair4))),
     ] {
         assert_says(&readme, "README.md", &phrase);
     }
-    let held: Vec<String> = ["qem-tri3-3k", "qem-pair4-1k"]
-        .iter()
-        .map(|name| {
-            let k = sets
-                .iter()
-                .position(|s| s == name)
-                .expect("held-out mesher");
-            format!("{}% ({name})", pct(means[k]))
-        })
-        .collect();
-    assert_says(
-        &readme,
-        "README.md",
-        &format!("meshers kept out of every decision: {}", held.join(" and ")),
-    );
+}
+
+/// The mean over the seeds of `name`'s column in a held-out evaluation, as the documents
+/// write it.
+fn mesher_mean(sets: &[String], acc: &[Vec<f64>], name: &str) -> String {
+    let k = sets.iter().position(|s| s == name).expect("a mesher");
+    pct(mean(&acc.iter().map(|r| r[k]).collect::<Vec<_>>()))
 }
 
 /// SHREC'11 split 16, pairing alone (`configs/shrec11-pair.toml`): README's row and RESULTS'

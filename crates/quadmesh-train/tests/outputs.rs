@@ -42,10 +42,12 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.run.out = "runs/psb-quad".into();
     want.model.net.readout = Readout::Levels;
     want.model.features = InputFeatures::SurfaceBall;
-    // Every mesh re-tessellated to 1,800 edges through a Catmull-Clark step first, simplified
-    // with the quadric error in the priority.
+    // Every mesh re-tessellated to 1,800 edges through a Catmull-Clark step first, split 1->4
+    // again while it has fewer than 8 x 1,800 edges, simplified with the quadric error in the
+    // priority.
     (want.model.canonical_edges, want.model.canonical_smooth) = (1800, true);
     want.model.canonical_quadric = 3.0;
+    want.model.canonical_refine = 8.0;
     want.run.final_tta = 32;
     want.run.progress = false;
     assert_eq!(psb, want);
