@@ -425,18 +425,25 @@ fn shrec11_split16_figures(prefix: &str, config: &str, count: u64, seeds: &str) 
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// The config before (the paper's 7 and the radial channels, the geometric priority in the
+/// Two configs before (the paper's 7 and the radial channels, the geometric priority in the
 /// canonical step): `shrec11-pair-canon-s*`.
 #[test]
 fn shrec11_canonical_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-canon", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
-/// The committed config (the surface and ball channels, the quadric error in the canonical
-/// step): `shrec11-pair-quadric-s*`.
+/// The config before (the surface and ball channels, the quadric error in the canonical
+/// step, one split before the simplification): `shrec11-pair-quadric-s*`.
 #[test]
 fn shrec11_quadric_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-quadric", "shrec11-pair", 3, "mean of 3 seeds");
+}
+
+/// The committed config (psb-quad's canonical step, refined to 8 times the canonical edges):
+/// `shrec11-pair-refine8-s*`.
+#[test]
+fn shrec11_refine8_figures_are_the_committed_summaries() {
+    shrec11_split16_figures("shrec11-pair-refine8", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
 /// The pair-then-split config (`configs/shrec11-pair-split.toml`).
@@ -492,13 +499,13 @@ fn shrec11_split10_figures(prefix: &str) {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// The config before: `shrec11-pair-canon-10-*`.
+/// Two configs before: `shrec11-pair-canon-10-*`.
 #[test]
 fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-canon");
 }
 
-/// The committed config: `shrec11-pair-quadric-10-*`.
+/// The config before: `shrec11-pair-quadric-10-*`.
 #[test]
 fn shrec11_split10_quadric_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-quadric");
