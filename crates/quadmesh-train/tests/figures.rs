@@ -505,6 +505,13 @@ fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-canon");
 }
 
+/// The committed config (refined to 8 times the canonical edges):
+/// `shrec11-pair-refine8-10-*`.
+#[test]
+fn shrec11_split10_refine8_figures_are_the_committed_summaries() {
+    shrec11_split10_figures("shrec11-pair-refine8");
+}
+
 /// The config before: `shrec11-pair-quadric-10-*`.
 #[test]
 fn shrec11_split10_quadric_figures_are_the_committed_summaries() {
