@@ -102,18 +102,19 @@ fn readme_quick_preset_figures_are_the_committed_summary() {
 
 /// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds
 /// (canonical re-tessellation refined to 8 times the canonical edges, the quadric-error
-/// simplifier and the surface and ball channels, `psb-quad-refine8-s*`) of the final test
-/// accuracy, one pass and with 32 test-time re-tessellations, and RESULTS' per-seed figures.
+/// simplifier, the surface and ball channels and label smoothing 0.2, `psb-quad-r8ls02-s*`) of
+/// the final test accuracy, one pass and with 32 test-time re-tessellations, and RESULTS'
+/// per-seed figures.
 #[test]
 fn psb_quad_headline_figures_are_the_committed_summaries() {
     let runs: Vec<SummaryFile> = (0..3)
         .map(|seed| {
-            let s = summary(&format!("psb-quad-refine8-s{seed}.json"));
+            let s = summary(&format!("psb-quad-r8ls02-s{seed}.json"));
             assert!(
                 s.command
                     .as_deref()
-                    .is_some_and(|c| c.contains("model.canonical_refine=8")),
-                "seed {seed}: a run of the committed refinement"
+                    .is_some_and(|c| c.contains("optim.label_smoothing=0.2")),
+                "seed {seed}: a run of the committed label smoothing"
             );
             assert_eq!((s.seed, s.classes.len()), (seed, 19));
             s
@@ -226,9 +227,10 @@ fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// The one-pass accuracy of the committed psb-quad config's final models on every test set of
-/// the tessellation-robustness section, `docs/results/psb-quad-refine8-heldout.json`
+/// the tessellation-robustness section, `docs/results/psb-quad-r8ls02-heldout.json`
 /// (`scripts/heldout-eval.sh RUN/last --all`: the twelve sets, `orig-tri3` and `orig-pair4`
-/// included), and of the config before (`canonical_refine = 2`,
+/// included), of the config before (label smoothing 0.1, `psb-quad-refine8-heldout.json`) and
+/// of the one before it (`canonical_refine = 2`,
 /// `docs/results/psb-quad-quadric-heldout.json`; `orig-tri3` and `orig-pair4` in the key
 /// `fine`, scored later, with and without `model.canonical_presimplify`): RESULTS' per-seed
 /// rows and mean rows, and README's figures.
@@ -236,7 +238,7 @@ fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
 fn heldout_mesher_figures_are_the_committed_evaluations() {
     let results = prose("docs/RESULTS.md");
     let readme = prose("README.md");
-    let (_, sets, acc) = heldout_evaluation("psb-quad-refine8-heldout.json", "psb-quad-refine8");
+    let (_, sets, acc) = heldout_evaluation("psb-quad-r8ls02-heldout.json", "psb-quad-r8ls02");
     assert_eq!(sets.len(), 12);
     for (seed, row) in acc.iter().enumerate() {
         assert_says(
@@ -280,7 +282,32 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         assert_says(&readme, "README.md", &phrase);
     }
 
-    // The config before (`canonical_refine = 2`).
+    // The config before (label smoothing 0.1).
+    let (_, ls01, ls01_acc) =
+        heldout_evaluation("psb-quad-refine8-heldout.json", "psb-quad-refine8");
+    assert_eq!(ls01, sets);
+    for (seed, row) in ls01_acc.iter().enumerate() {
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!(
+                "| `label_smoothing = 0.1` (the config before, `psb-quad-refine8-s*`), seed {seed} | {} |",
+                cells(row)
+            ),
+        );
+    }
+    let mean_cells = column_means(&ls01_acc)
+        .iter()
+        .map(|&a| format!("{}%", pct(a)))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    assert_says(
+        &results,
+        "docs/RESULTS.md",
+        &format!("| `label_smoothing = 0.1`, mean of 3 seeds | {mean_cells} |"),
+    );
+
+    // The one before it (`canonical_refine = 2`).
     let (v, sets, acc) = heldout_evaluation("psb-quad-quadric-heldout.json", "psb-quad-quadric");
     assert_eq!(sets.len(), 10);
     // psb-tri's own triangles (`orig-tri3`, `orig-pair4`), scored after the config was
@@ -300,7 +327,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &results,
             "docs/RESULTS.md",
             &format!(
-                "| `canonical_refine = 2` (the config before, `psb-quad-quadric-s*`), seed {seed} | {} | {} |",
+                "| `canonical_refine = 2` (two configs before, `psb-quad-quadric-s*`), seed {seed} | {} | {} |",
                 cells(row),
                 cells(&[tri3[seed], pair4[seed]])
             ),
@@ -362,16 +389,21 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
     }
     for phrase in [
         format!(
-            "(orig-tri3, 16,000-334,000 edges; the config before {}%, and {}% before an input",
+            "(orig-tri3, 16,000-334,000 edges; with `canonical_refine = 2` {}%, and {}% before an input",
             pct(mean(&tri3)),
             pct(mean(&fine("0", "orig-tri3")))
         ),
         format!(
-            "(qem-pair4-1k) (the config before {}% / {}%)",
+            "(qem-pair4-1k) (the config before {}% / {}%; with `canonical_refine = 2` {}% / {}%)",
+            mesher_mean(&ls01, &ls01_acc, "qem-tri3-3k"),
+            mesher_mean(&ls01, &ls01_acc, "qem-pair4-1k"),
             mesher_mean(&sets, &acc, "qem-tri3-3k"),
             mesher_mean(&sets, &acc, "qem-pair4-1k")
         ),
-        format!("no decimation; the config before {}%)", pct(mean(&pair4))),
+        format!(
+            "no decimation; with `canonical_refine = 2` {}%)",
+            pct(mean(&pair4))
+        ),
     ] {
         assert_says(&readme, "README.md", &phrase);
     }

@@ -38,7 +38,7 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     want.augment.retess_max = 1.2;
     want.epochs = 250;
     (want.optim.niter, want.optim.niter_decay) = (125, 125);
-    want.optim.label_smoothing = 0.1;
+    want.optim.label_smoothing = 0.2;
     want.run.out = "runs/psb-quad".into();
     want.model.net.readout = Readout::Levels;
     want.model.features = InputFeatures::SurfaceBall;
