@@ -219,6 +219,27 @@ fn cells(row: &[f64]) -> String {
         .join(" | ")
 }
 
+/// RESULTS' mean row `| label | a% | b% | ... |` of a per-seed table, the figures in bold with
+/// `bold`.
+fn assert_mean_row(results: &str, label: &str, means: &[f64], bold: bool) {
+    let cells = means
+        .iter()
+        .map(|&a| {
+            if bold {
+                format!("**{}%**", pct(a))
+            } else {
+                format!("{}%", pct(a))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" | ");
+    assert_says(
+        results,
+        "docs/RESULTS.md",
+        &format!("| {label} | {cells} |"),
+    );
+}
+
 /// The mean over the seeds of each column.
 fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
     (0..acc[0].len())
@@ -247,17 +268,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &format!("| chosen config, seed {seed} | {} |", cells(row)),
         );
     }
-    let means = column_means(&acc);
-    let mean_cells = means
-        .iter()
-        .map(|&a| format!("**{}%**", pct(a)))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    assert_says(
-        &results,
-        "docs/RESULTS.md",
-        &format!("| **mean of 3 seeds** | {mean_cells} |"),
-    );
+    assert_mean_row(&results, "**mean of 3 seeds**", &column_means(&acc), true);
     let of = |name: &str| mesher_mean(&sets, &acc, name);
     for phrase in [
         format!(
@@ -296,15 +307,11 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             ),
         );
     }
-    let mean_cells = column_means(&ls01_acc)
-        .iter()
-        .map(|&a| format!("{}%", pct(a)))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    assert_says(
+    assert_mean_row(
         &results,
-        "docs/RESULTS.md",
-        &format!("| `label_smoothing = 0.1`, mean of 3 seeds | {mean_cells} |"),
+        "`label_smoothing = 0.1`, mean of 3 seeds",
+        &column_means(&ls01_acc),
+        false,
     );
 
     // The one before it (`canonical_refine = 2`).
@@ -335,15 +342,11 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
     }
     let mut before = column_means(&acc);
     before.extend([mean(&tri3), mean(&pair4)]);
-    let mean_cells = before
-        .iter()
-        .map(|&a| format!("{}%", pct(a)))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    assert_says(
+    assert_mean_row(
         &results,
-        "docs/RESULTS.md",
-        &format!("| `canonical_refine = 2`, mean of 3 seeds | {mean_cells} |"),
+        "`canonical_refine = 2`, mean of 3 seeds",
+        &before,
+        false,
     );
     let rows = [
         (
