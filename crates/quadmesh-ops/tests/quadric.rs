@@ -72,6 +72,25 @@ proptest! {
         prop_assert_eq!(a.positions(), b.positions());
         prop_assert_eq!(a.face_corner_lists(), b.face_corner_lists());
     }
+
+    /// A negative or non-finite weight counts as 0 on every conversion path
+    /// ([`ConvertOptions::quadric`]): the pure-quad simplification of the canonical step gives
+    /// the geometric priority's mesh, not an order of NaN costs.
+    #[test]
+    fn a_weight_below_zero_or_not_finite_is_the_geometric_order(
+        spec in arb_closed_quad_mesh(),
+        weight in prop_oneof![Just(-3.0), Just(f64::NAN), Just(f64::INFINITY)],
+    ) {
+        use quadmesh_ops::CheckedQuads;
+        use quadmesh_ops::quadrangulate::{simplify_checked_quads, simplify_checked_quads_with};
+        let m = spec.mesh();
+        let target = m.num_edges() * 4 / 10;
+        let token = || CheckedQuads::check(m.clone()).expect("a valid quad mesh");
+        let a = simplify_checked_quads_with(token(), target, weight).expect("simplify");
+        let b = simplify_checked_quads(token(), target).expect("simplify");
+        prop_assert_eq!(a.positions(), b.positions());
+        prop_assert_eq!(a.face_corner_lists(), b.face_corner_lists());
+    }
 }
 
 /// [`lattice_box`] with cells of size `cell`, its corner at `origin`.

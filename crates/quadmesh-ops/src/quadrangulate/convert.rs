@@ -166,7 +166,8 @@ pub fn simplify_checked_quads(
 /// [`simplify_checked_quads`] with the quadric error of each collapse in its priority
 /// ([`QuadricPriority`](crate::QuadricPriority) with `quadric_weight`, the quadrics taken from
 /// `mesh`'s faces): thin parts are not collapsed away first because their faces are small.
-/// A weight of 0 is [`simplify_checked_quads`] itself.
+/// A weight of 0 is [`simplify_checked_quads`] itself, and so is a negative or non-finite one
+/// (as [`ConvertOptions::quadric`]).
 ///
 /// # Errors
 /// As [`simplify_checked_quads`].
@@ -175,10 +176,7 @@ pub fn simplify_checked_quads_with(
     target_edges: usize,
     quadric_weight: f64,
 ) -> Result<Mesh, ConvertError> {
-    if quadric_weight == 0.0 {
-        return simplify_checked_quads(mesh, target_edges);
-    }
-    let mut priority = crate::QuadricPriority::new(mesh.mesh(), quadric_weight);
+    let mut priority = WeightedPriority::new(mesh.mesh(), quadric_weight);
     simplify_checked_by(mesh, target_edges, &mut priority)
 }
 
@@ -266,14 +264,9 @@ pub fn convert_labelled(
     let mut covering = std::mem::take(&mut track.of_input);
     let (simplified, refusals) = match opts.target_edges {
         Some(target) => {
-            let run = if weight_of(opts.quadric) > 0.0 {
-                let mut priority = crate::QuadricPriority::new(&quad, opts.quadric);
-                simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
-            } else {
-                let mut priority = GeometricPriority::default();
-                simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
-            }
-            .map_err(|e| match e {
+            let mut priority = WeightedPriority::new(&quad, opts.quadric);
+            let run = simplify_labelled(&mut quad, &mut priority, target, &SIMPLIFY, &mut labels)
+                .map_err(|e| match e {
                 LabelledSimplifyError::Simplify(e) => ConvertError::Simplify(e),
                 LabelledSimplifyError::LabelCount { expected, found } => {
                     ConvertError::LabelCount { expected, found }
@@ -390,22 +383,67 @@ fn simplify_to(
     target: usize,
     quadric: f64,
 ) -> Result<SimplifyOutcome, ConvertError> {
-    let quadric = weight_of(quadric);
-    if quadric > 0.0 {
-        let mut priority = crate::QuadricPriority::new(mesh, quadric);
-        simplify(mesh, &mut priority, target, &SIMPLIFY)
-    } else {
-        simplify(mesh, &mut GeometricPriority::default(), target, &SIMPLIFY)
-    }
-    .map_err(ConvertError::Simplify)
+    let mut priority = WeightedPriority::new(mesh, quadric);
+    simplify(mesh, &mut priority, target, &SIMPLIFY).map_err(ConvertError::Simplify)
 }
 
-/// [`ConvertOptions::quadric`] as used: a negative or non-finite weight is 0.
-fn weight_of(quadric: f64) -> f64 {
-    if quadric.is_finite() && quadric > 0.0 {
-        quadric
-    } else {
-        0.0
+/// The priority of a conversion's simplification for a quadric weight
+/// ([`ConvertOptions::quadric`]): the geometric one when the weight is 0, negative or not
+/// finite, else the quadric one of that weight with the quadrics of `mesh`'s faces. The one
+/// place that reads the weight, so every conversion path treats it alike.
+enum WeightedPriority {
+    Geometric(GeometricPriority),
+    Quadric(crate::QuadricPriority),
+}
+
+impl WeightedPriority {
+    fn new(mesh: &Mesh, quadric: f64) -> Self {
+        if quadric.is_finite() && quadric > 0.0 {
+            Self::Quadric(crate::QuadricPriority::new(mesh, quadric))
+        } else {
+            Self::Geometric(GeometricPriority::default())
+        }
+    }
+}
+
+impl crate::Priority for WeightedPriority {
+    fn edge_cost(&mut self, mesh: &Mesh, e: quadmesh_core::EdgeId) -> Option<f64> {
+        match self {
+            Self::Geometric(p) => p.edge_cost(mesh, e),
+            Self::Quadric(p) => p.edge_cost(mesh, e),
+        }
+    }
+
+    fn diagonal_cost(
+        &mut self,
+        mesh: &Mesh,
+        f: quadmesh_core::FaceId,
+        a: quadmesh_core::VertexId,
+        b: quadmesh_core::VertexId,
+    ) -> Option<f64> {
+        match self {
+            Self::Geometric(p) => p.diagonal_cost(mesh, f, a, b),
+            Self::Quadric(p) => p.diagonal_cost(mesh, f, a, b),
+        }
+    }
+
+    fn quad_diagonal_costs(
+        &mut self,
+        mesh: &Mesh,
+        f: quadmesh_core::FaceId,
+        c: [quadmesh_core::VertexId; 4],
+    ) -> [Option<f64>; 2] {
+        match self {
+            Self::Geometric(p) => p.quad_diagonal_costs(mesh, f, c),
+            Self::Quadric(p) => p.quad_diagonal_costs(mesh, f, c),
+        }
+    }
+
+    fn performed(&mut self, mesh: &Mesh, rec: &crate::OpRecord) {
+        match self {
+            Self::Geometric(p) => p.performed(mesh, rec),
+            Self::Quadric(p) => p.performed(mesh, rec),
+        }
     }
 }
 
