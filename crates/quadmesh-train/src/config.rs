@@ -713,6 +713,12 @@ impl TrainConfig {
         if self.model.canonical_edges > 0 && self.model.canonical_edges < MIN_CANONICAL_EDGES {
             return bad("model.canonical_edges", "must be 0 (off) or at least 16");
         }
+        if !(self.model.canonical_quadric.is_finite() && self.model.canonical_quadric >= 0.0) {
+            return bad(
+                "model.canonical_quadric",
+                "must be a finite number, at least 0",
+            );
+        }
         if !(self.model.canonical_refine.is_finite() && self.model.canonical_refine >= 0.0) {
             return bad(
                 "model.canonical_refine",

@@ -190,7 +190,8 @@ fn the_refinement_goes_on_until_the_configured_multiple_of_the_target() {
     assert_eq!(eight.genus(), mesh.genus());
     // Splits stop at MAX_CANONICAL_SPLITS whatever the multiple.
     assert_eq!(at(1e9).positions(), at(1e6).positions());
-    // A config without the key takes the default; a negative or NaN multiple is refused.
+    // A config without the key takes the default; a negative or NaN multiple is refused, and
+    // so is a negative or non-finite quadric weight.
     let config = without_the_new_keys();
     assert_eq!(
         config.model.canonical().map(|c| c.refine),
@@ -201,6 +202,12 @@ fn the_refinement_goes_on_until_the_configured_multiple_of_the_target() {
         c.model.canonical_refine = bad;
         let err = c.validate().expect_err("refused");
         assert!(err.to_string().contains("canonical_refine"), "{err}");
+    }
+    for bad in [-3.0, f64::NAN, f64::INFINITY] {
+        let mut c = config.clone();
+        c.model.canonical_quadric = bad;
+        let err = c.validate().expect_err("refused");
+        assert!(err.to_string().contains("canonical_quadric"), "{err}");
     }
 }
 
