@@ -419,6 +419,32 @@ impl ModelConfig {
         }
     }
 
+    /// Checks the canonical step's keys (`canonical_edges` 0 or at least
+    /// [`MIN_CANONICAL_EDGES`], `canonical_quadric` and `canonical_refine` finite and at least
+    /// 0): [`TrainConfig::validate`] for a config, [`crate::ModelMeta::load`] for a saved model.
+    ///
+    /// # Errors
+    /// [`TrainError::InvalidConfig`] naming the key.
+    pub fn check_canonical(&self) -> Result<(), TrainError> {
+        let bad = |field, reason| Err(TrainError::InvalidConfig { field, reason });
+        if self.canonical_edges > 0 && self.canonical_edges < MIN_CANONICAL_EDGES {
+            return bad("model.canonical_edges", "must be 0 (off) or at least 16");
+        }
+        if !(self.canonical_quadric.is_finite() && self.canonical_quadric >= 0.0) {
+            return bad(
+                "model.canonical_quadric",
+                "must be a finite number, at least 0",
+            );
+        }
+        if !(self.canonical_refine.is_finite() && self.canonical_refine >= 0.0) {
+            return bad(
+                "model.canonical_refine",
+                "must be a finite number, at least 0",
+            );
+        }
+        Ok(())
+    }
+
     /// The canonical re-tessellation every mesh goes through, if on
     /// ([`ModelConfig::canonical_edges`] above 0).
     #[must_use]
@@ -710,21 +736,7 @@ impl TrainConfig {
                 "re-tessellation replaces the labelled edges, so it is for classification only",
             );
         }
-        if self.model.canonical_edges > 0 && self.model.canonical_edges < MIN_CANONICAL_EDGES {
-            return bad("model.canonical_edges", "must be 0 (off) or at least 16");
-        }
-        if !(self.model.canonical_quadric.is_finite() && self.model.canonical_quadric >= 0.0) {
-            return bad(
-                "model.canonical_quadric",
-                "must be a finite number, at least 0",
-            );
-        }
-        if !(self.model.canonical_refine.is_finite() && self.model.canonical_refine >= 0.0) {
-            return bad(
-                "model.canonical_refine",
-                "must be a finite number, at least 0",
-            );
-        }
+        self.model.check_canonical()?;
         let a = &self.augment;
         if !(0.0..=1.0).contains(&a.slide_fraction) || !(0.0..=1.0).contains(&a.rotate_fraction) {
             return bad("augment", "fractions must lie in 0..=1");

@@ -41,12 +41,23 @@ pub struct ModelMeta {
 }
 
 impl ModelMeta {
-    /// Reads `model.json`.
+    /// Reads `model.json`, and checks its canonical step's keys
+    /// ([`crate::config::ModelConfig::check_canonical`]: every prediction goes through that step).
     ///
     /// # Errors
-    /// [`TrainError::Read`], [`TrainError::Json`].
+    /// [`TrainError::Read`], [`TrainError::Json`]; [`TrainError::InvalidConfigIn`] naming the
+    /// file and the key.
     pub fn load(path: &Path) -> Result<Self, TrainError> {
-        read_json(path)
+        let meta: Self = read_json(path)?;
+        meta.model.check_canonical().map_err(|e| match e {
+            TrainError::InvalidConfig { field, reason } => TrainError::InvalidConfigIn {
+                origin: path.display().to_string(),
+                field,
+                reason,
+            },
+            other => other,
+        })?;
+        Ok(meta)
     }
 }
 

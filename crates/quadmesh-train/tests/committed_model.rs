@@ -45,3 +45,32 @@ fn the_committed_shrec11_model_predicts_a_triangle_mesh() {
     assert!(predictions[1].converted.is_none());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A saved model whose canonical step's keys are out of range (a hand-edited `model.json`) is
+/// refused when it is loaded, naming the file and the key, rather than predicting through an
+/// altered step.
+#[test]
+fn a_model_json_with_a_bad_canonical_key_is_refused_naming_it() {
+    let text = std::fs::read_to_string(repo().join("models/shrec11-pair/model.json"))
+        .expect("the committed model.json");
+    let dir = common::temp_dir("bad-model-json");
+    for (key, value) in [
+        ("canonical_quadric", serde_json::json!(-3.0)),
+        ("canonical_refine", serde_json::json!(-1.0)),
+        ("canonical_edges", serde_json::json!(8)),
+    ] {
+        let mut json: serde_json::Value = serde_json::from_str(&text).expect("json");
+        json["model"][key] = value;
+        let path = dir.join(format!("{key}.json"));
+        std::fs::write(&path, json.to_string()).expect("write");
+        let err = quadmesh_train::ModelMeta::load(&path).expect_err("refused");
+        let msg = err.to_string();
+        assert!(
+            msg.contains(&format!("model.{key}")) && msg.contains(&path.display().to_string()),
+            "{msg}"
+        );
+    }
+    assert!(
+        quadmesh_train::ModelMeta::load(&repo().join("models/shrec11-pair/model.json")).is_ok()
+    );
+}
