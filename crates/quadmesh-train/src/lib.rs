@@ -76,7 +76,8 @@ pub use burn::tensor::Device;
 /// Loads a model folder, or a run folder's `best/` (else `last/`): [`Model::load`] as a pair.
 ///
 /// # Errors
-/// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`].
+/// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`];
+/// [`TrainError::InvalidConfigIn`] for out-of-range canonical keys ([`ModelMeta::load`]).
 pub fn load_model(dir: &std::path::Path, device: &Device) -> Result<(Net, ModelMeta), TrainError> {
     let model = Model::load(dir, device)?;
     Ok((model.net, model.meta))

@@ -136,7 +136,8 @@ impl Model {
     /// `best/`, else `last/`). The network is created on `device`.
     ///
     /// # Errors
-    /// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`].
+    /// [`TrainError::NotAModel`], [`TrainError::Record`], [`TrainError::Json`];
+    /// [`TrainError::InvalidConfigIn`] for out-of-range canonical keys ([`ModelMeta::load`]).
     pub fn load(dir: &Path, device: &Device) -> Result<Self, TrainError> {
         let dir = find_model_dir(dir)?;
         let model = Self::init(ModelMeta::load(&dir.join("model.json"))?, device)?;

@@ -73,4 +73,5 @@ fn a_model_json_with_a_bad_canonical_key_is_refused_naming_it() {
     assert!(
         quadmesh_train::ModelMeta::load(&repo().join("models/shrec11-pair/model.json")).is_ok()
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
