@@ -125,7 +125,7 @@ impl TrainArgs {
 
 /// [`TrainError::InvalidConfig`] as [`TrainError::InvalidConfigIn`] naming `origin`; other
 /// errors as they are.
-fn in_origin(e: TrainError, origin: String) -> TrainError {
+pub(crate) fn in_origin(e: TrainError, origin: String) -> TrainError {
     match e {
         TrainError::InvalidConfig { field, reason } => TrainError::InvalidConfigIn {
             origin,

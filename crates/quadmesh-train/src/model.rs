@@ -49,14 +49,9 @@ impl ModelMeta {
     /// file and the key.
     pub fn load(path: &Path) -> Result<Self, TrainError> {
         let meta: Self = read_json(path)?;
-        meta.model.check_canonical().map_err(|e| match e {
-            TrainError::InvalidConfig { field, reason } => TrainError::InvalidConfigIn {
-                origin: path.display().to_string(),
-                field,
-                reason,
-            },
-            other => other,
-        })?;
+        meta.model
+            .check_canonical()
+            .map_err(|e| crate::args::in_origin(e, path.display().to_string()))?;
         Ok(meta)
     }
 }
