@@ -144,7 +144,8 @@ fn bench_step(c: &mut Criterion) {
 /// `model.canonical_smooth`; `canonicalise_smooth_quadric_*` with the quadric error in the
 /// simplifier's priority too, `model.canonical_quadric = 3`, all with the refinement depth
 /// `model.canonical_refine` had before it was a key (2); `canonicalise_committed_*` the step of
-/// `configs/psb-quad.toml` as it is; `canonicalise_fine_*` that step for the mesh split 1->4
+/// `configs/psb-quad.toml` as it is; `canonicalise_coarse*` that step with a coarse start
+/// (`model.canonical_coarse`); `canonicalise_fine_*` that step for the mesh split 1->4
 /// three times, with and without `model.canonical_presimplify`),
 /// `inference/features_forward_*` computes that mesh's features and runs
 /// `configs/psb-quad.toml`'s network (untrained weights, the same arithmetic) on it alone, on
@@ -186,6 +187,7 @@ fn bench_inference(c: &mut Criterion) {
             quadric,
             presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
             refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
+            coarse: 0.0,
         };
         let name = match (smooth, limit, quadric > 0.0) {
             (true, false, true) => "canonicalise_smooth_quadric",
@@ -215,6 +217,21 @@ fn bench_inference(c: &mut Criterion) {
                 quadmesh_train::augment::canonicalise(mesh, committed, &path).expect("canonical")
             })
         },
+    );
+    // The coarse start (`model.canonical_coarse = 0.25` with `canonical_refine = 4`, the rest
+    // the committed step): the input simplified to 450 edges, split twice to 7,200, then
+    // simplified to 1,800.
+    let coarse = quadmesh_train::augment::Canonical {
+        coarse: 0.25,
+        refine: 4.0,
+        ..committed
+    };
+    group.bench_function(
+        format!(
+            "canonicalise_coarse0.25_refine4_{}_to_{target}",
+            mesh.num_edges()
+        ),
+        |b| b.iter(|| quadmesh_train::augment::canonicalise(mesh, coarse, &path).expect("coarse")),
     );
     // A fine input (the same mesh split 1->4 three times, like a scan or a CAD export of
     // ~100,000 edges) with and without `model.canonical_presimplify`, the committed step.

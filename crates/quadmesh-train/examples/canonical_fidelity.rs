@@ -116,6 +116,7 @@ fn run() -> Result<(), String> {
         quadric,
         presimplify: quadmesh_train::DEFAULT_CANONICAL_PRESIMPLIFY,
         refine: quadmesh_train::DEFAULT_CANONICAL_REFINE,
+        coarse: 0.0,
     };
     let (mut sum, mut n) = ((0.0, 0.0, 0.0), 0usize);
     let mut per_mesh = Vec::new();

@@ -140,6 +140,22 @@ pub struct Canonical {
     /// After the first split, the refined mesh is split 1->4 again while it has fewer than
     /// `refine` times `edges` edges (at most [`MAX_CANONICAL_SPLITS`] splits in all).
     pub refine: f64,
+    /// Above 0: every input with more than `coarse` times `edges` edges is first simplified
+    /// to that many (with the same priority; an input that is not pure quad is split 1->4
+    /// first), and that coarse mesh is refined and simplified instead; `presimplify` then
+    /// does not apply. With 0.25 and `refine` 4 the two splits bring the coarse mesh back to
+    /// 4 times `edges`, so the last simplification reads the simplifier's own coarse
+    /// tessellation of the surface, not the input's, at the cost of a fine mesh of 4 times
+    /// the target rather than 16 (docs/RESULTS.md, "A coarse canonical start"); 0: off.
+    pub coarse: f64,
+}
+
+impl Canonical {
+    /// The edge count every input is first simplified to ([`Canonical::coarse`]), if on.
+    #[must_use]
+    pub fn coarse_edges(&self) -> Option<usize> {
+        (self.coarse > 0.0).then(|| (self.coarse * self.edges as f64).round() as usize)
+    }
 }
 
 /// The canonical tessellation of `mesh`'s surface with about `canonical.edges` edges, the
@@ -150,7 +166,8 @@ pub struct Canonical {
 /// vertex then moved onto the Catmull-Clark limit surface), then simplified with
 /// quadmesh-ops' geometric priority (plus the quadric error with `canonical.quadric` above 0)
 /// down to the target; an input finer than `canonical.presimplify` times the target is first
-/// simplified to the target the same way. The split erases the input's own
+/// simplified to the target the same way (with `canonical.coarse` every input above that
+/// share of the target is first simplified to it instead). The split erases the input's own
 /// edge pattern, so every quad the network reads is placed by the one simplifier, at one
 /// resolution, whoever meshed the input. Deterministic; genus, components and boundary loops
 /// are kept.
@@ -173,13 +190,28 @@ pub fn canonicalise(
         source,
     };
     let split_err = |e| err(Box::new(ConvertError::Quadrangulate(e)));
-    // A fine input: simplified to the target first (a pure-quad input only; anything else
-    // goes the usual way, whose first split makes quads of it).
     let presimplified;
-    let mesh = if canonical.presimplify > 0
+    let mesh = if let Some(coarse) = canonical.coarse_edges() {
+        // Every input above the coarse size simplified to it first (one that is not pure
+        // quad split to quads for it).
+        if mesh.num_edges() > coarse {
+            let checked = if mesh.is_pure_quad() {
+                quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?
+            } else {
+                split_to_quads_checked(mesh).map_err(split_err)?
+            };
+            presimplified = simplify_checked_quads_with(checked, coarse, canonical.quadric)
+                .map_err(|e| err(Box::new(e)))?;
+            &presimplified
+        } else {
+            mesh
+        }
+    } else if canonical.presimplify > 0
         && mesh.num_edges() > canonical.presimplify.saturating_mul(target_edges)
         && mesh.is_pure_quad()
     {
+        // A fine input: simplified to the target first (a pure-quad input only; anything
+        // else goes the usual way, whose first split makes quads of it).
         let checked =
             quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?;
         presimplified = simplify_checked_quads_with(checked, target_edges, canonical.quadric)

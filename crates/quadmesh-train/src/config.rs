@@ -251,6 +251,13 @@ pub struct ModelConfig {
     /// ([`crate::augment::Canonical::refine`]); [`DEFAULT_CANONICAL_REFINE`] by default, also
     /// for a model saved before the key existed.
     pub canonical_refine: f64,
+    /// With `canonical_edges`: above 0, every input with more than this share of
+    /// `canonical_edges` is first simplified to it (same priority) and that coarse mesh is
+    /// refined and simplified instead ([`crate::augment::Canonical::coarse`];
+    /// `canonical_presimplify` then does not apply); at most 1. 0 (the default, also for a
+    /// model saved before the key existed): off. Left out of the serialised config when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub canonical_coarse: f64,
 }
 
 /// The default of [`ModelConfig::canonical_refine`]: refine to at least twice the canonical
@@ -272,6 +279,7 @@ impl Default for ModelConfig {
             canonical_quadric: 0.0,
             canonical_presimplify: DEFAULT_CANONICAL_PRESIMPLIFY,
             canonical_refine: DEFAULT_CANONICAL_REFINE,
+            canonical_coarse: 0.0,
         }
     }
 }
@@ -421,7 +429,8 @@ impl ModelConfig {
 
     /// Checks the canonical step's keys (`canonical_edges` 0 or at least
     /// [`MIN_CANONICAL_EDGES`], `canonical_quadric` and `canonical_refine` finite and at least
-    /// 0): [`TrainConfig::validate`] for a config, [`crate::ModelMeta::load`] for a saved model.
+    /// 0, `canonical_coarse` 0 or a share of at most 1 that leaves at least
+    /// [`MIN_CANONICAL_EDGES`]): [`TrainConfig::validate`] for a config, [`crate::ModelMeta::load`] for a saved model.
     ///
     /// # Errors
     /// [`TrainError::InvalidConfig`] naming the key.
@@ -442,6 +451,18 @@ impl ModelConfig {
                 "must be a finite number, at least 0",
             );
         }
+        let c = self.canonical_coarse;
+        let coarse_edges = c * self.canonical_edges as f64;
+        if !(c.is_finite() && (0.0..=1.0).contains(&c))
+            || (c > 0.0
+                && self.canonical_edges > 0
+                && coarse_edges.round() < MIN_CANONICAL_EDGES as f64)
+        {
+            return bad(
+                "model.canonical_coarse",
+                "must be 0 (off) or a share of model.canonical_edges of at most 1 that leaves at least 16 edges",
+            );
+        }
         Ok(())
     }
 
@@ -456,6 +477,7 @@ impl ModelConfig {
             quadric: self.canonical_quadric,
             presimplify: self.canonical_presimplify,
             refine: self.canonical_refine,
+            coarse: self.canonical_coarse,
         })
     }
 

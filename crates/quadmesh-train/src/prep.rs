@@ -331,13 +331,14 @@ fn cache_key(mesh_bytes: &[u8], label_bytes: &[u8], settings: &PrepSettings, tra
 /// The name of a mesh's cache entry: its [`cache_key`], which also seeds its variants, and the
 /// settings added after it that do not seed them (so that every earlier run keeps its
 /// numbers), so that an entry made without them is not read with them: the canonical step's
-/// `presimplify` (absent when off) and `refine` (absent at its default).
+/// `presimplify` (absent when off), `refine` (absent at its default) and `coarse` (absent when
+/// off).
 fn entry_key(key: u64, settings: &PrepSettings) -> u64 {
     let Some(c) = settings.canonical else {
         return key;
     };
     let default_refine = c.refine == crate::config::DEFAULT_CANONICAL_REFINE;
-    if c.presimplify == 0 && default_refine {
+    if c.presimplify == 0 && default_refine && c.coarse == 0.0 {
         return key;
     }
     let mut h = Fnv64::default();
@@ -350,6 +351,10 @@ fn entry_key(key: u64, settings: &PrepSettings) -> u64 {
     if !default_refine {
         h.write(b"refine");
         h.write(&c.refine.to_bits().to_le_bytes());
+    }
+    if c.coarse > 0.0 {
+        h.write(b"coarse");
+        h.write(&c.coarse.to_bits().to_le_bytes());
     }
     h.finish()
 }

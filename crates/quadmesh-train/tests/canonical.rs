@@ -23,6 +23,7 @@ fn plain(edges: usize) -> Canonical {
         quadric: 0.0,
         presimplify: 0,
         refine: 2.0,
+        coarse: 0.0,
     }
 }
 
@@ -56,6 +57,7 @@ fn canonical_meshes_have_the_target_size_whatever_the_input() {
                 quadric,
                 presimplify: 0,
                 refine: 2.0,
+                coarse: 0.0,
             };
             let c = canonicalise(mesh, how, Path::new(name)).expect(name);
             assert!(c.check_invariants().is_ok(), "{name}");
@@ -119,6 +121,7 @@ fn a_fine_input_is_simplified_to_the_target_before_it_is_re_tessellated() {
             quadric,
             presimplify: 4,
             refine: 2.0,
+            coarse: 0.0,
         };
         let off = Canonical {
             presimplify: 0,
@@ -211,6 +214,84 @@ fn the_refinement_goes_on_until_the_configured_multiple_of_the_target() {
     }
 }
 
+/// `mesh` with every quad cut into two triangles along its first diagonal.
+fn triangulated(mesh: &Mesh) -> Mesh {
+    let mut soup = quadmesh_core::PolygonSoup {
+        positions: mesh.vertices().map(|v| mesh.position(v)).collect(),
+        corners: Vec::new(),
+        offsets: vec![0],
+        vertex_lines: Vec::new(),
+        face_lines: Vec::new(),
+        path: None,
+    };
+    for f in mesh.faces() {
+        let c = mesh.quad_vertices(f).expect("quad");
+        for t in [[c[0], c[1], c[2]], [c[0], c[2], c[3]]] {
+            soup.corners.extend(t.map(|v| v.index() as u32));
+            soup.offsets.push(soup.corners.len() as u32);
+        }
+    }
+    let opts = quadmesh_core::BuildOptions {
+        require_quads: false,
+        orient: true,
+    };
+    Mesh::from_soup(&soup, &opts).expect("triangles").0
+}
+
+#[test]
+fn a_coarse_start_simplifies_every_input_to_its_share_first() {
+    let target = 150;
+    let path = Path::new("coarse");
+    // 768 edges (a finer cube-sphere than the refinement test's), 5.1 times the target.
+    let mesh = cube_sphere(8, true).mesh();
+    let coarse = |share: f64, refine: f64| Canonical {
+        coarse: share,
+        refine,
+        quadric: 3.0,
+        ..plain(target)
+    };
+    let out = canonicalise(&mesh, coarse(0.25, 4.0), path).expect("coarse start");
+    assert!(near(out.num_edges(), target), "{} edges", out.num_edges());
+    assert_eq!(out.genus(), mesh.genus());
+    assert!(out.is_pure_quad());
+    // Another mesh than without the coarse start...
+    let without = canonicalise(&mesh, coarse(0.0, 4.0), path).expect("without");
+    assert_ne!(out.positions(), without.positions());
+    // ... and the same as refining the mesh the simplifier makes of the input at 38 edges
+    // (a quarter of 150, rounded), which is what the step reads instead of the input.
+    let checked = quadmesh_ops::CheckedQuads::check(mesh.clone()).expect("quads");
+    let small = quadmesh_ops::quadrangulate::simplify_checked_quads_with(checked, 38, 3.0)
+        .expect("coarse mesh");
+    assert!(small.num_edges() <= 39, "{} edges", small.num_edges());
+    let from_small = canonicalise(&small, coarse(0.0, 4.0), path).expect("from the coarse mesh");
+    assert_eq!(out.positions(), from_small.positions());
+    // An input already at or below the coarse size is refined as it is.
+    assert_eq!(
+        canonicalise(&small, coarse(0.25, 4.0), path)
+            .expect("small input")
+            .positions(),
+        from_small.positions()
+    );
+    // A triangle input is split to quads for its coarse mesh.
+    let tri = triangulated(&mesh);
+    assert!(!tri.is_pure_quad());
+    let out = canonicalise(&tri, coarse(0.25, 4.0), path).expect("triangles");
+    assert!(out.is_pure_quad() && near(out.num_edges(), target));
+    // The key: absent, 0; refused when negative, not finite, above 1 or leaving fewer than
+    // 16 edges.
+    let config = without_the_new_keys();
+    assert_eq!(config.model.canonical().map(|c| c.coarse), Some(0.0));
+    for bad in [-0.25, f64::NAN, f64::INFINITY, 1.5, 0.1] {
+        let mut c = config.clone();
+        c.model.canonical_coarse = bad;
+        let err = c.validate().expect_err("refused");
+        assert!(err.to_string().contains("canonical_coarse"), "{bad}: {err}");
+    }
+    let mut c = config.clone();
+    c.model.canonical_coarse = 0.25;
+    c.validate().expect("a quarter of 150 edges");
+}
+
 #[test]
 fn every_variant_of_a_canonical_run_is_canonical() {
     let dir = common::temp_dir("canonical-prep");
@@ -230,6 +311,7 @@ fn every_variant_of_a_canonical_run_is_canonical() {
             quadric: 0.0,
             presimplify: 0,
             refine: 2.0,
+            coarse: 0.0,
         }),
         cache_dir: Some(dir.join("cache")),
         progress: false,
