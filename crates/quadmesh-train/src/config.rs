@@ -421,10 +421,13 @@ impl ModelConfig {
     /// The keys of `[model]`: the shape's and the input's.
     #[must_use]
     pub fn keys() -> Vec<String> {
-        match toml::Table::try_from(Self::default()) {
+        let mut keys: Vec<String> = match toml::Table::try_from(Self::default()) {
             Ok(t) => t.keys().cloned().collect(),
             Err(_) => Vec::new(),
-        }
+        };
+        // Left out of the serialised default (it is 0 there).
+        keys.push("canonical_coarse".to_owned());
+        keys
     }
 
     /// Checks the canonical step's keys (`canonical_edges` 0 or at least

@@ -290,6 +290,10 @@ fn a_coarse_start_simplifies_every_input_to_its_share_first() {
     let mut c = config.clone();
     c.model.canonical_coarse = 0.25;
     c.validate().expect("a quarter of 150 edges");
+    // A config file may set it (it is left out of the serialised default).
+    let text = "[model]\ncanonical_edges = 150\ncanonical_coarse = 0.25\n";
+    let read = quadmesh_train::TrainConfig::from_toml(text, Path::new("x.toml")).expect("config");
+    assert_eq!(read.model.canonical().map(|c| c.coarse), Some(0.25));
 }
 
 #[test]
