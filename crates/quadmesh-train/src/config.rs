@@ -199,6 +199,10 @@ pub struct AugmentConfig {
     pub retess_quadric: f64,
 }
 
+/// The keys left out of a serialised config when 0 (`is_zero`), which `--set` and the
+/// `[model]` key check know all the same.
+const OMITTED_WHEN_ZERO: &[&str] = &["augment.retess_quadric", "model.canonical_coarse"];
+
 /// `serde`'s test for leaving a weight of 0 out.
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
@@ -425,8 +429,12 @@ impl ModelConfig {
             Ok(t) => t.keys().cloned().collect(),
             Err(_) => Vec::new(),
         };
-        // Left out of the serialised default (it is 0 there).
-        keys.push("canonical_coarse".to_owned());
+        keys.extend(
+            OMITTED_WHEN_ZERO
+                .iter()
+                .filter_map(|k| k.strip_prefix("model."))
+                .map(str::to_owned),
+        );
         keys
     }
 
@@ -613,10 +621,13 @@ impl TrainConfig {
         let unknown = || TrainError::UnknownKey {
             key: key.to_owned(),
         };
+        let omitted = OMITTED_WHEN_ZERO.contains(&key);
         let mut cur = &mut table;
         for (i, part) in parts.iter().enumerate() {
             if i + 1 == parts.len() {
-                if !cur.contains_key(*part) || cur.get(*part).is_some_and(toml::Value::is_table) {
+                if !(cur.contains_key(*part) || omitted)
+                    || cur.get(*part).is_some_and(toml::Value::is_table)
+                {
                     return Err(unknown());
                 }
                 cur.insert((*part).to_owned(), parsed);

@@ -294,6 +294,10 @@ fn a_coarse_start_simplifies_every_input_to_its_share_first() {
     let text = "[model]\ncanonical_edges = 150\ncanonical_coarse = 0.25\n";
     let read = quadmesh_train::TrainConfig::from_toml(text, Path::new("x.toml")).expect("config");
     assert_eq!(read.model.canonical().map(|c| c.coarse), Some(0.25));
+    // And so may the command line.
+    let mut set = config.clone();
+    set.set("model.canonical_coarse", "0.5").expect("--set");
+    assert_eq!(set.model.canonical_coarse, 0.5);
 }
 
 #[test]
