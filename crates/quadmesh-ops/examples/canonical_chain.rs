@@ -7,7 +7,9 @@
 //!     --edges 1800 --refine 8 --quadric 3 ../shared/datasets/psb-quad/*/test/*.obj
 //! ```
 //!
-//! For each mesh: one Catmull-Clark step, then 1->4 midpoint splits while the mesh has fewer
+//! For each mesh: with `--coarse N`, first `simplify_checked_quads_with` to N edges when it
+//! has more (quadmesh-train's `model.canonical_coarse` start; timed with the splits); then one
+//! Catmull-Clark step, then 1->4 midpoint splits while the mesh has fewer
 //! than `--refine` times `--edges` edges (at most 3 splits in all), then
 //! `simplify_checked_quads_with` to `--edges` with quadric weight `--quadric`: the chain of
 //! quadmesh-train's `canonicalise` for an input that is not presimplified. Each mesh's chain
