@@ -218,21 +218,28 @@ fn bench_inference(c: &mut Criterion) {
             })
         },
     );
-    // The coarse start (`model.canonical_coarse = 0.25` with `canonical_refine = 4`, the rest
-    // the committed step): the input simplified to 450 edges, split twice to 7,200, then
-    // simplified to 1,800.
-    let coarse = quadmesh_train::augment::Canonical {
-        coarse: 0.25,
-        refine: 4.0,
-        ..committed
-    };
-    group.bench_function(
-        format!(
-            "canonicalise_coarse0.25_refine4_{}_to_{target}",
-            mesh.num_edges()
-        ),
-        |b| b.iter(|| quadmesh_train::augment::canonicalise(mesh, coarse, &path).expect("coarse")),
-    );
+    // The coarse start (`model.canonical_coarse`, the rest the committed step): 0.25 with
+    // `canonical_refine = 4` (the input simplified to 450 edges, a Catmull-Clark step and a
+    // split to 7,200, then simplified to 1,800) and 0.5 with `canonical_refine = 2` (to 900
+    // edges, a Catmull-Clark step to 3,600, then 1,800).
+    for (share, refine) in [(0.25, 4.0), (0.5, 2.0)] {
+        let coarse = quadmesh_train::augment::Canonical {
+            coarse: share,
+            refine,
+            ..committed
+        };
+        group.bench_function(
+            format!(
+                "canonicalise_coarse{share}_refine{refine}_{}_to_{target}",
+                mesh.num_edges()
+            ),
+            |b| {
+                b.iter(|| {
+                    quadmesh_train::augment::canonicalise(mesh, coarse, &path).expect("coarse")
+                })
+            },
+        );
+    }
     // A fine input (the same mesh split 1->4 three times, like a scan or a CAD export of
     // ~100,000 edges) with and without `model.canonical_presimplify`, the committed step.
     let mut fine = mesh.clone();
