@@ -146,7 +146,9 @@ pub struct Canonical {
     /// does not apply. With 0.25 and `refine` 4 the two splits bring the coarse mesh back to
     /// 4 times `edges`, so the last simplification reads the simplifier's own coarse
     /// tessellation of the surface, not the input's, at the cost of a fine mesh of 4 times
-    /// the target rather than 16 (docs/RESULTS.md, "A coarse canonical start"); 0: off.
+    /// the target rather than 16; measured on psb-quad with 0.5 it costs a quarter of the
+    /// forward pass but loses 3-9 points on other meshers (docs/RESULTS.md, "A coarse
+    /// canonical start"); 0: off.
     pub coarse: f64,
 }
 

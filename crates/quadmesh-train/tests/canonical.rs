@@ -298,6 +298,10 @@ fn a_coarse_start_simplifies_every_input_to_its_share_first() {
     let mut set = config.clone();
     set.set("model.canonical_coarse", "0.5").expect("--set");
     assert_eq!(set.model.canonical_coarse, 0.5);
+    // The other key left out when 0 (it used to be refused as unknown).
+    set.set("augment.retess_quadric", "3").expect("--set");
+    assert_eq!(set.augment.retess_quadric, 3.0);
+    assert!(set.set("model.canonical_coarsest", "1").is_err());
 }
 
 #[test]
