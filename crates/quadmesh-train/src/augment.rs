@@ -192,31 +192,25 @@ pub fn canonicalise(
         source,
     };
     let split_err = |e| err(Box::new(ConvertError::Quadrangulate(e)));
+    // The edge count the input is simplified to first, if any: with a coarse start every
+    // input above that size; else a fine input to the target (a pure-quad input only;
+    // anything else goes the usual way, whose first split makes quads of it).
+    let first = match canonical.coarse_edges() {
+        Some(coarse) => (mesh.num_edges() > coarse).then_some(coarse),
+        None => (canonical.presimplify > 0
+            && mesh.num_edges() > canonical.presimplify.saturating_mul(target_edges)
+            && mesh.is_pure_quad())
+        .then_some(target_edges),
+    };
     let presimplified;
-    let mesh = if let Some(coarse) = canonical.coarse_edges() {
-        // Every input above the coarse size simplified to it first (one that is not pure
-        // quad split to quads for it).
-        if mesh.num_edges() > coarse {
-            let checked = if mesh.is_pure_quad() {
-                quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?
-            } else {
-                split_to_quads_checked(mesh).map_err(split_err)?
-            };
-            presimplified = simplify_checked_quads_with(checked, coarse, canonical.quadric)
-                .map_err(|e| err(Box::new(e)))?;
-            &presimplified
+    let mesh = if let Some(edges) = first {
+        // An input that is not pure quad (a coarse start only) is split to quads for it.
+        let checked = if mesh.is_pure_quad() {
+            quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?
         } else {
-            mesh
-        }
-    } else if canonical.presimplify > 0
-        && mesh.num_edges() > canonical.presimplify.saturating_mul(target_edges)
-        && mesh.is_pure_quad()
-    {
-        // A fine input: simplified to the target first (a pure-quad input only; anything
-        // else goes the usual way, whose first split makes quads of it).
-        let checked =
-            quadmesh_ops::CheckedQuads::check(mesh.clone()).map_err(|e| err(Box::new(e)))?;
-        presimplified = simplify_checked_quads_with(checked, target_edges, canonical.quadric)
+            split_to_quads_checked(mesh).map_err(split_err)?
+        };
+        presimplified = simplify_checked_quads_with(checked, edges, canonical.quadric)
             .map_err(|e| err(Box::new(e)))?;
         &presimplified
     } else {
