@@ -5,11 +5,14 @@
 //! collapses (one per quad: its cheaper diagonal), costed by a [`Priority`].
 //! They live in an indexed min-heap of 16-byte packed keys with one entry
 //! per element ([`crate::keyed_heap`]). After each operation the doublets it
-//! created are cleaned, and the costs of every face around the merged vertex
-//! (and of those faces' edges) are recomputed; a changed cost moves the
-//! element's entry, a vanished one removes it, an unchanged one stays where
-//! it is (the far edges of those faces, half of all recomputations, keep
-//! their lengths). The heap never holds more than one entry per element, so
+//! created are cleaned, the entries of the edges and faces it removed are
+//! taken out, and the costs of every face around the merged vertex (and
+//! around each vertex a doublet removal touched) and of every edge at those
+//! vertices are recomputed; a changed cost moves the element's entry, a
+//! vanished one removes it. The far edges of those faces (not at the vertex)
+//! keep their costs, so a queued one is left alone, and one that is out of the
+//! heap (refused when it was popped) is recomputed and queued again. The heap
+//! never holds more than one entry per element and none for a removed one, so
 //! nothing stale is ever popped or pruned: the heap, the largest and most
 //! randomly accessed structure of a large run, stays small.
 //!
@@ -49,6 +52,13 @@ use crate::ops::{Pivot, Placement, do_edge_collapse, pivot_order, plan_edge_coll
 use crate::record::OpRecord;
 
 /// Costs of the candidate operations (lower goes first; `None`: never).
+///
+/// An element's cost may depend only on its own vertices (their positions, whether they are
+/// on the boundary, and what the priority keeps for them, updated in
+/// [`Priority::performed`]): after an operation the simplifier recomputes the costs of the
+/// faces and edges at the vertex a collapse merged into and at the vertices a doublet removal
+/// touched, and of no queued element elsewhere ([`SimplifyOptions::verify`] checks every
+/// queued cost against a fresh one).
 pub trait Priority {
     /// Cost of collapsing interior edge `e`.
     fn edge_cost(&mut self, mesh: &Mesh, e: EdgeId) -> Option<f64>;
@@ -380,10 +390,15 @@ impl<P: Priority> State<'_, P> {
             {
                 self.face_seen[f.index()] = self.epoch;
                 self.push_face(mesh, f);
+                // The face's other edges are not incident to `v`: their costs did not
+                // change, so a queued one keeps its key (and is left unmarked, for a touched
+                // vertex it is incident to); one out of the heap (refused when popped) is
+                // recomputed, as the operation may have made it valid again.
                 let mut g = mesh.next(h);
                 for _ in 0..3 {
                     let e = g.edge();
-                    if self.edge_seen[e.index()] != self.epoch {
+                    if self.edge_seen[e.index()] != self.epoch && self.heap.key(e.index()).is_none()
+                    {
                         self.edge_seen[e.index()] = self.epoch;
                         self.push_edge(mesh, e);
                     }
@@ -395,6 +410,18 @@ impl<P: Priority> State<'_, P> {
             if h == start || guard == 0 {
                 break;
             }
+        }
+    }
+
+    /// Takes the entries of the edges and faces `rec`'s operation removed out of the heap:
+    /// their slots are never used again (operators re-use no removed slot), so popped they
+    /// would only be skipped; left in, they deepen the heap and cost a sift-down each.
+    fn forget_removed(&mut self, rec: &OpRecord) {
+        for e in rec.removed_edges() {
+            self.heap.remove(e.index());
+        }
+        for f in rec.removed_faces() {
+            self.heap.remove(self.face_base + f.index());
         }
     }
 
@@ -743,6 +770,7 @@ fn simplify_body(
             g.absorb_collapse(mesh, &rec);
         }
         st.prio.performed(mesh, &rec);
+        st.forget_removed(&rec);
         if tag == 0 {
             n_edge += 1;
         } else {
@@ -757,6 +785,7 @@ fn simplify_body(
         let lab = labels.as_deref_mut();
         n_doublet += clean_step(mesh, &mut work, &mut clean_rec, allow, lab, |m, r| {
             st.prio.performed(m, r);
+            st.forget_removed(r);
             touched.extend_from_slice(r.touched_vertices());
         });
         st.epoch = st.epoch.wrapping_add(1);
