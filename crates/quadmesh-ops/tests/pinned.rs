@@ -1,5 +1,5 @@
 //! The simplifier's output pinned: digests of what it makes of a few generated meshes (closed,
-//! open, genus 1, stretched thin, refined from triangles; the geometric and the quadric
+//! open, genus 1, stretched thin, split and smoothed; the geometric and the quadric
 //! priority, a light and a deep simplification, and a labelled one whose refusal counts are
 //! pinned too, since they show which refused candidates were tried again). A change to how the
 //! simplifier finds its candidates that is meant to be a speed-up only (the same operations in
