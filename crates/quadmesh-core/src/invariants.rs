@@ -150,6 +150,20 @@ impl Mesh {
 
     /// Check every connectivity invariant for a polygon mesh of any arity.
     pub fn check_connectivity(&self) -> Result<(), Violation> {
+        self.check_array_lengths()?;
+        self.check_live_counts()?;
+        let (degree, boundary_out) = self.check_halfedges()?;
+        self.check_faces()?;
+        for v in 0..self.positions.len() {
+            if !self.v_deleted[v] {
+                self.check_vertex(v, degree[v], boundary_out[v])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The arrays have the lengths of their vertex, half-edge and face counts.
+    fn check_array_lengths(&self) -> Result<(), Violation> {
         let nv = self.positions.len();
         let nhe = self.he_next.len();
         let ne = self.e_deleted.len();
@@ -173,6 +187,11 @@ impl Mesh {
                 what: "face arrays",
             });
         }
+        Ok(())
+    }
+
+    /// The stored live counts are the numbers of live slots.
+    fn check_live_counts(&self) -> Result<(), Violation> {
         let count = |d: &[bool]| d.iter().filter(|&&x| !x).count();
         for (what, stored, actual) in [
             ("vertex", self.live_vertices, count(&self.v_deleted)),
@@ -187,9 +206,26 @@ impl Mesh {
                 });
             }
         }
-        let he_live = |h: u32| (h as usize) < nhe && !self.e_deleted[(h >> 1) as usize];
-        let v_live = |v: u32| (v as usize) < nv && !self.v_deleted[v as usize];
-        let f_live = |f: u32| (f as usize) < nf && !self.f_deleted[f as usize];
+        Ok(())
+    }
+
+    fn he_live(&self, h: u32) -> bool {
+        (h as usize) < self.he_next.len() && !self.e_deleted[(h >> 1) as usize]
+    }
+
+    fn v_live(&self, v: u32) -> bool {
+        (v as usize) < self.positions.len() && !self.v_deleted[v as usize]
+    }
+
+    fn f_live(&self, f: u32) -> bool {
+        (f as usize) < self.f_he.len() && !self.f_deleted[f as usize]
+    }
+
+    /// Every live half-edge's pointers and its edge's two sides; returns each vertex's
+    /// number of outgoing live half-edges and of outgoing boundary half-edges.
+    fn check_halfedges(&self) -> Result<(Vec<u32>, Vec<u32>), Violation> {
+        let nv = self.positions.len();
+        let nhe = self.he_next.len();
         let mut degree = vec![0u32; nv];
         let mut boundary_out = vec![0u32; nv];
         for h in 0..nhe {
@@ -203,16 +239,16 @@ impl Mesh {
                 self.he_vertex[h],
                 self.he_face[h],
             );
-            if !he_live(n) {
+            if !self.he_live(n) {
                 return bad("next");
             }
-            if !he_live(p) {
+            if !self.he_live(p) {
                 return bad("prev");
             }
-            if !v_live(v) {
+            if !self.v_live(v) {
                 return bad("head vertex");
             }
-            if f != INVALID && !f_live(f) {
+            if f != INVALID && !self.f_live(f) {
                 return bad("face");
             }
             if self.he_prev[n as usize] as usize != h || self.he_next[p as usize] as usize != h {
@@ -237,19 +273,25 @@ impl Mesh {
                     face: f as usize,
                 });
             }
-            if v_live(tail) {
+            if self.v_live(tail) {
                 degree[tail as usize] += 1;
                 if f == INVALID {
                     boundary_out[tail as usize] += 1;
                 }
             }
         }
-        for f in 0..nf {
+        Ok((degree, boundary_out))
+    }
+
+    /// Every live face's stored half-edge and loop.
+    fn check_faces(&self) -> Result<(), Violation> {
+        let nhe = self.he_next.len();
+        for f in 0..self.f_he.len() {
             if self.f_deleted[f] {
                 continue;
             }
             let h = self.f_he[f];
-            if !he_live(h) {
+            if !self.he_live(h) {
                 return Err(Violation::BadFace {
                     face: f,
                     problem: "stored half-edge is invalid or deleted",
@@ -275,82 +317,84 @@ impl Mesh {
                 });
             }
         }
-        for v in 0..nv {
-            if self.v_deleted[v] {
-                continue;
+        Ok(())
+    }
+
+    /// Live vertex `v` (with `degree` outgoing live half-edges, `boundary_out` of them on
+    /// the boundary): its stored half-edge, a single fan of faces, no two edges to one
+    /// neighbour.
+    fn check_vertex(&self, v: usize, degree: u32, boundary_out: u32) -> Result<(), Violation> {
+        let h = self.v_he[v];
+        if h == INVALID {
+            return Err(Violation::IsolatedVertex { vertex: v });
+        }
+        if !self.he_live(h) {
+            return Err(Violation::BadVertex {
+                vertex: v,
+                problem: "stored half-edge is deleted",
+            });
+        }
+        if self.he_vertex[(h ^ 1) as usize] as usize != v {
+            return Err(Violation::BadVertex {
+                vertex: v,
+                problem: "stored half-edge does not start here",
+            });
+        }
+        if boundary_out > 1 {
+            return Err(Violation::NonManifoldVertex {
+                vertex: v,
+                reached: 0,
+                degree: degree as usize,
+            });
+        }
+        if boundary_out == 1 && self.he_face[h as usize] != INVALID {
+            return Err(Violation::BadVertex {
+                vertex: v,
+                problem: "boundary vertex does not store its boundary half-edge",
+            });
+        }
+        // circulate: twin(prev(h)), bounded by the degree
+        let mut g = h;
+        let mut reached = 0u32;
+        loop {
+            reached += 1;
+            g = self.he_prev[g as usize] ^ 1;
+            if g == h || reached > degree {
+                break;
             }
-            let h = self.v_he[v];
-            if h == INVALID {
-                return Err(Violation::IsolatedVertex { vertex: v });
-            }
-            if !he_live(h) {
-                return Err(Violation::BadVertex {
-                    vertex: v,
-                    problem: "stored half-edge is deleted",
-                });
-            }
-            if self.he_vertex[(h ^ 1) as usize] as usize != v {
-                return Err(Violation::BadVertex {
-                    vertex: v,
-                    problem: "stored half-edge does not start here",
-                });
-            }
-            if boundary_out[v] > 1 {
-                return Err(Violation::NonManifoldVertex {
-                    vertex: v,
-                    reached: 0,
-                    degree: degree[v] as usize,
-                });
-            }
-            if boundary_out[v] == 1 && self.he_face[h as usize] != INVALID {
-                return Err(Violation::BadVertex {
-                    vertex: v,
-                    problem: "boundary vertex does not store its boundary half-edge",
-                });
-            }
-            // circulate: twin(prev(h)), bounded by the degree
-            let mut g = h;
-            let mut reached = 0u32;
-            loop {
-                reached += 1;
-                g = self.he_prev[g as usize] ^ 1;
-                if g == h || reached > degree[v] {
-                    break;
+        }
+        if reached != degree {
+            return Err(Violation::NonManifoldVertex {
+                vertex: v,
+                reached: reached as usize,
+                degree: degree as usize,
+            });
+        }
+        // no two edges to the same neighbour
+        let mut g = h;
+        let mut ring: [u32; 32] = [INVALID; 32];
+        let mut big: Vec<u32> = Vec::new();
+        for k in 0..degree as usize {
+            let w = self.he_vertex[g as usize];
+            let dup = if k < 32 {
+                let d = ring[..k].contains(&w);
+                ring[k] = w;
+                d
+            } else {
+                if big.is_empty() {
+                    big.extend_from_slice(&ring);
                 }
-            }
-            if reached != degree[v] {
-                return Err(Violation::NonManifoldVertex {
-                    vertex: v,
-                    reached: reached as usize,
-                    degree: degree[v] as usize,
+                let d = big.contains(&w);
+                big.push(w);
+                d
+            };
+            if dup {
+                return Err(Violation::MultiEdge {
+                    a: v,
+                    b: w as usize,
                 });
             }
-            // no two edges to the same neighbour
-            let mut g = h;
-            let mut ring: [u32; 32] = [INVALID; 32];
-            let mut big: Vec<u32> = Vec::new();
-            for k in 0..degree[v] as usize {
-                let w = self.he_vertex[g as usize];
-                let dup = if k < 32 {
-                    let d = ring[..k].contains(&w);
-                    ring[k] = w;
-                    d
-                } else {
-                    if big.is_empty() {
-                        big.extend_from_slice(&ring);
-                    }
-                    let d = big.contains(&w);
-                    big.push(w);
-                    d
-                };
-                if dup {
-                    return Err(Violation::MultiEdge {
-                        a: v,
-                        b: w as usize,
-                    });
-                }
-                g = self.he_prev[g as usize] ^ 1;
-            }
+            g = self.he_prev[g as usize] ^ 1;
         }
         Ok(())
     }
