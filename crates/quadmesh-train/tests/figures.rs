@@ -102,19 +102,20 @@ fn readme_quick_preset_figures_are_the_committed_summary() {
 
 /// README's and RESULTS' psb-quad headline: the mean over the committed config's 3 seeds
 /// (canonical re-tessellation refined to 8 times the canonical edges, the quadric-error
-/// simplifier, the surface and ball channels and label smoothing 0.2, `psb-quad-r8ls02-s*`) of
+/// simplifier, the surface and ball channels, label smoothing 0.2 and anisotropic scaling
+/// N(1, 0.075) of the training variants, `psb-quad-scale075-s*`) of
 /// the final test accuracy, one pass and with 32 test-time re-tessellations, and RESULTS'
 /// per-seed figures.
 #[test]
 fn psb_quad_headline_figures_are_the_committed_summaries() {
     let runs: Vec<SummaryFile> = (0..3)
         .map(|seed| {
-            let s = summary(&format!("psb-quad-r8ls02-s{seed}.json"));
+            let s = summary(&format!("psb-quad-scale075-s{seed}.json"));
             assert!(
                 s.command
                     .as_deref()
-                    .is_some_and(|c| c.contains("optim.label_smoothing=0.2")),
-                "seed {seed}: a run of the committed label smoothing"
+                    .is_some_and(|c| c.contains("augment.scale_sigma=0.075")),
+                "seed {seed}: a run of the committed scaling"
             );
             assert_eq!((s.seed, s.classes.len()), (seed, 19));
             s
@@ -248,10 +249,11 @@ fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// The one-pass accuracy of the committed psb-quad config's final models on every test set of
-/// the tessellation-robustness section, `docs/results/psb-quad-r8ls02-heldout.json`
+/// the tessellation-robustness section, `docs/results/psb-quad-scale075-heldout.json`
 /// (`scripts/heldout-eval.sh RUN/last --all`: the twelve sets, `orig-tri3` and `orig-pair4`
-/// included), of the config before (label smoothing 0.1, `psb-quad-refine8-heldout.json`) and
-/// of the one before it (`canonical_refine = 2`,
+/// included), of the config before (no scaling, `psb-quad-r8ls02-heldout.json`), of the one
+/// before it (label smoothing 0.1, `psb-quad-refine8-heldout.json`) and of the one before
+/// that (`canonical_refine = 2`,
 /// `docs/results/psb-quad-quadric-heldout.json`; `orig-tri3` and `orig-pair4` in the key
 /// `fine`, scored later, with and without `model.canonical_presimplify`): RESULTS' per-seed
 /// rows and mean rows, and README's figures.
@@ -259,7 +261,7 @@ fn column_means(acc: &[Vec<f64>]) -> Vec<f64> {
 fn heldout_mesher_figures_are_the_committed_evaluations() {
     let results = prose("docs/RESULTS.md");
     let readme = prose("README.md");
-    let (_, sets, acc) = heldout_evaluation("psb-quad-r8ls02-heldout.json", "psb-quad-r8ls02");
+    let (_, sets, acc) = heldout_evaluation("psb-quad-scale075-heldout.json", "psb-quad-scale075");
     assert_eq!(sets.len(), 12);
     for (seed, row) in acc.iter().enumerate() {
         assert_says(
@@ -293,7 +295,28 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         assert_says(&readme, "README.md", &phrase);
     }
 
-    // The config before (label smoothing 0.1).
+    // The config before (no scaling of the training variants).
+    let (_, unscaled, unscaled_acc) =
+        heldout_evaluation("psb-quad-r8ls02-heldout.json", "psb-quad-r8ls02");
+    assert_eq!(unscaled, sets);
+    for (seed, row) in unscaled_acc.iter().enumerate() {
+        assert_says(
+            &results,
+            "docs/RESULTS.md",
+            &format!(
+                "| `augment.scale = false` (the config before, `psb-quad-r8ls02-s*`), seed {seed} | {} |",
+                cells(row)
+            ),
+        );
+    }
+    assert_mean_row(
+        &results,
+        "`augment.scale = false`, mean of 3 seeds",
+        &column_means(&unscaled_acc),
+        false,
+    );
+
+    // The one before it (label smoothing 0.1).
     let (_, ls01, ls01_acc) =
         heldout_evaluation("psb-quad-refine8-heldout.json", "psb-quad-refine8");
     assert_eq!(ls01, sets);
@@ -302,7 +325,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &results,
             "docs/RESULTS.md",
             &format!(
-                "| `label_smoothing = 0.1` (the config before, `psb-quad-refine8-s*`), seed {seed} | {} |",
+                "| `label_smoothing = 0.1` (two configs before, `psb-quad-refine8-s*`), seed {seed} | {} |",
                 cells(row)
             ),
         );
@@ -314,7 +337,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         false,
     );
 
-    // The one before it (`canonical_refine = 2`).
+    // The one before that (`canonical_refine = 2`).
     let (v, sets, acc) = heldout_evaluation("psb-quad-quadric-heldout.json", "psb-quad-quadric");
     assert_eq!(sets.len(), 10);
     // psb-tri's own triangles (`orig-tri3`, `orig-pair4`), scored after the config was
@@ -334,7 +357,7 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             &results,
             "docs/RESULTS.md",
             &format!(
-                "| `canonical_refine = 2` (two configs before, `psb-quad-quadric-s*`), seed {seed} | {} | {} |",
+                "| `canonical_refine = 2` (three configs before, `psb-quad-quadric-s*`), seed {seed} | {} | {} |",
                 cells(row),
                 cells(&[tri3[seed], pair4[seed]])
             ),
@@ -397,7 +420,9 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
             pct(mean(&fine("0", "orig-tri3")))
         ),
         format!(
-            "(qem-pair4-1k) (the config before {}% / {}%; with `canonical_refine = 2` {}% / {}%)",
+            "(qem-pair4-1k) (without the scaling {}% / {}%; with label smoothing 0.1 {}% / {}%; with `canonical_refine = 2` {}% / {}%)",
+            mesher_mean(&unscaled, &unscaled_acc, "qem-tri3-3k"),
+            mesher_mean(&unscaled, &unscaled_acc, "qem-pair4-1k"),
             mesher_mean(&ls01, &ls01_acc, "qem-tri3-3k"),
             mesher_mean(&ls01, &ls01_acc, "qem-pair4-1k"),
             mesher_mean(&sets, &acc, "qem-tri3-3k"),

@@ -26,13 +26,14 @@ fn defaults_are_the_papers_and_the_config_files_match_the_presets() {
     // The psb-quad accuracy config (docs/RESULTS.md): the quick network on the shared data,
     // a head reading every level, the surface and ball channels, canonical re-tessellation
     // (quadric-error simplification),
-    // 250 epochs, with re-tessellation as the only augmentation, scored also with 32
-    // test-time re-tessellations.
+    // 250 epochs, with re-tessellation and anisotropic scaling N(1, 0.075) of each variant as
+    // the augmentations, scored also with 32 test-time re-tessellations.
     let psb = TrainConfig::load(&root.join("psb-quad.toml")).expect("psb-quad.toml");
     let mut want = TrainConfig::quick();
     want.data.root = "../shared/datasets/psb-quad".into();
     want.augment.num_aug = 12;
-    (want.augment.scale, want.augment.slide, want.augment.rotate) = (false, false, false);
+    (want.augment.scale, want.augment.slide, want.augment.rotate) = (true, false, false);
+    want.augment.scale_sigma = 0.075;
     want.augment.retess = true;
     (want.augment.retess_prob, want.augment.retess_min) = (0.75, 0.8);
     want.augment.retess_max = 1.2;
