@@ -295,46 +295,21 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
         assert_says(&readme, "README.md", &phrase);
     }
 
-    // The config before (no scaling of the training variants).
-    let (_, unscaled, unscaled_acc) =
-        heldout_evaluation("psb-quad-r8ls02-heldout.json", "psb-quad-r8ls02");
-    assert_eq!(unscaled, sets);
-    for (seed, row) in unscaled_acc.iter().enumerate() {
-        assert_says(
-            &results,
-            "docs/RESULTS.md",
-            &format!(
-                "| `augment.scale = false` (the config before, `psb-quad-r8ls02-s*`), seed {seed} | {} |",
-                cells(row)
-            ),
-        );
-    }
-    assert_mean_row(
+    // The config before (no scaling of the training variants) and the one before it (label
+    // smoothing 0.1).
+    let (unscaled, unscaled_acc) = earlier_config_rows(
         &results,
-        "`augment.scale = false`, mean of 3 seeds",
-        &column_means(&unscaled_acc),
-        false,
+        &sets,
+        "psb-quad-r8ls02",
+        "`augment.scale = false` (the config before, `psb-quad-r8ls02-s*`)",
+        "`augment.scale = false`",
     );
-
-    // The one before it (label smoothing 0.1).
-    let (_, ls01, ls01_acc) =
-        heldout_evaluation("psb-quad-refine8-heldout.json", "psb-quad-refine8");
-    assert_eq!(ls01, sets);
-    for (seed, row) in ls01_acc.iter().enumerate() {
-        assert_says(
-            &results,
-            "docs/RESULTS.md",
-            &format!(
-                "| `label_smoothing = 0.1` (two configs before, `psb-quad-refine8-s*`), seed {seed} | {} |",
-                cells(row)
-            ),
-        );
-    }
-    assert_mean_row(
+    let (ls01, ls01_acc) = earlier_config_rows(
         &results,
-        "`label_smoothing = 0.1`, mean of 3 seeds",
-        &column_means(&ls01_acc),
-        false,
+        &sets,
+        "psb-quad-refine8",
+        "`label_smoothing = 0.1` (two configs before, `psb-quad-refine8-s*`)",
+        "`label_smoothing = 0.1`",
     );
 
     // The one before that (`canonical_refine = 2`).
@@ -435,6 +410,34 @@ fn heldout_mesher_figures_are_the_committed_evaluations() {
     ] {
         assert_says(&readme, "README.md", &phrase);
     }
+}
+
+/// An earlier psb-quad config's held-out evaluation (`docs/results/<runs>-heldout.json`, the same
+/// sets as the committed one's): RESULTS' per-seed rows `| <label>, seed S | ... |` and its mean
+/// row `| <short>, mean of 3 seeds | ... |`; returns its sets and rows.
+fn earlier_config_rows(
+    results: &str,
+    sets: &[String],
+    runs: &str,
+    label: &str,
+    short: &str,
+) -> (Vec<String>, Vec<Vec<f64>>) {
+    let (_, earlier, acc) = heldout_evaluation(&format!("{runs}-heldout.json"), runs);
+    assert_eq!(earlier, sets);
+    for (seed, row) in acc.iter().enumerate() {
+        assert_says(
+            results,
+            "docs/RESULTS.md",
+            &format!("| {label}, seed {seed} | {} |", cells(row)),
+        );
+    }
+    assert_mean_row(
+        results,
+        &format!("{short}, mean of 3 seeds"),
+        &column_means(&acc),
+        false,
+    );
+    (earlier, acc)
 }
 
 /// The mean over the seeds of `name`'s column in a held-out evaluation, as the documents
