@@ -161,7 +161,6 @@ impl Mesh {
         opts: &BuildOptions,
     ) -> Result<(Mesh, LoadReport), MeshError> {
         check_soup(soup, opts)?;
-        let nf = soup.num_faces();
         let nv_in = soup.positions.len();
         let mut edges = edge_table(soup)?;
         // Orientation: repair on request, else refuse.
@@ -180,148 +179,267 @@ impl Mesh {
         } else {
             soup
         };
-        let EdgeTable {
-            corner_edge,
-            edge_faces,
-        } = edges;
-        // Drop unused vertices (corners past the last face belong to none).
-        let mut remap = vec![INVALID; nv_in];
-        for &c in &soup.corners[..soup.offsets[nf] as usize] {
-            remap[c as usize] = 0;
-        }
-        let mut positions = Vec::with_capacity(nv_in);
-        for (i, r) in remap.iter_mut().enumerate() {
-            if *r == 0 {
-                *r = positions.len() as u32;
-                positions.push(soup.positions[i]);
-            }
-        }
-        report.unused_vertices_dropped = nv_in - positions.len();
+        let (mesh, remap) = assemble(soup, &edges.corner_edge, edges.edge_faces.len())?;
+        report.unused_vertices_dropped = nv_in - mesh.num_vertices();
         report.vertex_remap = remap.iter().map(|&r| (r != INVALID).then_some(r)).collect();
-        let nv = positions.len();
-        let ne = edge_faces.len();
-        let mut he_vertex = vec![INVALID; 2 * ne];
-        let mut he_face = vec![INVALID; 2 * ne];
-        let mut he_next = vec![INVALID; 2 * ne];
-        let mut he_prev = vec![INVALID; 2 * ne];
-        let mut f_he = Vec::with_capacity(nf);
-        // Which face first claimed each directed half-edge (for error messages).
-        let mut corner_he: Vec<u32> = Vec::with_capacity(soup.corners.len());
+        debug_assert!(mesh.check_connectivity().is_ok());
+        Ok((mesh, report))
+    }
+
+    /// Builds the mesh of a soup whose edges the caller names, without finding them:
+    /// `corner_keys[c]` (one per corner, in the order of `soup.corners`) is a key below
+    /// `num_keys` (at most 16 per corner) of the edge from corner `c` to the next corner of its face, the same key for
+    /// the (at most two) corners of one edge and another key for every other edge. An
+    /// operator that makes the faces of a new mesh from a valid one (a split, whose new edges
+    /// are halves of old edges and spokes of old faces) knows every edge's key by
+    /// construction; [`Mesh::from_soup`] finds them by sorting. The mesh is
+    /// [`Mesh::from_soup`]'s for the same soup, id for id (edges numbered in order of first
+    /// use, each half-edge pair directed as first used), in one linear pass.
+    ///
+    /// The soup is checked as [`Mesh::from_soup`] checks it (with `require_quads`, and
+    /// without orientation repair), except for duplicate faces; a key out of range or used
+    /// for two different pairs of vertices is refused
+    /// ([`TopologyError::EdgeKey`]), and the result is checked with
+    /// [`Mesh::check_invariants`] (`require_quads`) or [`Mesh::check_connectivity`], a broken
+    /// invariant refused as [`TopologyError::Invariant`] (two keys for one pair of vertices
+    /// make a multi-edge, for instance). Never panics, whatever the soup and keys hold.
+    pub fn from_keyed_soup(
+        soup: &PolygonSoup,
+        corner_keys: &[u32],
+        num_keys: usize,
+        require_quads: bool,
+    ) -> Result<Mesh, MeshError> {
+        let opts = BuildOptions {
+            require_quads,
+            orient: false,
+        };
+        check_soup_faces(soup, &opts)?;
+        let nf = soup.num_faces();
+        let n = soup.offsets[nf] as usize;
+        // The key table is `num_keys` long: at most 16 keys per corner (a split needs 1).
+        let bad = if corner_keys.len() != n {
+            Some(corner_keys.len())
+        } else {
+            (num_keys > 16 * n).then_some(num_keys)
+        };
+        if let Some(count) = bad {
+            return Err(topo(
+                soup.face_source(0).at_line(None),
+                TopologyError::EdgeKey {
+                    face: 0,
+                    key: count as u64,
+                },
+            ));
+        }
+        // Keys numbered in order of first use, as `edge_table` numbers edges.
+        let mut edge_of = vec![INVALID; num_keys];
+        let mut corner_edge = Vec::with_capacity(n);
+        let mut ne = 0u32;
         for i in 0..nf {
-            let f = soup.face(i);
-            let first_he = corner_he.len();
-            let base = soup.offsets[i] as usize;
-            for k in 0..f.len() {
-                let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                let e = corner_edge[base + k];
-                let (ra, rb) = (remap[a as usize], remap[b as usize]);
-                // Half-edge 2e runs in the direction first seen.
-                let h = if he_vertex[2 * e as usize] == INVALID {
-                    he_vertex[2 * e as usize] = rb;
-                    he_vertex[2 * e as usize + 1] = ra;
-                    2 * e
-                } else if he_vertex[2 * e as usize] == rb {
-                    2 * e
-                } else {
-                    2 * e + 1
-                };
-                if he_face[h as usize] != INVALID {
+            let (a, b) = (soup.offsets[i] as usize, soup.offsets[i + 1] as usize);
+            for &key in &corner_keys[a..b] {
+                let Some(slot) = edge_of.get_mut(key as usize) else {
                     return Err(topo(
                         soup.face_source(i),
-                        TopologyError::InconsistentOrientation {
-                            a: a as usize,
-                            b: b as usize,
-                            first: he_face[h as usize] as usize,
+                        TopologyError::EdgeKey {
                             face: i,
+                            key: u64::from(key),
                         },
                     ));
+                };
+                if *slot == INVALID {
+                    *slot = ne;
+                    ne += 1;
                 }
-                he_face[h as usize] = i as u32;
-                corner_he.push(h);
-            }
-            let hs = &corner_he[first_he..];
-            for k in 0..hs.len() {
-                let (h, n) = (hs[k], hs[(k + 1) % hs.len()]);
-                he_next[h as usize] = n;
-                he_prev[n as usize] = h;
-            }
-            f_he.push(hs[0]);
-        }
-        // Boundary half-edges: link each to the unique outgoing boundary
-        // half-edge at its head; more than one means several fans.
-        let mut v_bnd_out = vec![INVALID; nv];
-        for h in 0..2 * ne {
-            if he_face[h] == INVALID {
-                let tail = he_vertex[h ^ 1] as usize;
-                if v_bnd_out[tail] != INVALID {
-                    let vin = original_vertex(&remap, tail);
-                    return Err(topo(
-                        soup.vertex_source(vin),
-                        TopologyError::NonManifoldVertex {
-                            vertex: vin,
-                            fans: count_fans(&he_vertex, &he_face, &he_prev, tail),
-                        },
-                    ));
-                }
-                v_bnd_out[tail] = h as u32;
+                corner_edge.push(*slot);
             }
         }
-        for h in 0..2 * ne {
-            if he_face[h] == INVALID {
-                let n = v_bnd_out[he_vertex[h] as usize];
-                he_next[h] = n;
-                he_prev[n as usize] = h as u32;
-            }
+        drop(edge_of);
+        let (mesh, _) = assemble(soup, &corner_edge, ne as usize)?;
+        let checked = if require_quads {
+            mesh.check_invariants()
+        } else {
+            mesh.check_connectivity()
+        };
+        checked.map_err(|v| {
+            topo(
+                soup.face_source(0).at_line(None),
+                TopologyError::Invariant(v),
+            )
+        })?;
+        Ok(mesh)
+    }
+}
+
+/// The half-edge mesh of a checked soup from its corners' edges (`corner_edge[c]`: the
+/// edge from corner `c` to the next corner of its face, `ne` edges numbered in order of first
+/// use), with each input vertex's index in it ([`INVALID`] for one no face uses, dropped).
+/// Refuses two corners of one edge that join different pairs of vertices
+/// ([`TopologyError::EdgeKey`]; never for [`edge_table`]'s edges), inconsistent orientation,
+/// a third face on an edge and non-manifold vertices.
+fn assemble(
+    soup: &PolygonSoup,
+    corner_edge: &[u32],
+    ne: usize,
+) -> Result<(Mesh, Vec<u32>), MeshError> {
+    let nf = soup.num_faces();
+    let nv_in = soup.positions.len();
+    // Drop unused vertices (corners past the last face belong to none).
+    let mut remap = vec![INVALID; nv_in];
+    for &c in &soup.corners[..soup.offsets[nf] as usize] {
+        remap[c as usize] = 0;
+    }
+    let mut positions = Vec::with_capacity(nv_in);
+    for (i, r) in remap.iter_mut().enumerate() {
+        if *r == 0 {
+            *r = positions.len() as u32;
+            positions.push(soup.positions[i]);
         }
-        // Vertex half-edges: boundary one when there is one.
-        let mut v_he = vec![INVALID; nv];
-        let mut degree = vec![0u32; nv];
-        for h in 0..2 * ne {
+    }
+    let nv = positions.len();
+    let mut he_vertex = vec![INVALID; 2 * ne];
+    let mut he_face = vec![INVALID; 2 * ne];
+    let mut he_next = vec![INVALID; 2 * ne];
+    let mut he_prev = vec![INVALID; 2 * ne];
+    let mut f_he = Vec::with_capacity(nf);
+    // Which face first claimed each directed half-edge (for error messages).
+    let mut corner_he: Vec<u32> = Vec::with_capacity(soup.corners.len());
+    for i in 0..nf {
+        let f = soup.face(i);
+        let first_he = corner_he.len();
+        let base = soup.offsets[i] as usize;
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            let e = corner_edge[base + k];
+            let (ra, rb) = (remap[a as usize], remap[b as usize]);
+            // Half-edge 2e runs in the direction first seen.
+            let (head, tail) = (he_vertex[2 * e as usize], he_vertex[2 * e as usize + 1]);
+            let h = if head == INVALID {
+                he_vertex[2 * e as usize] = rb;
+                he_vertex[2 * e as usize + 1] = ra;
+                2 * e
+            } else if (head, tail) == (rb, ra) {
+                2 * e
+            } else if (head, tail) == (ra, rb) {
+                2 * e + 1
+            } else {
+                // Another pair of vertices on the same edge: a caller's key (never edge_table's).
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::EdgeKey {
+                        face: i,
+                        key: u64::from(e),
+                    },
+                ));
+            };
+            if he_face[h as usize] != INVALID {
+                return Err(topo(
+                    soup.face_source(i),
+                    TopologyError::InconsistentOrientation {
+                        a: a as usize,
+                        b: b as usize,
+                        first: he_face[h as usize] as usize,
+                        face: i,
+                    },
+                ));
+            }
+            he_face[h as usize] = i as u32;
+            corner_he.push(h);
+        }
+        let hs = &corner_he[first_he..];
+        for k in 0..hs.len() {
+            let (h, n) = (hs[k], hs[(k + 1) % hs.len()]);
+            he_next[h as usize] = n;
+            he_prev[n as usize] = h;
+        }
+        f_he.push(hs[0]);
+    }
+    // Boundary half-edges: link each to the unique outgoing boundary
+    // half-edge at its head; more than one means several fans.
+    let mut v_bnd_out = vec![INVALID; nv];
+    for h in 0..2 * ne {
+        if he_face[h] == INVALID {
             let tail = he_vertex[h ^ 1] as usize;
-            degree[tail] += 1;
-            if v_he[tail] == INVALID {
-                v_he[tail] = h as u32;
-            }
-        }
-        for v in 0..nv {
-            if v_bnd_out[v] != INVALID {
-                v_he[v] = v_bnd_out[v];
-            }
-        }
-        // Single fan: circulating from v_he must reach every outgoing half-edge.
-        for v in 0..nv {
-            let start = v_he[v];
-            let mut h = start;
-            let mut n = 0u32;
-            loop {
-                n += 1;
-                h = he_prev[h as usize] ^ 1;
-                if h == start || n > degree[v] {
-                    break;
-                }
-            }
-            if n != degree[v] {
-                let vin = original_vertex(&remap, v);
+            if v_bnd_out[tail] != INVALID {
+                let vin = original_vertex(&remap, tail);
                 return Err(topo(
                     soup.vertex_source(vin),
                     TopologyError::NonManifoldVertex {
                         vertex: vin,
-                        fans: count_fans(&he_vertex, &he_face, &he_prev, v).max(2),
+                        fans: count_fans(&he_vertex, &he_face, &he_prev, tail),
                     },
                 ));
             }
+            v_bnd_out[tail] = h as u32;
         }
-        let mesh =
-            Mesh::from_compact_arrays(positions, v_he, he_next, he_prev, he_vertex, he_face, f_he);
-        debug_assert!(mesh.check_connectivity().is_ok());
-        Ok((mesh, report))
     }
+    for h in 0..2 * ne {
+        if he_face[h] == INVALID {
+            let n = v_bnd_out[he_vertex[h] as usize];
+            he_next[h] = n;
+            he_prev[n as usize] = h as u32;
+        }
+    }
+    // Vertex half-edges: boundary one when there is one.
+    let mut v_he = vec![INVALID; nv];
+    let mut degree = vec![0u32; nv];
+    for h in 0..2 * ne {
+        let tail = he_vertex[h ^ 1] as usize;
+        degree[tail] += 1;
+        if v_he[tail] == INVALID {
+            v_he[tail] = h as u32;
+        }
+    }
+    for v in 0..nv {
+        if v_bnd_out[v] != INVALID {
+            v_he[v] = v_bnd_out[v];
+        }
+    }
+    // Single fan: circulating from v_he must reach every outgoing half-edge.
+    for v in 0..nv {
+        let start = v_he[v];
+        let mut h = start;
+        let mut n = 0u32;
+        loop {
+            n += 1;
+            h = he_prev[h as usize] ^ 1;
+            if h == start || n > degree[v] {
+                break;
+            }
+        }
+        if n != degree[v] {
+            let vin = original_vertex(&remap, v);
+            return Err(topo(
+                soup.vertex_source(vin),
+                TopologyError::NonManifoldVertex {
+                    vertex: vin,
+                    fans: count_fans(&he_vertex, &he_face, &he_prev, v).max(2),
+                },
+            ));
+        }
+    }
+    let mesh =
+        Mesh::from_compact_arrays(positions, v_he, he_next, he_prev, he_vertex, he_face, f_he);
+    Ok((mesh, remap))
 }
 
-/// What [`Mesh::from_soup`] checks before building: the offsets, the vertex count, finite
-/// coordinates, each face (arity, indices in range, no repeated corner; quads when
-/// required) and no duplicate face.
+/// What [`Mesh::from_soup`] checks before building: [`check_soup_faces`], and no duplicate
+/// face.
 fn check_soup(soup: &PolygonSoup, opts: &BuildOptions) -> Result<(), MeshError> {
+    check_soup_faces(soup, opts)?;
+    // Duplicate faces (same corner set, any rotation or orientation).
+    if let Some((face, first)) = duplicate_face(soup) {
+        return Err(topo(
+            soup.face_source(face),
+            TopologyError::DuplicateFace { face, first },
+        ));
+    }
+    Ok(())
+}
+
+/// The offsets, the vertex count, finite coordinates and each face (arity, indices in
+/// range, no repeated corner; quads when required).
+fn check_soup_faces(soup: &PolygonSoup, opts: &BuildOptions) -> Result<(), MeshError> {
     let nf = soup.num_faces();
     let nv_in = soup.positions.len();
     // The soup's fields are public: check the offsets before slicing.
@@ -404,13 +522,6 @@ fn check_soup(soup: &PolygonSoup, opts: &BuildOptions) -> Result<(), MeshError> 
                 },
             ));
         }
-    }
-    // Duplicate faces (same corner set, any rotation or orientation).
-    if let Some((face, first)) = duplicate_face(soup) {
-        return Err(topo(
-            soup.face_source(face),
-            TopologyError::DuplicateFace { face, first },
-        ));
     }
     Ok(())
 }

@@ -324,6 +324,23 @@ pub enum TopologyError {
     /// There are no faces.
     #[error("the mesh has no faces")]
     NoFaces,
+    /// A caller's edge key ([`Mesh::from_keyed_soup`](crate::Mesh::from_keyed_soup)) is out
+    /// of range, missing, or names another pair of vertices than it did before (when there
+    /// are not as many keys as corners, `key` is the number given; when `num_keys` is more
+    /// than 16 per corner, `num_keys`).
+    #[error(
+        "face {face}: edge key {key} is out of range, missing or on two different pairs of vertices"
+    )]
+    EdgeKey {
+        /// Face number.
+        face: usize,
+        /// The key (or a count, see above).
+        key: u64,
+    },
+    /// The mesh built from a caller's edge keys breaks an invariant
+    /// ([`Mesh::from_keyed_soup`](crate::Mesh::from_keyed_soup)).
+    #[error("the mesh breaks an invariant: {0}")]
+    Invariant(crate::Violation),
     /// A face is not a quad.
     #[error("face {face} has {arity} corners, expected a quad (4)")]
     NonQuadFace {

@@ -115,4 +115,74 @@ proptest! {
             }
         }
     }
+
+    /// With each corner's edge given as a key (any injective renaming of the edges, here
+    /// by a seeded shuffle), the keyed builder makes `from_soup`'s mesh id for id; keys that
+    /// put one key on two edges, or two keys on one edge, are refused and never make a mesh.
+    #[test]
+    fn keyed_soup_is_from_soup(spec in arb_quad_mesh(), seed in any::<u64>(), which in any::<prop::sample::Index>()) {
+        let soup = PolygonSoup::from_faces(spec.positions.clone(), &spec.quads);
+        let (want, _) = Mesh::from_soup(&soup, &Default::default()).expect("generated meshes build");
+        // Per corner, its edge in the built mesh (the face's half-edges start at its first
+        // corner, as from_soup builds it).
+        let mut edge_of_corner = Vec::new();
+        for f in want.faces() {
+            for h in want.face_halfedges(f) {
+                edge_of_corner.push(h.edge().index() as u32);
+            }
+        }
+        let ne = want.num_edges();
+        let mut rename: Vec<u32> = (0..2 * ne as u32).collect();
+        let mut state = seed | 1;
+        for i in (1..rename.len()).rev() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            rename.swap(i, (state % (i as u64 + 1)) as usize);
+        }
+        let keys: Vec<u32> = edge_of_corner.iter().map(|&e| rename[e as usize]).collect();
+        for require_quads in [true, false] {
+            let got = Mesh::from_keyed_soup(&soup, &keys, 2 * ne, require_quads).expect("keyed build");
+            prop_assert_eq!(&got, &want);
+        }
+        // One corner's key changed to another edge's, or (on an edge of two faces, whose
+        // other corner keeps the old key) to a fresh key: refused.
+        let c = which.index(keys.len());
+        let shared = keys.iter().filter(|&&k| k == keys[c]).count() == 2;
+        let other = keys[(c + 1) % keys.len()];
+        for bad in [Some(other), shared.then_some(rename[ne + c % ne])].into_iter().flatten() {
+            if bad == keys[c] {
+                continue;
+            }
+            let mut wrong = keys.clone();
+            wrong[c] = bad;
+            let got = Mesh::from_keyed_soup(&soup, &wrong, 2 * ne, true);
+            prop_assert!(got.is_err(), "corner {} given key {} built a mesh", c, bad);
+        }
+        // Too few keys, a key out of range, or too many keys for the corners: refused.
+        prop_assert!(Mesh::from_keyed_soup(&soup, &keys[1..], 2 * ne, true).is_err());
+        prop_assert!(Mesh::from_keyed_soup(&soup, &keys, 1, true).is_err());
+        prop_assert!(Mesh::from_keyed_soup(&soup, &keys, 16 * keys.len() + 1, true).is_err());
+    }
+
+    #[test]
+    fn arbitrary_keyed_faces_never_panic(
+        nv in 0usize..12,
+        faces in proptest::collection::vec(proptest::collection::vec(0u32..14, 0..6), 0..12),
+        keys in proptest::collection::vec(0u32..40, 0..72),
+        num_keys in 0usize..48,
+    ) {
+        let positions: Vec<DVec3> = (0..nv).map(|i| DVec3::new(i as f64, (i * i) as f64, 0.5)).collect();
+        let soup = PolygonSoup::from_faces(positions, &faces);
+        let n = soup.corners.len();
+        let keys = &keys[..n.min(keys.len())];
+        for require_quads in [true, false] {
+            if let Ok(m) = Mesh::from_keyed_soup(&soup, keys, num_keys, require_quads) {
+                prop_assert_eq!(m.check_connectivity(), Ok(()));
+                if require_quads {
+                    prop_assert_eq!(m.check_invariants(), Ok(()));
+                }
+            }
+        }
+    }
 }

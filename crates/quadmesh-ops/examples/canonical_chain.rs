@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use quadmesh_core::Mesh;
 use quadmesh_ops::quadrangulate::{
-    read_polygon_mesh, simplify_checked_quads_with, split_to_quads_checked,
+    read_polygon_mesh, simplify_checked_quads_with, split_checked_quads,
 };
 use quadmesh_ops::subdivide::catmull_clark_checked;
 
@@ -88,7 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if m.mesh().num_edges() as f64 >= refine * edges as f64 {
                     break;
                 }
-                m = split_to_quads_checked(m.mesh())?;
+                m = split_checked_quads(&m)?;
             }
             let n = m.mesh().num_edges();
             let t1 = Instant::now();

@@ -331,6 +331,16 @@ pub fn split_to_quads_checked(mesh: &Mesh) -> Result<CheckedQuads, Quadrangulate
     split_to_quads(mesh).map(CheckedQuads::checked_by_caller)
 }
 
+/// [`split_to_quads`] of a checked pure-quad mesh, without checking it again (a refinement
+/// that splits the split: quadmesh-train's canonical re-tessellation); the output is
+/// checked, as always, and handed on as a token.
+///
+/// # Errors
+/// As [`split_to_quads`], but for the input check the token stands for.
+pub fn split_checked_quads(quads: &CheckedQuads) -> Result<CheckedQuads, QuadrangulateError> {
+    split_prechecked(quads.mesh()).map(CheckedQuads::checked_by_caller)
+}
+
 /// [`split_to_quads`] of a mesh whose connectivity the caller has checked
 /// ([`Mesh::check_connectivity`]); the output is checked.
 pub(crate) fn split_prechecked(mesh: &Mesh) -> Result<Mesh, QuadrangulateError> {
@@ -370,6 +380,12 @@ fn split_body(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
     }
     let mut out = PolygonSoupFaces::with_capacity(sum_arity, 4 * sum_arity);
     let mut parent = Vec::with_capacity(sum_arity);
+    // Every new edge is known by construction: the half of an input edge at the tail of
+    // half-edge `h` (key `h`), or the spoke from the midpoint of `h`'s edge to the centre of
+    // `h`'s face (key `cap + h`). So the mesh is built without finding its edges, as
+    // `from_soup` would build it from the same faces.
+    let cap = mesh.halfedge_capacity() as u32;
+    let mut keys = Vec::with_capacity(4 * sum_arity);
     for (fi, &f) in d.faces.iter().enumerate() {
         let centre = nv + ne + fi as u32;
         ring.clear();
@@ -382,12 +398,24 @@ fn split_body(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
             let mid_next = nv + d.edge[h.edge().index()];
             let mid_prev = nv + d.edge[hp.edge().index()];
             out.push(&[corner, mid_next, centre, mid_prev]);
+            let (h, hp) = (h.index() as u32, hp.index() as u32);
+            keys.extend_from_slice(&[h, cap + h, cap + hp, hp ^ 1]);
             parent.push(fi as u32);
         }
     }
-    let m = build(positions, out)?;
-    m.check_invariants()
-        .map_err(QuadrangulateError::InvalidOutput)?;
+    let mut soup = PolygonSoup::new();
+    soup.positions = positions;
+    soup.corners = out.corners;
+    soup.offsets = out.offsets;
+    // Checked (every invariant, every face a quad) before it is returned.
+    let m = Mesh::from_keyed_soup(&soup, &keys, 2 * cap as usize, true).map_err(|e| {
+        match e.topology() {
+            Some(quadmesh_core::TopologyError::Invariant(v)) => {
+                QuadrangulateError::InvalidOutput(v.clone())
+            }
+            _ => QuadrangulateError::Build(e),
+        }
+    })?;
     Ok((m, parent))
 }
 

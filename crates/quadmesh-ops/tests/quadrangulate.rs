@@ -357,6 +357,34 @@ proptest! {
         prop_assert_eq!(got, want);
     }
 
+    /// The split builds its mesh from edges it knows by construction
+    /// (`Mesh::from_keyed_soup`): it is, id for id, the mesh `Mesh::from_soup` builds from
+    /// the split's own faces, for quad meshes, triangulated ones (triangles and quads) and
+    /// the split of a split (the token path of the canonical re-tessellation).
+    #[test]
+    fn the_split_is_from_soup_of_its_faces(
+        spec in arb_quad_mesh(),
+        diag in proptest::collection::vec(any::<bool>(), 1..16),
+    ) {
+        let as_built = |m: &Mesh| {
+            let positions = m.vertices().map(|v| m.position(v)).collect();
+            let faces: Vec<Vec<u32>> = m
+                .faces()
+                .map(|f| m.face_vertices(f).map(|v| v.index() as u32).collect())
+                .collect();
+            let soup = quadmesh_core::PolygonSoup::from_faces(positions, &faces);
+            Mesh::from_soup(&soup, &Default::default()).expect("the split's faces build").0
+        };
+        for base in [spec.mesh(), triangulate(&spec, &diag)] {
+            let split = split_to_quads(&base).expect("splits");
+            prop_assert_eq!(&as_built(&split), &split);
+            let token = split_to_quads_checked(&base).expect("splits");
+            let twice = quadmesh_ops::quadrangulate::split_checked_quads(&token).expect("splits");
+            prop_assert_eq!(&as_built(twice.mesh()), twice.mesh());
+            prop_assert_eq!(twice.mesh(), &split_to_quads(&split).expect("splits"));
+        }
+    }
+
     /// Random triangulated quad meshes (open, closed, several components,
     /// genus 0 and 1): both methods give valid pure-quad meshes with the
     /// same topology; the split has the promised counts; pairing a closed

@@ -183,7 +183,7 @@ pub fn canonicalise(
     path: &std::path::Path,
 ) -> Result<Mesh, TrainError> {
     use quadmesh_ops::quadrangulate::{
-        ConvertError, simplify_checked_quads_with, split_to_quads_checked,
+        ConvertError, simplify_checked_quads_with, split_checked_quads, split_to_quads_checked,
     };
     let target_edges = canonical.edges;
     let err = |source: Box<dyn std::error::Error + Send + Sync>| TrainError::Canonicalise {
@@ -227,7 +227,7 @@ pub fn canonicalise(
         if m.mesh().num_edges() as f64 >= canonical.refine * target_edges as f64 {
             break;
         }
-        m = split_to_quads_checked(m.mesh()).map_err(split_err)?;
+        m = split_checked_quads(&m).map_err(split_err)?;
     }
     if canonical.limit {
         m = quadmesh_ops::subdivide::project_to_limit_checked(m).map_err(|e| err(Box::new(e)))?;
