@@ -817,54 +817,7 @@ fn off_soup(
     limits: &ReadLimits,
     size: Option<u64>,
 ) -> Result<PolygonSoup, MeshError> {
-    let header_err = |line, what| MeshError::Parse {
-        at: at.at_line(line),
-        kind: ParseError::BadHeader { what },
-    };
-    let (nv_tok, nf_tok, counts_line) = {
-        let Some((hl, first)) = next_content(lines)? else {
-            return Err(header_err(None, "empty file, expected `OFF`"));
-        };
-        let keyword = first.split_ascii_whitespace().next().unwrap_or("");
-        let Some(prefix) = keyword.strip_suffix("OFF") else {
-            return Err(header_err(Some(hl), "first line must start with `OFF`"));
-        };
-        if !matches!(
-            prefix,
-            "" | "C" | "N" | "CN" | "NC" | "ST" | "STC" | "STN" | "STCN" | "STNC"
-        ) {
-            return Err(header_err(
-                Some(hl),
-                "only 3-D text OFF (OFF, COFF, NOFF, STOFF, ...) is supported",
-            ));
-        }
-        let rest = &first[keyword.len()..];
-        let mut counts: Vec<String> = rest.split_ascii_whitespace().map(String::from).collect();
-        if counts.first().map(String::as_str) == Some("BINARY") {
-            return Err(header_err(Some(hl), "binary OFF is not supported"));
-        }
-        let mut counts_line = hl;
-        if counts.is_empty() {
-            let Some((l, c)) = next_content(lines)? else {
-                return Err(header_err(Some(hl), "missing counts line"));
-            };
-            counts_line = l;
-            counts = c
-                .split_ascii_whitespace()
-                .take(2)
-                .map(String::from)
-                .collect();
-        }
-        if counts.len() < 2 {
-            return Err(header_err(
-                Some(counts_line),
-                "counts line needs vertex and face counts",
-            ));
-        }
-        let nf = counts.swap_remove(1);
-        let nv = counts.swap_remove(0);
-        (nv, nf, counts_line)
-    };
+    let (nv_tok, nf_tok, counts_line) = off_header(lines, at)?;
     let parse_count = |t: &str, limit, max| -> Result<u64, MeshError> {
         let n: u64 = t.parse().map_err(|_| bad_number(at, counts_line, t))?;
         if n > max {
@@ -882,7 +835,88 @@ fn off_soup(
     // Preallocate no more than the input can hold.
     let room = |per: u64| size.map_or(UNKNOWN_SIZE_RESERVE, |s| s / per) as usize;
     let mut soup = PolygonSoup::new();
-    let nv_res = (nv as usize).min(room(MIN_VERTEX_BYTES));
+    off_vertices(
+        lines,
+        at,
+        &mut soup,
+        nv,
+        (nv as usize).min(room(MIN_VERTEX_BYTES)),
+    )?;
+    off_faces(
+        lines,
+        at,
+        limits,
+        &mut soup,
+        nf,
+        (nf as usize).min(room(MIN_FACE_BYTES)),
+    )?;
+    soup.path = at.path.clone();
+    Ok(soup)
+}
+
+/// The OFF header: the keyword line (3-D text OFF only) and the counts, which may stand on
+/// the keyword's line or the next one: the vertex and face count tokens and the counts' line.
+fn off_header(
+    lines: &mut LineReader<'_>,
+    at: &Source,
+) -> Result<(String, String, usize), MeshError> {
+    let header_err = |line, what| MeshError::Parse {
+        at: at.at_line(line),
+        kind: ParseError::BadHeader { what },
+    };
+    let Some((hl, first)) = next_content(lines)? else {
+        return Err(header_err(None, "empty file, expected `OFF`"));
+    };
+    let keyword = first.split_ascii_whitespace().next().unwrap_or("");
+    let Some(prefix) = keyword.strip_suffix("OFF") else {
+        return Err(header_err(Some(hl), "first line must start with `OFF`"));
+    };
+    if !matches!(
+        prefix,
+        "" | "C" | "N" | "CN" | "NC" | "ST" | "STC" | "STN" | "STCN" | "STNC"
+    ) {
+        return Err(header_err(
+            Some(hl),
+            "only 3-D text OFF (OFF, COFF, NOFF, STOFF, ...) is supported",
+        ));
+    }
+    let rest = &first[keyword.len()..];
+    let mut counts: Vec<String> = rest.split_ascii_whitespace().map(String::from).collect();
+    if counts.first().map(String::as_str) == Some("BINARY") {
+        return Err(header_err(Some(hl), "binary OFF is not supported"));
+    }
+    let mut counts_line = hl;
+    if counts.is_empty() {
+        let Some((l, c)) = next_content(lines)? else {
+            return Err(header_err(Some(hl), "missing counts line"));
+        };
+        counts_line = l;
+        counts = c
+            .split_ascii_whitespace()
+            .take(2)
+            .map(String::from)
+            .collect();
+    }
+    if counts.len() < 2 {
+        return Err(header_err(
+            Some(counts_line),
+            "counts line needs vertex and face counts",
+        ));
+    }
+    let nf = counts.swap_remove(1);
+    let nv = counts.swap_remove(0);
+    Ok((nv, nf, counts_line))
+}
+
+/// The `nv` vertex lines of an OFF file (the first three values of each; colours after them
+/// are ignored), into `soup`, reserving room for `nv_res` of them.
+fn off_vertices(
+    lines: &mut LineReader<'_>,
+    at: &Source,
+    soup: &mut PolygonSoup,
+    nv: u64,
+    nv_res: usize,
+) -> Result<(), MeshError> {
     soup.positions.reserve_exact(nv_res);
     soup.vertex_lines.reserve_exact(nv_res);
     for k in 0..nv as usize {
@@ -908,9 +942,22 @@ fn off_soup(
                 kind: ParseError::MissingCoordinate { found },
             });
         }
-        push_vertex(&mut soup, xyz, l, nv);
+        push_vertex(soup, xyz, l, nv);
     }
-    let nf_res = (nf as usize).min(room(MIN_FACE_BYTES));
+    Ok(())
+}
+
+/// The `nf` face lines of an OFF file (a corner count, then the corners, which may continue
+/// on the next lines; values after them are ignored), into `soup`, reserving room for
+/// `nf_res` of them.
+fn off_faces(
+    lines: &mut LineReader<'_>,
+    at: &Source,
+    limits: &ReadLimits,
+    soup: &mut PolygonSoup,
+    nf: u64,
+    nf_res: usize,
+) -> Result<(), MeshError> {
     soup.offsets.reserve_exact(nf_res);
     soup.face_lines.reserve_exact(nf_res);
     soup.corners.reserve_exact(nf_res.saturating_mul(3));
@@ -976,10 +1023,9 @@ fn off_soup(
                 corners.push(index(t, l2)?);
             }
         }
-        push_face(&mut soup, &corners, l, nf);
+        push_face(soup, &corners, l, nf);
     }
-    soup.path = at.path.clone();
-    Ok(soup)
+    Ok(())
 }
 
 fn write_err(path: &Path) -> impl Fn(std::io::Error) -> MeshError + '_ {
