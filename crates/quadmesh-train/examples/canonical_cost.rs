@@ -6,12 +6,13 @@
 //!
 //! ```sh
 //! cargo run --release -p quadmesh-train --example canonical_cost -- \
-//!     [--config configs/psb-quad.toml | --model RUN/last] [--coarse 0.5]... [--reps 5] \
-//!     [--out FILE.json] MESH...
+//!     [--config configs/psb-quad.toml | --model RUN/last] [--coarse 0.5]... [--refine 2]... \
+//!     [--reps 5] [--out FILE.json] MESH...
 //! ```
 //!
 //! The steps: the model's own (`[model]` of the config or of the model's `model.json`), then
-//! that step with each `--coarse` share (`model.canonical_coarse`). With `--config` the network
+//! that step with each `--coarse` share (`model.canonical_coarse`), then with each `--refine`
+//! depth (`model.canonical_refine`). With `--config` the network
 //! is the config's, untrained (the same arithmetic as a trained one), its feature statistics
 //! those of the meshes' canonical versions; with `--model` the trained network. Meshes are read
 //! as `quadmesh predict` reads them (triangles paired to quads). One line per step: the median
@@ -38,6 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut config = PathBuf::from("configs/psb-quad.toml");
     let mut model_dir: Option<PathBuf> = None;
     let mut coarse: Vec<f64> = Vec::new();
+    let mut refine: Vec<f64> = Vec::new();
     let mut reps = 5usize;
     let mut out: Option<PathBuf> = None;
     let mut paths: Vec<PathBuf> = Vec::new();
@@ -48,6 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--config" => config = value("--config")?.into(),
             "--model" => model_dir = Some(value("--model")?.into()),
             "--coarse" => coarse.push(value("--coarse")?.parse()?),
+            "--refine" => refine.push(value("--refine")?.parse()?),
             "--reps" => reps = value("--reps")?.parse()?,
             "--out" => out = Some(value("--out")?.into()),
             _ if a.starts_with("--") => return Err(format!("unknown option {a}").into()),
@@ -112,6 +115,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             format!("coarse {share}"),
             Canonical {
                 coarse: share,
+                ..committed
+            },
+        ));
+    }
+    for &depth in &refine {
+        steps.push((
+            format!("refine {depth}"),
+            Canonical {
+                refine: depth,
                 ..committed
             },
         ));

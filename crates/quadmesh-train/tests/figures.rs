@@ -488,21 +488,21 @@ fn shrec11_split16_figures(prefix: &str, config: &str, count: u64, seeds: &str) 
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// Two configs before (the paper's 7 and the radial channels, the geometric priority in the
+/// The config before (the paper's 7 and the radial channels, the geometric priority in the
 /// canonical step): `shrec11-pair-canon-s*`.
 #[test]
 fn shrec11_canonical_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-canon", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
-/// The config before (the surface and ball channels, the quadric error in the canonical
+/// The committed config (the surface and ball channels, the quadric error in the canonical
 /// step, one split before the simplification): `shrec11-pair-quadric-s*`.
 #[test]
 fn shrec11_quadric_figures_are_the_committed_summaries() {
     shrec11_split16_figures("shrec11-pair-quadric", "shrec11-pair", 3, "mean of 3 seeds");
 }
 
-/// The committed config (psb-quad's canonical step, refined to 8 times the canonical edges):
+/// The config for a day (psb-quad's canonical step, refined to 8 times the canonical edges):
 /// `shrec11-pair-refine8-s*`.
 #[test]
 fn shrec11_refine8_figures_are_the_committed_summaries() {
@@ -562,20 +562,20 @@ fn shrec11_split10_figures(prefix: &str) {
     assert_says(&prose("docs/RESULTS.md"), "docs/RESULTS.md", &phrase);
 }
 
-/// Two configs before: `shrec11-pair-canon-10-*`.
+/// The config before: `shrec11-pair-canon-10-*`.
 #[test]
 fn shrec11_split10_canonical_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-canon");
 }
 
-/// The committed config (refined to 8 times the canonical edges):
+/// The config for a day (refined to 8 times the canonical edges):
 /// `shrec11-pair-refine8-10-*`.
 #[test]
 fn shrec11_split10_refine8_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-refine8");
 }
 
-/// The config before: `shrec11-pair-quadric-10-*`.
+/// The committed config: `shrec11-pair-quadric-10-*`.
 #[test]
 fn shrec11_split10_quadric_figures_are_the_committed_summaries() {
     shrec11_split10_figures("shrec11-pair-quadric");
