@@ -188,8 +188,9 @@ impl Mesh {
 
     /// Builds the mesh of a soup whose edges the caller names, without finding them:
     /// `corner_keys[c]` (one per corner, in the order of `soup.corners`) is a key below
-    /// `num_keys` (at most 16 per corner) of the edge from corner `c` to the next corner of its face, the same key for
-    /// the (at most two) corners of one edge and another key for every other edge. An
+    /// `num_keys` (at most 16 per corner) of the edge from corner `c` to the next corner of
+    /// its face, the same key for the (at most two) corners of one edge and another key for
+    /// every other edge. An
     /// operator that makes the faces of a new mesh from a valid one (a split, whose new edges
     /// are halves of old edges and spokes of old faces) knows every edge's key by
     /// construction; [`Mesh::from_soup`] finds them by sorting. The mesh is
