@@ -835,21 +835,15 @@ fn off_soup(
     // Preallocate no more than the input can hold.
     let room = |per: u64| size.map_or(UNKNOWN_SIZE_RESERVE, |s| s / per) as usize;
     let mut soup = PolygonSoup::new();
-    off_vertices(
-        lines,
-        at,
-        &mut soup,
-        nv,
-        (nv as usize).min(room(MIN_VERTEX_BYTES)),
-    )?;
-    off_faces(
-        lines,
-        at,
-        limits,
-        &mut soup,
-        nf,
-        (nf as usize).min(room(MIN_FACE_BYTES)),
-    )?;
+    let nv_res = (nv as usize).min(room(MIN_VERTEX_BYTES));
+    soup.positions.reserve_exact(nv_res);
+    soup.vertex_lines.reserve_exact(nv_res);
+    off_vertices(lines, at, &mut soup, nv)?;
+    let nf_res = (nf as usize).min(room(MIN_FACE_BYTES));
+    soup.offsets.reserve_exact(nf_res);
+    soup.face_lines.reserve_exact(nf_res);
+    soup.corners.reserve_exact(nf_res.saturating_mul(3));
+    off_faces(lines, at, limits, &mut soup, nf)?;
     soup.path = at.path.clone();
     Ok(soup)
 }
@@ -909,16 +903,13 @@ fn off_header(
 }
 
 /// The `nv` vertex lines of an OFF file (the first three values of each; colours after them
-/// are ignored), into `soup`, reserving room for `nv_res` of them.
+/// are ignored), into `soup`.
 fn off_vertices(
     lines: &mut LineReader<'_>,
     at: &Source,
     soup: &mut PolygonSoup,
     nv: u64,
-    nv_res: usize,
 ) -> Result<(), MeshError> {
-    soup.positions.reserve_exact(nv_res);
-    soup.vertex_lines.reserve_exact(nv_res);
     for k in 0..nv as usize {
         let Some((l, text)) = next_content(lines)? else {
             return Err(MeshError::Parse {
@@ -948,19 +939,14 @@ fn off_vertices(
 }
 
 /// The `nf` face lines of an OFF file (a corner count, then the corners, which may continue
-/// on the next lines; values after them are ignored), into `soup`, reserving room for
-/// `nf_res` of them.
+/// on the next lines; values after them are ignored), into `soup`.
 fn off_faces(
     lines: &mut LineReader<'_>,
     at: &Source,
     limits: &ReadLimits,
     soup: &mut PolygonSoup,
     nf: u64,
-    nf_res: usize,
 ) -> Result<(), MeshError> {
-    soup.offsets.reserve_exact(nf_res);
-    soup.face_lines.reserve_exact(nf_res);
-    soup.corners.reserve_exact(nf_res.saturating_mul(3));
     let mut corners = Vec::with_capacity(8);
     for k in 0..nf as usize {
         let Some((l, text)) = next_content(lines)? else {
