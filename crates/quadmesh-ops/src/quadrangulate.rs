@@ -274,10 +274,7 @@ fn live_positions(mesh: &Mesh) -> Vec<DVec3> {
 }
 
 fn build(positions: Vec<DVec3>, faces: PolygonSoupFaces) -> Result<Mesh, QuadrangulateError> {
-    let mut soup = PolygonSoup::new();
-    soup.positions = positions;
-    soup.corners = faces.corners;
-    soup.offsets = faces.offsets;
+    let soup = faces.into_soup(positions);
     let opts = quadmesh_core::BuildOptions {
         require_quads: false,
         orient: false,
@@ -305,6 +302,14 @@ impl PolygonSoupFaces {
     fn push(&mut self, face: &[u32]) {
         self.corners.extend_from_slice(face);
         self.offsets.push(self.corners.len() as u32);
+    }
+    /// The soup of these faces over `positions`.
+    fn into_soup(self, positions: Vec<DVec3>) -> PolygonSoup {
+        let mut soup = PolygonSoup::new();
+        soup.positions = positions;
+        soup.corners = self.corners;
+        soup.offsets = self.offsets;
+        soup
     }
 }
 
@@ -403,10 +408,7 @@ fn split_body(mesh: &Mesh) -> Result<(Mesh, Vec<u32>), QuadrangulateError> {
             parent.push(fi as u32);
         }
     }
-    let mut soup = PolygonSoup::new();
-    soup.positions = positions;
-    soup.corners = out.corners;
-    soup.offsets = out.offsets;
+    let soup = out.into_soup(positions);
     // Checked (every invariant, every face a quad) before it is returned.
     let m = Mesh::from_keyed_soup(&soup, &keys, 2 * cap as usize, true).map_err(|e| {
         match e.topology() {
