@@ -13,8 +13,8 @@
 //! The steps: the model's own (`[model]` of the config or of the model's `model.json`), then
 //! that step with each `--coarse` share (`model.canonical_coarse`), then with each `--refine`
 //! depth (`model.canonical_refine`). With `--config` the network
-//! is the config's, untrained (the same arithmetic as a trained one), its feature statistics
-//! those of the meshes' canonical versions; with `--model` the trained network. Meshes are read
+//! is the config's, untrained (the same arithmetic as a trained one; 19 classes, psb-quad's),
+//! its feature statistics those of the meshes' canonical versions; with `--model` the trained network. Meshes are read
 //! as `quadmesh predict` reads them (triangles paired to quads). One line per step: the median
 //! step time, the median forward time and the median ratio over all mesh x repetition pairs;
 //! `--out` writes the same as JSON.
@@ -60,7 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if paths.is_empty() || reps == 0 {
         return Err(
             "usage: canonical_cost [--config F | --model DIR] [--coarse S]... \
-                    [--reps N] [--out F] MESH..."
+                    [--refine R]... [--reps N] [--out F] MESH..."
                 .into(),
         );
     }
@@ -69,16 +69,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .map(|p| read_for_model(p, None).map(|(m, _)| m))
         .collect::<Result<_, _>>()?;
-    let model = match &model_dir {
-        Some(dir) => Model::load(dir, &device)?,
+    // The step timed against the forward pass: the trained model's, or the config's.
+    let (shape, loaded) = match &model_dir {
+        Some(dir) => {
+            let model = Model::load(dir, &device)?;
+            (model.meta.model.clone(), Some(model))
+        }
+        None => (TrainConfig::load(&config)?.model, None),
+    };
+    let committed = shape
+        .canonical()
+        .ok_or("no canonical step (model.canonical_edges = 0)")?;
+    // Each mesh's canonical version, made once: the forward pass reads it.
+    let canonical: Vec<_> = meshes
+        .iter()
+        .zip(&paths)
+        .map(|(m, p)| canonicalise(m, committed, p))
+        .collect::<Result<_, _>>()?;
+    let model = match loaded {
+        Some(model) => model,
         None => {
-            let config = TrainConfig::load(&config)?;
-            let how = config
-                .model
-                .canonical()
-                .ok_or("the config has no canonical step (model.canonical_edges = 0)")?;
             // Statistics of the canonical meshes, as training takes them from its meshes.
-            let data = meshes
+            let data = canonical
                 .iter()
                 .zip(&paths)
                 .map(|(m, p)| {
@@ -88,14 +100,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             class: 0,
                             split: Split::Test,
                         },
-                        variants: make_variants(m, None, &VariantPlan::plain(p, Some(how)))?,
+                        variants: make_variants(m, None, &VariantPlan::plain(p, None))?,
                     })
                 })
                 .collect::<Result<Vec<_>, quadmesh_train::TrainError>>()?;
             let meta = ModelMeta {
                 task: Task::Classification,
                 classes: (0..19).map(|k| format!("class{k}")).collect(),
-                model: config.model.clone(),
+                model: shape,
                 stats: feature_stats(&data)?,
                 epoch: 0,
                 test_acc: None,
@@ -104,11 +116,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Model::init(meta, &device)?
         }
     };
-    let committed = model
-        .meta
-        .model
-        .canonical()
-        .ok_or("the model has no canonical step")?;
     let mut steps: Vec<(String, Canonical)> = vec![("model".into(), committed)];
     for &share in &coarse {
         steps.push((
@@ -141,11 +148,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             std::hint::black_box(p);
             Ok(t.elapsed().as_secs_f64() * 1e3)
         };
-    let canonical: Vec<_> = meshes
-        .iter()
-        .zip(&paths)
-        .map(|(m, p)| canonicalise(m, committed, p))
-        .collect::<Result<_, _>>()?;
     forward(&canonical[0], &paths[0])?;
     let mut step_ms = vec![Vec::new(); steps.len()];
     let mut fwd_ms = vec![Vec::new(); steps.len()];
